@@ -1,0 +1,23 @@
+"""The only place a GL context is made for headless rendering (EGL, no display needed)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .errors import ContextError
+
+_HINT = ("install Mesa's EGL and OpenGL drivers (Debian/Ubuntu: apt-get install libegl1 "
+         "libgl1-mesa-dri) or a GPU driver with EGL")
+
+
+def create_headless_context() -> Any:
+    """A standalone OpenGL 3.3 core context through EGL, or ContextError with what to install."""
+    try:
+        import moderngl
+    except ImportError as exc:  # pragma: no cover - a broken install
+        raise ContextError(f"moderngl is not importable ({exc}); pip install moderngl") from None
+    try:
+        return moderngl.create_standalone_context(require=330, backend="egl")
+    except Exception as exc:
+        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ContextError(f"no OpenGL 3.3 context through EGL ({detail}); {_HINT}") from None

@@ -1,0 +1,19 @@
+"""The error types a user can cause. Front ends print ``str(error)`` as one line."""
+
+from __future__ import annotations
+
+
+class PhongviewError(Exception):
+    """Base of every error phongview reports to a user as one line."""
+
+
+class SceneError(PhongviewError, ValueError):
+    """A scene file or scene value is invalid; the message names the key and the value."""
+
+
+class MeshError(PhongviewError):
+    """A mesh file is missing, unreadable, or holds no renderable triangles."""
+
+
+class ContextError(PhongviewError):
+    """No OpenGL 3.3 context could be made."""

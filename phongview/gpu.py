@@ -1,0 +1,134 @@
+"""GL objects for one mesh and for one render target; created and released by the Renderer."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .mesh import Mesh, Surface, Texture
+
+GL_SRGB8_ALPHA8 = 0x8C43
+GL_LINEAR_MIPMAP_LINEAR = 0x2703
+GL_LINEAR = 0x2601
+
+
+def render_space(mesh: Mesh) -> tuple[np.ndarray, float]:
+    """(centre (3,), radius): the GPU sees (world - centre) / radius, all of order 1.
+
+    Recentring in float64 keeps float32 exact for meshes far from the origin (1e7) and at any
+    scale (1e-6 .. 1e6); the scale is uniform, so normals and every angle are unchanged.
+    """
+    lo, hi = mesh.bounds
+    centre = (lo + hi) / 2.0
+    radius = float(np.linalg.norm(hi - lo)) / 2.0
+    return centre, radius if radius > 0 else 1.0
+
+
+def _texture(ctx: Any, texture: Texture) -> Any:
+    image = np.ascontiguousarray(texture.image[::-1])  # GL's row 0 is v = 0, the image bottom
+    height, width = image.shape[:2]
+    tex = ctx.texture((width, height), 4, image.tobytes(), internal_format=GL_SRGB8_ALPHA8)
+    tex.build_mipmaps()
+    tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
+    tex.repeat_x = tex.repeat_y = texture.wrap != "clamp"
+    tex.anisotropy = 8.0
+    return tex
+
+
+@dataclass(eq=False)
+class GpuSurface:
+    buffers: dict[str, Any]
+    index_buffer: Any
+    texture: Any | None
+    vaos: dict[int, Any] = field(default_factory=dict)
+
+    def vao(self, ctx: Any, program: Any) -> Any:
+        """The vertex array binding this surface to ``program`` (cached per program)."""
+        key = program.glo
+        if key not in self.vaos:
+            layouts = {"a_position": "3f", "a_normal": "3f", "a_uv": "2f", "a_color": "3f"}
+            content = [(self.buffers[name], layouts[name], name) for name in layouts
+                       if name in program and name in self.buffers]
+            self.vaos[key] = ctx.vertex_array(program, content, self.index_buffer,
+                                              index_element_size=4)
+        return self.vaos[key]
+
+    def release(self) -> None:
+        for vao in self.vaos.values():
+            vao.release()
+        for buffer in self.buffers.values():
+            buffer.release()
+        self.index_buffer.release()
+        if self.texture is not None:
+            self.texture.release()
+
+
+@dataclass(eq=False)
+class GpuMesh:
+    surfaces: list[GpuSurface]
+    centre: np.ndarray
+    radius: float
+    triangles: int
+
+    def release(self) -> None:
+        for surface in self.surfaces:
+            surface.release()
+
+
+def _surface(ctx: Any, surface: Surface, centre: np.ndarray, radius: float) -> GpuSurface:
+    arrays = {
+        "a_position": (surface.positions - centre) / radius,
+        "a_normal": surface.normals,
+        "a_uv": surface.uvs,
+        "a_color": surface.colors,
+    }
+    buffers = {name: ctx.buffer(np.ascontiguousarray(a, dtype=np.float32).tobytes())
+               for name, a in arrays.items() if a is not None}
+    index_buffer = ctx.buffer(np.ascontiguousarray(surface.indices, dtype=np.uint32).tobytes())
+    texture = _texture(ctx, surface.texture) if surface.texture is not None else None
+    return GpuSurface(buffers, index_buffer, texture)
+
+
+def upload(ctx: Any, mesh: Mesh) -> GpuMesh:
+    centre, radius = render_space(mesh)
+    surfaces = [_surface(ctx, s, centre, radius) for s in mesh.surfaces]
+    return GpuMesh(surfaces, centre, radius, mesh.triangle_count)
+
+
+@dataclass(eq=False)
+class Target:
+    """Offscreen render target: 8-bit output, plus a float MSAA buffer and resolve when on."""
+
+    size: tuple[int, int]
+    samples: int
+    output: Any                     # RGBA8 framebuffer that is read back
+    multisample: Any | None = None  # RGBA16F MSAA framebuffer drawn into when samples > 1
+    resolved: Any | None = None     # RGBA16F single-sample framebuffer resolved into
+    resolved_texture: Any | None = None
+    owned: list[Any] = field(default_factory=list)
+
+    @property
+    def draw_framebuffer(self) -> Any:
+        return self.multisample if self.samples > 1 else self.output
+
+    def release(self) -> None:
+        for obj in self.owned:
+            obj.release()
+
+
+def create_target(ctx: Any, size: tuple[int, int], samples: int) -> Target:
+    color = ctx.renderbuffer(size, 4)
+    depth = ctx.depth_renderbuffer(size) if samples <= 1 else None
+    attachments = [depth] if depth is not None else []
+    output = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+    if samples <= 1:
+        return Target(size, 1, output, owned=[output, color, *attachments])
+    ms_color = ctx.renderbuffer(size, 4, samples=samples, dtype="f2")
+    ms_depth = ctx.depth_renderbuffer(size, samples=samples)
+    multisample = ctx.framebuffer(color_attachments=[ms_color], depth_attachment=ms_depth)
+    resolved_texture = ctx.texture(size, 4, dtype="f2")
+    resolved = ctx.framebuffer(color_attachments=[resolved_texture])
+    owned = [output, color, multisample, ms_color, ms_depth, resolved, resolved_texture]
+    return Target(size, samples, output, multisample, resolved, resolved_texture, owned)

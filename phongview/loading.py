@@ -1,0 +1,171 @@
+"""Mesh files -> ``Mesh``: the only module that imports trimesh.
+
+Every failure a file can cause becomes a one-line ``MeshError``. Geometry is composed into world
+coordinates in float64 (node transforms, inverse-transpose normals, mirrored winding fixed).
+"""
+
+from __future__ import annotations
+
+import logging
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import materials
+from .errors import MeshError
+from .mesh import Mesh, Surface
+from .normals import flat_normals, normalize, smooth_normals
+from .scene import MeshSource
+
+log = logging.getLogger("phongview")
+
+#: Refuse files bigger than this before trimesh reads them into memory (bytes).
+MAX_FILE_BYTES = 4 << 30
+
+
+def _trimesh() -> Any:
+    import trimesh  # imported here so that a Scene can be built without it
+
+    logging.getLogger("trimesh").setLevel(logging.ERROR)
+    return trimesh
+
+
+def _read(path: Path) -> Any:
+    trimesh = _trimesh()
+    if not path.is_file():
+        raise MeshError(f"mesh file not found: {path}")
+    size = path.stat().st_size
+    if size == 0:
+        raise MeshError(f"mesh file is empty: {path}")
+    if size > MAX_FILE_BYTES:
+        raise MeshError(f"mesh file is {size / 2**30:.1f} GiB, over the "
+                        f"{MAX_FILE_BYTES / 2**30:.0f} GiB limit: {path}")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return trimesh.load(str(path), process=False)
+    except MeshError:
+        raise
+    except MemoryError:
+        raise MeshError(f"not enough memory to load {path.name}") from None
+    except BaseException as exc:
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        text = str(exc).strip().splitlines()
+        detail = text[0] if text else type(exc).__name__
+        ext = "".join(path.suffixes[-2:]) or path.name
+        raise MeshError(f"cannot read {path.name} ({ext} file): {detail}") from None
+
+
+def _instances(loaded: Any) -> list[tuple[np.ndarray, Any]]:
+    """(world_from_model (4, 4) float64, geometry) for every drawn node of a file."""
+    trimesh = _trimesh()
+    if isinstance(loaded, trimesh.Scene):
+        out = []
+        for node in loaded.graph.nodes_geometry:
+            transform, geometry_name = loaded.graph[node]
+            geometry = loaded.geometry.get(geometry_name)
+            if geometry is not None:
+                out.append((np.asarray(transform, dtype=np.float64), geometry))
+        return out
+    return [(np.eye(4), loaded)]
+
+
+def _what(geometries: list[Any]) -> str:
+    names = {type(g).__name__ for g in geometries}
+    if not names:
+        return "nothing"
+    if names <= {"PointCloud"}:
+        return "only points (a point cloud)"
+    if names & {"Path2D", "Path3D"}:
+        return "only lines or 2D paths"
+    return "no triangles"
+
+
+def load_mesh(source: MeshSource) -> Mesh:
+    """Load ``source.path`` with its materials, textures and normals as ``source`` asks."""
+    path = Path(source.path)
+    loaded = _read(path)
+    trimesh = _trimesh()
+    notes: list[str] = []
+    mtl = materials.read_mtl_overrides(path)
+    surfaces = []
+    all_geometry = []
+    for world_from_model, geometry in _instances(loaded):
+        all_geometry.append(geometry)
+        if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
+            continue
+        surface = _surface(geometry, world_from_model, source, path, mtl, notes)
+        if surface is not None:
+            surfaces.append(surface)
+    if not surfaces:
+        raise MeshError(f"{path.name} holds {_what(all_geometry)}: nothing to render")
+    return Mesh(tuple(surfaces), name=path.stem.split(".")[0] or path.name, warnings=tuple(notes))
+
+
+def _valid_faces(vertices: np.ndarray, faces: np.ndarray, name: str, notes: list[str]) -> np.ndarray:
+    """Faces whose indices are in range and whose vertices are finite."""
+    faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    in_range = np.all((faces >= 0) & (faces < len(vertices)), axis=1)
+    if not in_range.all():
+        raise MeshError(f"{name}: {int((~in_range).sum())} faces have vertex indices out of "
+                        f"range (0..{len(vertices) - 1})")
+    finite_vertex = np.all(np.isfinite(vertices), axis=1)
+    keep = np.all(finite_vertex[faces], axis=1)
+    if not keep.all():
+        notes.append(f"{name}: skipped {int((~keep).sum())} faces with NaN or infinite vertices")
+    return faces[keep]
+
+
+def _surface(geometry: Any, world_from_model: np.ndarray, source: MeshSource, path: Path,
+             mtl: dict[str, Any], notes: list[str]) -> Surface | None:
+    vertices = np.asarray(geometry.vertices, dtype=np.float64)
+    faces = _valid_faces(vertices, geometry.faces, path.name, notes)
+    if len(faces) == 0:
+        return None
+    linear = world_from_model[:3, :3]
+    positions = vertices @ linear.T + world_from_model[:3, 3]
+    if not np.all(np.isfinite(positions[faces])):
+        raise MeshError(f"{path.name}: vertex coordinates overflow after the node transform")
+    if np.linalg.det(linear) < 0:
+        faces = faces[:, ::-1]  # a mirroring transform flips the winding
+    file_normals = _file_normals(geometry, linear)
+    surface_material, texture, uvs, colors = materials.from_visual(geometry, path, mtl, notes)
+    source_vertex, normals, indices = _normals(positions, faces, file_normals, source)
+    return Surface(
+        positions=positions[source_vertex],
+        normals=normals,
+        indices=indices,
+        material=surface_material,
+        uvs=None if uvs is None else uvs[source_vertex],
+        colors=None if colors is None else colors[source_vertex],
+        texture=texture,
+    )
+
+
+def _file_normals(geometry: Any, linear: np.ndarray) -> np.ndarray | None:
+    """The file's own vertex normals in world space, or None where it has none."""
+    cached = geometry._cache.cache.get("vertex_normals")
+    if cached is None or np.shape(cached) != np.shape(geometry.vertices):
+        return None
+    # Normals transform by the inverse transpose; renormalised later.
+    normal_from_model = np.linalg.inv(linear).T if np.linalg.det(linear) != 0 else linear
+    return np.asarray(cached, dtype=np.float64) @ normal_from_model.T
+
+
+def _normals(positions: np.ndarray, faces: np.ndarray, file_normals: np.ndarray | None,
+             source: MeshSource) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if source.normals == "flat":
+        return flat_normals(positions, faces)
+    if source.normals == "auto" and file_normals is not None:
+        length = np.linalg.norm(file_normals, axis=1)
+        good = np.isfinite(length) & (length > 1e-20)
+        if good[faces].all():
+            return np.arange(len(positions)), normalize(file_normals), faces.astype(np.uint32)
+        # Some stored normals are zero or NaN: recompute those, keep the rest.
+        _, smooth, _ = smooth_normals(positions, faces)
+        mixed = np.where(good[:, None], normalize(file_normals), smooth)
+        return np.arange(len(positions)), mixed, faces.astype(np.uint32)
+    return smooth_normals(positions, faces, source.crease_angle)

@@ -1,0 +1,78 @@
+"""Triangle geometry ready to draw: plain numpy arrays in world coordinates, no GL, no trimesh.
+
+A ``Mesh`` is a tuple of ``Surface``s, one per material. Arrays:
+positions (N, 3) float64 world; normals (N, 3) float64 unit; indices (M, 3) uint32 into the
+surface's own vertices, counter-clockwise seen from the front; uvs (N, 2) float32 or None;
+colors (N, 3) float64 linear RGB (multiplies k_d) or None.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .scene import Material
+
+
+@dataclass(frozen=True, eq=False)
+class Texture:
+    """A diffuse map: (H, W, 4) uint8, sRGB-encoded, row 0 at the top of the image."""
+
+    image: np.ndarray
+    wrap: str = "repeat"  # repeat | clamp | mirror
+
+
+@dataclass(frozen=True, eq=False)
+class Surface:
+    positions: np.ndarray
+    normals: np.ndarray
+    indices: np.ndarray
+    material: Material  # fully resolved: no None fields
+    uvs: np.ndarray | None = None
+    colors: np.ndarray | None = None
+    texture: Texture | None = None
+
+    @property
+    def triangle_count(self) -> int:
+        return int(self.indices.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    surfaces: tuple[Surface, ...]
+    name: str = "mesh"
+    warnings: tuple[str, ...] = field(default=())
+
+    @property
+    def triangle_count(self) -> int:
+        return sum(s.triangle_count for s in self.surfaces)
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) float64: the min and max corner over every drawn vertex."""
+        lo = np.min([s.positions[s.indices.ravel()].min(axis=0) for s in self.surfaces], axis=0)
+        hi = np.max([s.positions[s.indices.ravel()].max(axis=0) for s in self.surfaces], axis=0)
+        return np.array([lo, hi])
+
+    @property
+    def closed(self) -> bool:
+        """Every edge is shared by exactly two faces with opposite directions (watertight)."""
+        return all(is_closed(s.positions, s.indices) for s in self.surfaces)
+
+
+def is_closed(positions: np.ndarray, indices: np.ndarray) -> bool:
+    """Watertight and consistently wound: each directed edge appears once, with its twin."""
+    if len(indices) == 0:
+        return False
+    _, inverse = np.unique(positions, axis=0, return_inverse=True)
+    tri = inverse.reshape(-1)[indices]
+    edges = np.stack([tri, np.roll(tri, -1, axis=1)], axis=-1).reshape(-1, 2).astype(np.int64)
+    key = edges[:, 0] * (int(edges.max()) + 1) + edges[:, 1]
+    twin = edges[:, 1] * (int(edges.max()) + 1) + edges[:, 0]
+    key_sorted = np.sort(key)
+    if np.any(key_sorted[1:] == key_sorted[:-1]):
+        return False
+    pos = np.searchsorted(key_sorted, twin)
+    pos = np.minimum(pos, len(key_sorted) - 1)
+    return bool(np.all(key_sorted[pos] == twin))

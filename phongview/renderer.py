@@ -1,0 +1,264 @@
+"""The GL renderer: owns every GL object, draws a ``Scene`` and reads it back.
+
+Programs are cached by shader variant, meshes are uploaded once (an LRU of a few), render
+targets are cached by size and sample count, and uniforms carry every value that changes
+without changing the variant.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import OrderedDict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import gpu
+from .context import create_headless_context
+from .errors import PhongviewError
+from .loading import load_mesh
+from .materials import linear_to_srgb
+from .mesh import Mesh
+from .scene import DirectionalLight, Light, MeshSource, Scene
+from .shaders import shader_source
+from .transforms import clip_from_world, scene_camera
+from .variant import Variant, active_lights, variant_for
+
+log = logging.getLogger("phongview")
+
+MESH_CACHE_SIZE = 4
+LIGHT_BYTES = 48  # std140: three vec4 per light
+
+
+def _light_block(lights: tuple[Light, ...], centre: np.ndarray, radius: float) -> bytes:
+    """The ``Lights`` uniform block: directional lights, then point lights, then one vec4."""
+    rows = []
+    for light in sorted(lights, key=lambda li: not isinstance(li, DirectionalLight)):
+        if isinstance(light, DirectionalLight):
+            d = np.asarray(light.direction, dtype=np.float64)
+            where = -d / np.linalg.norm(d)
+        else:
+            where = (np.asarray(light.position, dtype=np.float64) - centre) / radius
+        rows += [(*where, 0.0), (*light.diffuse, 0.0), (*light.specular, 0.0)]
+    rows.append((0.0, 0.0, 0.0, 0.0))
+    return np.asarray(rows, dtype=np.float32).tobytes()
+
+
+class Renderer:
+    """Renders scenes headlessly (or into a given context). Use as a context manager."""
+
+    def __init__(self, ctx: Any | None = None) -> None:
+        self.ctx = ctx if ctx is not None else create_headless_context()
+        self._programs: dict[Any, Any] = {}
+        self._meshes: OrderedDict[tuple, Mesh] = OrderedDict()
+        self._uploads: OrderedDict[int, tuple[Mesh, gpu.GpuMesh]] = OrderedDict()
+        self._targets: dict[tuple[int, int, int], gpu.Target] = {}
+        self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
+        self._fullscreen_vaos: dict[int, Any] = {}
+        limit = self.ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384)
+        self.max_lights = (int(limit) - 16) // LIGHT_BYTES
+
+    # -- lifetime ---------------------------------------------------------------------------
+    def __enter__(self) -> Renderer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+    def release(self) -> None:
+        for _, uploaded in self._uploads.values():
+            uploaded.release()
+        for target in self._targets.values():
+            target.release()
+        for vao in self._fullscreen_vaos.values():
+            vao.release()
+        for program in self._programs.values():
+            program.release()
+        self._uploads.clear()
+        self._targets.clear()
+        self._programs.clear()
+        self._fullscreen_vaos.clear()
+        self._light_buffer.release()
+
+    # -- caches -----------------------------------------------------------------------------
+    def _program_for(self, kind: str, defines: dict[str, int]) -> Any:
+        key = (kind, tuple(sorted(defines.items())))
+        if key not in self._programs:
+            vert, frag = {"phong": ("phong.vert", "phong.frag"),
+                          "encode": ("fullscreen.vert", "encode.frag"),
+                          "flat_color": ("flat_color.vert", "flat_color.frag")}[kind]
+            self._programs[key] = self.ctx.program(vertex_shader=shader_source(vert, defines),
+                                                   fragment_shader=shader_source(frag, defines))
+        return self._programs[key]
+
+    def program(self, variant: Variant) -> Any:
+        return self._program_for("phong", variant.defines())
+
+    @property
+    def program_count(self) -> int:
+        return len(self._programs)
+
+    def load(self, source: MeshSource) -> Mesh:
+        """The mesh for ``source``, loaded once while the file is unchanged."""
+        path = Path(source.path)
+        try:
+            stat = path.stat()
+            key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size, source.normals,
+                   source.crease_angle)
+        except OSError:
+            return load_mesh(source)  # raises the one-line error
+        if key in self._meshes:
+            self._meshes.move_to_end(key)
+            return self._meshes[key]
+        mesh = load_mesh(source)
+        self._meshes[key] = mesh
+        while len(self._meshes) > MESH_CACHE_SIZE:
+            self._meshes.popitem(last=False)
+        return mesh
+
+    def upload(self, mesh: Mesh) -> gpu.GpuMesh:
+        """GL buffers for ``mesh``, uploaded on first use and kept for the next frames."""
+        key = id(mesh)
+        if key in self._uploads and self._uploads[key][0] is mesh:
+            self._uploads.move_to_end(key)
+            return self._uploads[key][1]
+        uploaded = gpu.upload(self.ctx, mesh)
+        self._uploads[key] = (mesh, uploaded)
+        while len(self._uploads) > MESH_CACHE_SIZE:
+            _, (_, old) = self._uploads.popitem(last=False)
+            old.release()
+        return uploaded
+
+    @property
+    def upload_count(self) -> int:
+        return len(self._uploads)
+
+    def target(self, width: int, height: int, samples: int) -> gpu.Target:
+        samples = self.supported_samples(samples)
+        key = (width, height, samples)
+        if key not in self._targets:
+            for old in [k for k in self._targets if k[:2] != (width, height)]:
+                self._targets.pop(old).release()  # keep one size: a resized viewer frees
+            self._targets[key] = gpu.create_target(self.ctx, (width, height), samples)
+        return self._targets[key]
+
+    def supported_samples(self, samples: int) -> int:
+        if samples <= 1:
+            return 1
+        limit = int(self.ctx.max_samples)
+        if samples > limit:
+            log.warning("msaa %d is more than this OpenGL allows; using %d", samples, limit)
+        return min(samples, limit)
+
+    # -- drawing ----------------------------------------------------------------------------
+    def render(self, scene: Scene, mesh: Mesh | None = None) -> np.ndarray:
+        """Draw ``scene`` and read it back: (H, W, 4) uint8, row 0 at the top."""
+        settings = scene.render
+        target = self.target(settings.width, settings.height, settings.msaa)
+        self.draw(scene, mesh, target)
+        data = target.output.read(components=4, alignment=1)
+        image = np.frombuffer(data, dtype=np.uint8).reshape(settings.height, settings.width, 4)
+        return np.ascontiguousarray(image[::-1])
+
+    def draw(self, scene: Scene, mesh: Mesh | None, target: gpu.Target) -> None:
+        """Draw into ``target``; ends with the encoded image in ``target.output``."""
+        if mesh is None:
+            if scene.mesh is None:
+                raise PhongviewError("the scene has no mesh")
+            mesh = self.load(scene.mesh)
+        uploaded = self.upload(mesh)
+        settings = scene.render
+        srgb = settings.color_space == "srgb"
+        multisample = target.samples > 1
+        fbo = target.draw_framebuffer
+        fbo.use()
+        self.ctx.viewport = (0, 0, *target.size)
+        background = np.asarray(settings.background, dtype=np.float64)
+        if not multisample:  # the shader encodes; clear to the encoded background
+            encoded = np.clip(background, 0, 1)
+            encoded = linear_to_srgb(encoded) if srgb else encoded
+            background = np.round(encoded * 255.0) / 255.0
+        fbo.clear(*background, 1.0, depth=1.0)
+        self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and not multisample)
+        if multisample:
+            self.ctx.copy_framebuffer(target.resolved, target.multisample)
+            self._encode(target, srgb)
+
+    def _frame(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh) -> tuple[np.ndarray, ...]:
+        """(clip_from_render (4, 4) float32, eye in render space (3,))."""
+        w, h = scene.render.width, scene.render.height
+        bounds = mesh.bounds
+        camera = scene_camera(scene.camera, bounds, w, h)
+        world_from_render = np.eye(4)
+        world_from_render[:3, :3] *= uploaded.radius
+        world_from_render[:3, 3] = uploaded.centre
+        clip_from_render = clip_from_world(camera, bounds, w, h) @ world_from_render
+        eye = (np.asarray(camera.position) - uploaded.centre) / uploaded.radius
+        return clip_from_render, eye
+
+    def _draw_mesh(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh,
+                   output_srgb: bool) -> None:
+        ctx = self.ctx
+        import moderngl
+
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.disable(moderngl.CULL_FACE)
+        clip_from_render, eye = self._frame(scene, mesh, uploaded)
+        for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
+            material = scene.material.over(surface.material)
+            variant = variant_for(scene, surface, material, output_srgb)
+            lights = active_lights(scene.lights, material)
+            if len(lights) > self.max_lights:
+                raise PhongviewError(f"{len(lights)} lights are more than this OpenGL's "
+                                     f"limit of {self.max_lights}")
+            program = self.program(variant)
+            self._set_uniforms(program, material, scene, clip_from_render, eye)
+            self._bind_lights(program, lights, uploaded)
+            if gpu_surface.texture is not None and "u_diffuse_map" in program:
+                gpu_surface.texture.use(0)
+                program["u_diffuse_map"].value = 0
+            gpu_surface.vao(ctx, program).render()
+
+    def _set_uniforms(self, program: Any, material: Any, scene: Scene,
+                      clip_from_render: np.ndarray, eye: np.ndarray) -> None:
+        ambient_term = np.asarray(material.ambient) * np.asarray(scene.ambient.color)
+        values = {
+            # GLSL matrices are column-major: write the transpose of the row-major numpy.
+            "u_clip_from_world": clip_from_render.T.astype(np.float32).tobytes(),
+            "u_eye": tuple(eye),
+            "u_ambient_term": tuple(ambient_term),
+            "u_diffuse": material.diffuse,
+            "u_specular": material.specular,
+            "u_shininess": material.shininess,
+        }
+        for name, value in values.items():
+            if name in program:
+                if isinstance(value, bytes):
+                    program[name].write(value)
+                else:
+                    program[name].value = value
+
+    def _bind_lights(self, program: Any, lights: tuple[Light, ...],
+                     uploaded: gpu.GpuMesh) -> None:
+        if "Lights" not in program:
+            return
+        block = _light_block(lights, uploaded.centre, uploaded.radius)
+        if self._light_buffer.size < len(block):
+            self._light_buffer.release()
+            self._light_buffer = self.ctx.buffer(reserve=len(block))
+        self._light_buffer.write(block)
+        program["Lights"].binding = 0
+        self._light_buffer.bind_to_uniform_block(0)
+
+    def _encode(self, target: gpu.Target, srgb: bool) -> None:
+        import moderngl
+
+        program = self._program_for("encode", {"OUTPUT_SRGB": int(srgb)})
+        target.output.use()
+        self.ctx.disable(moderngl.DEPTH_TEST)
+        target.resolved_texture.use(0)
+        program["u_linear"].value = 0
+        if program.glo not in self._fullscreen_vaos:
+            self._fullscreen_vaos[program.glo] = self.ctx.vertex_array(program, [])
+        self._fullscreen_vaos[program.glo].render(vertices=3)

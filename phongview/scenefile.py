@@ -1,0 +1,148 @@
+"""Scene files in TOML: read with tomllib, validated into ``phongview.scene`` objects, and
+written back (by the viewer) in the same contract."""
+
+from __future__ import annotations
+
+import difflib
+import os
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from .atomic import write_atomic
+from .errors import SceneError
+from .scene import (
+    LIGHT_TYPES,
+    AmbientLight,
+    Camera,
+    DirectionalLight,
+    Light,
+    Material,
+    MeshSource,
+    PointLight,
+    RenderSettings,
+    Scene,
+    as_choice,
+)
+
+# table -> (constructor, keys it accepts)
+_TABLES: dict[str, tuple[type, tuple[str, ...]]] = {
+    "mesh": (MeshSource, ("path", "normals", "crease_angle")),
+    "material": (Material, ("ambient", "diffuse", "specular", "shininess")),
+    "ambient": (AmbientLight, ("color",)),
+    "camera": (Camera, ("position", "target", "up", "fov_y")),
+    "render": (RenderSettings, ("width", "height", "msaa", "background", "color_space",
+                                "two_sided", "shading")),
+}
+_LIGHTS: dict[str, tuple[type, tuple[str, ...]]] = {
+    "directional": (DirectionalLight, ("type", "direction", "diffuse", "specular", "enabled")),
+    "point": (PointLight, ("type", "position", "diffuse", "specular", "enabled")),
+}
+_TOP_KEYS = (*_TABLES, "light")
+
+
+def _check_keys(where: str, given: dict[str, Any], allowed: tuple[str, ...]) -> None:
+    for key in given:
+        if key not in allowed:
+            near = difflib.get_close_matches(key, allowed, n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            name = f"{where}.{key}" if where else key
+            raise SceneError(f"unknown key {name!r}{hint}")
+
+
+def _table(name: str, value: Any) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise SceneError(f"{name}: expected a table, got {value!r}")
+    return value
+
+
+def _light(index: int, table: Any) -> Light:
+    table = _table(f"light[{index}]", table)
+    kind = as_choice(f"light[{index}].type", table.get("type", "directional"), LIGHT_TYPES)
+    cls, keys = _LIGHTS[kind]
+    _check_keys("light", table, keys)
+    if kind == "point" and "position" not in table:
+        raise SceneError(f"light[{index}].position: a point light needs a position")
+    return cls(**{k: v for k, v in table.items() if k != "type"})
+
+
+def parse_scene(data: dict[str, Any], base_dir: Path) -> Scene:
+    """Validate a parsed TOML document into a ``Scene``; relative paths are against base_dir."""
+    _check_keys("", data, _TOP_KEYS)
+    parts: dict[str, Any] = {}
+    for name, (cls, keys) in _TABLES.items():
+        if name in data:
+            table = _table(name, data[name])
+            _check_keys(name, table, keys)
+            parts[name] = cls(**table)
+    if "mesh" in parts:
+        mesh: MeshSource = parts["mesh"]
+        parts["mesh"] = MeshSource(base_dir / mesh.path, mesh.normals, mesh.crease_angle)
+    lights = data.get("light", [])
+    if not isinstance(lights, list):
+        raise SceneError(f"light: expected an array of tables ([[light]]), got {lights!r}")
+    parts["lights"] = tuple(_light(i, t) for i, t in enumerate(lights))
+    return Scene(**parts)
+
+
+def load_scene(path: str | os.PathLike[str]) -> Scene:
+    """Read and validate a scene file. Raises SceneError (one line) on any problem."""
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise SceneError(f"scene file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(f"cannot read scene file {path}: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"invalid TOML in {path}: {exc}") from None
+    return parse_scene(data, path.parent.resolve())
+
+
+# ---- writing -------------------------------------------------------------------------------
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)  # shortest repr that round-trips exactly
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    text = str(value).replace("\\", "\\\\").replace('"', '\\"')
+    return f'"{text}"'
+
+
+def _toml_table(header: str, items: dict[str, Any]) -> str:
+    lines = [header] + [f"{k} = {_toml_value(v)}" for k, v in items.items() if v is not None]
+    return "\n".join(lines) + "\n"
+
+
+def _fields(obj: Any, keys: tuple[str, ...]) -> dict[str, Any]:
+    return {k: getattr(obj, k) for k in keys if hasattr(obj, k)}
+
+
+def scene_to_toml(scene: Scene, base_dir: Path) -> str:
+    """The scene-file text for ``scene``; the mesh path is written relative to base_dir."""
+    out = []
+    if scene.mesh is not None:
+        mesh = _fields(scene.mesh, _TABLES["mesh"][1])
+        mesh["path"] = Path(os.path.relpath(Path(scene.mesh.path).resolve(),
+                                            base_dir.resolve())).as_posix()
+        out.append(_toml_table("[mesh]", mesh))
+    for name in ("material", "ambient", "camera", "render"):
+        value = getattr(scene, name)
+        if value is not None:
+            out.append(_toml_table(f"[{name}]", _fields(value, _TABLES[name][1])))
+    for light in scene.lights:
+        out.append(_toml_table("[[light]]", _fields(light, _LIGHTS[light.type][1])))
+    return "\n".join(out)
+
+
+def save_scene(scene: Scene, path: str | os.PathLike[str]) -> None:
+    """Write ``scene`` to ``path`` atomically (a complete file or none)."""
+    path = Path(path)
+    write_atomic(path, scene_to_toml(scene, path.parent).encode("utf-8"))

@@ -1,0 +1,109 @@
+#version 330 core
+// Per-fragment Phong (SHADING_PHONG), per-vertex Gouraud (SHADING_GOURAUD) or faceted
+// (SHADING_FLAT: the triangle's own plane normal, from screen-space derivatives).
+#ifndef SHADING_PHONG
+#define SHADING_PHONG 1
+#endif
+#ifndef SHADING_GOURAUD
+#define SHADING_GOURAUD 0
+#endif
+#ifndef SHADING_FLAT
+#define SHADING_FLAT 0
+#endif
+#ifndef USE_AMBIENT
+#define USE_AMBIENT 1
+#endif
+#ifndef USE_TEXTURE
+#define USE_TEXTURE 0
+#endif
+#ifndef USE_VERTEX_COLOR
+#define USE_VERTEX_COLOR 0
+#endif
+#ifndef TWO_SIDED
+#define TWO_SIDED 1
+#endif
+#ifndef OUTPUT_SRGB
+#define OUTPUT_SRGB 1
+#endif
+
+#include "phong_lighting.glsl"
+#include "color.glsl"
+
+uniform vec3 u_eye;           // camera position
+uniform vec3 u_ambient_term;  // k_a * i_a, exact from the CPU
+uniform vec3 u_diffuse;       // k_d
+uniform vec3 u_specular;      // k_s
+
+in vec3 v_position;
+#if !SHADING_FLAT
+in vec3 v_normal;
+#endif
+#if USE_TEXTURE
+in vec2 v_uv;
+uniform sampler2D u_diffuse_map;  // sRGB texture: sampled as linear
+#endif
+#if USE_VERTEX_COLOR
+in vec3 v_color;
+#endif
+#if SHADING_GOURAUD
+in vec3 v_diffuse_sum;
+in vec3 v_specular_sum;
+#if TWO_SIDED
+in vec3 v_back_diffuse_sum;
+in vec3 v_back_specular_sum;
+#endif
+#endif
+
+out vec4 f_color;
+
+vec3 surface_normal() {
+#if SHADING_FLAT
+    // Faces the viewer; flipped on back faces so that it is the winding's normal.
+    vec3 N = normalize(cross(dFdx(v_position), dFdy(v_position)));
+    if (!gl_FrontFacing) N = -N;
+#else
+    vec3 N = normalize(v_normal);
+#endif
+#if TWO_SIDED
+    if (!gl_FrontFacing) N = -N;  // back faces lit with the flipped normal
+#endif
+    return N;
+}
+
+LightSum lighting() {
+#if SHADING_GOURAUD
+#if TWO_SIDED
+    if (!gl_FrontFacing) return LightSum(v_back_diffuse_sum, v_back_specular_sum);
+#endif
+    return LightSum(v_diffuse_sum, v_specular_sum);
+#else
+    vec3 V = normalize(u_eye - v_position);
+    return sum_lights(v_position, surface_normal(), V);
+#endif
+}
+
+void main() {
+    vec3 k_d = u_diffuse;
+#if USE_TEXTURE
+    k_d *= texture(u_diffuse_map, v_uv).rgb;
+#endif
+#if USE_VERTEX_COLOR
+    k_d *= v_color;
+#endif
+    LightSum sum = lighting();
+    vec3 color = vec3(0.0);
+#if USE_AMBIENT
+    color += u_ambient_term;
+#endif
+#if USE_DIFFUSE
+    color += k_d * sum.diffuse;
+#endif
+#if USE_SPECULAR
+    color += u_specular * sum.specular;
+#endif
+    color = clamp(color, 0.0, 1.0);  // after the sum, so HDR lights saturate correctly
+#if OUTPUT_SRGB
+    color = linear_to_srgb(color);
+#endif
+    f_color = vec4(color, 1.0);
+}
