@@ -248,7 +248,7 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     """Render ``scene`` with ``mesh`` in float64. Slow but exact; MSAA is not modelled."""
     width, height = scene.render.width, scene.render.height
     bounds = mesh.bounds
-    camera = scene_camera(scene.camera, bounds, width, height)
+    camera = scene_camera(scene, bounds)
     clip_from = clip_from_world(camera, bounds, width, height)
     stacked = _stack(mesh)
     homogeneous = np.concatenate([stacked.corners, np.ones((*stacked.corners.shape[:2], 1))], 2)

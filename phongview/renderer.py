@@ -49,13 +49,19 @@ class Renderer:
     """Renders scenes headlessly (or into a given context). Use as a context manager."""
 
     def __init__(self, ctx: Any | None = None) -> None:
+        self._owns_context = ctx is None
         self.ctx = ctx if ctx is not None else create_headless_context()
+        self._released = False
         self._programs: dict[Any, Any] = {}
         self._meshes: OrderedDict[tuple, Mesh] = OrderedDict()
         self._uploads: OrderedDict[int, tuple[Mesh, gpu.GpuMesh]] = OrderedDict()
         self._targets: dict[tuple[int, int, int], gpu.Target] = {}
         self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
         self._fullscreen_vaos: dict[int, Any] = {}
+        # moderngl rebinds its "current" framebuffer after creating one: keep a live one bound
+        # whenever a target is released, or the next creation raises GL_INVALID_OPERATION.
+        self._idle_color = self.ctx.renderbuffer((1, 1), 4)
+        self._idle_fbo = self.ctx.framebuffer(color_attachments=[self._idle_color])
         limit = self.ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384)
         self.max_lights = (int(limit) - 16) // LIGHT_BYTES
 
@@ -67,8 +73,13 @@ class Renderer:
         self.release()
 
     def release(self) -> None:
+        """Free every GL object this renderer made (and the context, if it made it)."""
+        if self._released:
+            return
+        self._released = True
         for _, uploaded in self._uploads.values():
             uploaded.release()
+        self._idle_fbo.use()
         for target in self._targets.values():
             target.release()
         for vao in self._fullscreen_vaos.values():
@@ -80,6 +91,10 @@ class Renderer:
         self._programs.clear()
         self._fullscreen_vaos.clear()
         self._light_buffer.release()
+        self._idle_fbo.release()
+        self._idle_color.release()
+        if self._owns_context:
+            self.ctx.release()
 
     # -- caches -----------------------------------------------------------------------------
     def _program_for(self, kind: str, defines: dict[str, int]) -> Any:
@@ -139,6 +154,7 @@ class Renderer:
         key = (width, height, samples)
         if key not in self._targets:
             for old in [k for k in self._targets if k[:2] != (width, height)]:
+                self._idle_fbo.use()
                 self._targets.pop(old).release()  # keep one size: a resized viewer frees
             self._targets[key] = gpu.create_target(self.ctx, (width, height), samples)
         return self._targets[key]
@@ -189,7 +205,7 @@ class Renderer:
         """(clip_from_render (4, 4) float32, eye in render space (3,))."""
         w, h = scene.render.width, scene.render.height
         bounds = mesh.bounds
-        camera = scene_camera(scene.camera, bounds, w, h)
+        camera = scene_camera(scene, bounds)
         world_from_render = np.eye(4)
         world_from_render[:3, :3] *= uploaded.radius
         world_from_render[:3, 3] = uploaded.centre

@@ -22,6 +22,8 @@ NORMALS_MODES = ("auto", "smooth", "flat")
 COLOR_SPACES = ("srgb", "linear")
 SHADING_MODES = ("phong", "gouraud", "flat")
 LIGHT_TYPES = ("directional", "point")
+VIEW_NAMES = ("front", "back", "side", "top", "iso")
+UP_AXIS_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
 
 
 def as_vec3(key: str, value: Any, *, non_negative: bool = False) -> Vec3:
@@ -226,6 +228,18 @@ class MeshSource:
 
 
 @dataclass(frozen=True, slots=True)
+class Framing:
+    """How a scene without a camera is framed: a named view direction and an up axis."""
+
+    view: str = "iso"  # front | back | side | top | iso
+    up: str = "+Y"     # +X | -X | +Y | -Y | +Z | -Z
+
+    def __post_init__(self) -> None:
+        _set(self, "view", as_choice("framing.view", self.view, VIEW_NAMES))
+        _set(self, "up", as_choice("framing.up", self.up, UP_AXIS_NAMES))
+
+
+@dataclass(frozen=True, slots=True)
 class Scene:
     mesh: MeshSource | None = None
     material: Material = field(default_factory=Material)
@@ -233,13 +247,15 @@ class Scene:
     lights: tuple[Light, ...] = ()
     camera: Camera | None = None  # None: framed automatically on the mesh's bounds
     render: RenderSettings = field(default_factory=RenderSettings)
+    framing: Framing = field(default_factory=Framing)
 
     def __post_init__(self) -> None:
         checks = (("mesh", self.mesh, (MeshSource, type(None))),
                   ("material", self.material, Material),
                   ("ambient", self.ambient, AmbientLight),
                   ("camera", self.camera, (Camera, type(None))),
-                  ("render", self.render, RenderSettings))
+                  ("render", self.render, RenderSettings),
+                  ("framing", self.framing, Framing))
         for key, value, kind in checks:
             if not isinstance(value, kind):
                 raise SceneError(f"{key}: expected {kind}, got {value!r}")

@@ -16,6 +16,7 @@ from .scene import (
     AmbientLight,
     Camera,
     DirectionalLight,
+    Framing,
     Light,
     Material,
     MeshSource,
@@ -31,6 +32,7 @@ _TABLES: dict[str, tuple[type, tuple[str, ...]]] = {
     "material": (Material, ("ambient", "diffuse", "specular", "shininess")),
     "ambient": (AmbientLight, ("color",)),
     "camera": (Camera, ("position", "target", "up", "fov_y")),
+    "framing": (Framing, ("view", "up")),
     "render": (RenderSettings, ("width", "height", "msaa", "background", "color_space",
                                 "two_sided", "shading")),
 }
@@ -77,7 +79,8 @@ def parse_scene(data: dict[str, Any], base_dir: Path) -> Scene:
             parts[name] = cls(**table)
     if "mesh" in parts:
         mesh: MeshSource = parts["mesh"]
-        parts["mesh"] = MeshSource(base_dir / mesh.path, mesh.normals, mesh.crease_angle)
+        path = Path(os.path.normpath(base_dir / mesh.path))
+        parts["mesh"] = MeshSource(path, mesh.normals, mesh.crease_angle)
     lights = data.get("light", [])
     if not isinstance(lights, list):
         raise SceneError(f"light: expected an array of tables ([[light]]), got {lights!r}")
@@ -133,7 +136,7 @@ def scene_to_toml(scene: Scene, base_dir: Path) -> str:
         mesh["path"] = Path(os.path.relpath(Path(scene.mesh.path).resolve(),
                                             base_dir.resolve())).as_posix()
         out.append(_toml_table("[mesh]", mesh))
-    for name in ("material", "ambient", "camera", "render"):
+    for name in ("material", "ambient", "camera", "render", "framing"):
         value = getattr(scene, name)
         if value is not None:
             out.append(_toml_table(f"[{name}]", _fields(value, _TABLES[name][1])))

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .scene import Camera
+from .scene import Camera, Scene
 
 #: Default framing directions (from the target towards the camera), with the up they use.
 VIEWS: dict[str, tuple[tuple[float, float, float], str]] = {
@@ -75,10 +75,11 @@ def frame_bounds(bounds: np.ndarray, fov_y_deg: float = 45.0, aspect: float = 4 
                  view: str = DEFAULT_VIEW, up: str | None = None) -> Camera:
     """A camera that fits the bounding sphere of ``bounds`` from a named view direction."""
     direction, default_up = VIEWS[view]
-    up_vec = np.asarray(UP_AXES[up or default_up])
     d = _unit(np.asarray(direction, dtype=np.float64))
-    if up is not None and up != "+Y":
-        d = _rotate_y_up_to(d, up_vec)
+    up_vec = np.asarray(UP_AXES[default_up])
+    if up is not None and up != "+Y":  # the view table is for +Y up: rotate it to ``up``
+        rotation = _rotation_from_y_to(np.asarray(UP_AXES[up]))
+        d, up_vec = rotation @ d, rotation @ up_vec
     if abs(float(np.dot(d, up_vec))) > 0.999:  # looking along up: pick another up
         up_vec = np.asarray(UP_AXES["-Z"] if abs(up_vec[2]) < 0.5 else UP_AXES["+Y"])
     lo, hi = np.asarray(bounds, dtype=np.float64)
@@ -91,24 +92,23 @@ def frame_bounds(bounds: np.ndarray, fov_y_deg: float = 45.0, aspect: float = 4 
                   up=tuple(up_vec), fov_y=fov_y_deg)
 
 
-def _rotate_y_up_to(d: np.ndarray, up: np.ndarray) -> np.ndarray:
-    """Rotate a direction given for +Y-up into the frame whose up is ``up``."""
+def _rotation_from_y_to(up: np.ndarray) -> np.ndarray:
+    """The rotation taking +Y to the unit axis ``up`` (a half turn about Z for -Y)."""
     y = np.array([0.0, 1.0, 0.0])
     if np.allclose(up, -y):
-        return d * np.array([1.0, -1.0, -1.0])
-    axis = np.cross(y, up)
+        return np.diag([-1.0, -1.0, 1.0])
+    axis = _unit(np.cross(y, up))
     angle = math.acos(float(np.clip(np.dot(y, up), -1.0, 1.0)))
-    axis = _unit(axis)
     k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    rot = np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * (k @ k)
-    return rot @ d
+    return np.eye(3) + math.sin(angle) * k + (1 - math.cos(angle)) * (k @ k)
 
 
-def scene_camera(camera: Camera | None, bounds: np.ndarray, width: int, height: int) -> Camera:
-    """The scene's camera, or the automatic framing of ``bounds`` when it has none."""
-    if camera is not None:
-        return camera
-    return frame_bounds(bounds, aspect=width / height)
+def scene_camera(scene: Scene, bounds: np.ndarray) -> Camera:
+    """The scene's camera, or its automatic framing of ``bounds`` when it has none."""
+    if scene.camera is not None:
+        return scene.camera
+    return frame_bounds(bounds, aspect=scene.render.width / scene.render.height,
+                        view=scene.framing.view, up=scene.framing.up)
 
 
 def clip_from_world(camera: Camera, bounds: np.ndarray, width: int, height: int) -> np.ndarray:

@@ -1,0 +1,155 @@
+"""The ``phongview render`` command: the success path and one line for each bad input."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers import BOUND_LSB, interior, max_error
+from PIL import Image
+
+from phongview import load_scene, shapes
+from phongview.cli import main
+from phongview.reference import render_reference
+
+ROOT = Path(__file__).resolve().parent.parent
+MODELS = Path(__file__).parent / "models"
+
+
+def run(args, capsys):
+    code = main(args)
+    err = capsys.readouterr().err
+    return code, err
+
+
+def test_default_scene_renders(tmp_path, capsys, renderer):
+    out = tmp_path / "cow.png"
+    code, err = run(["render", "-o", str(out), "--size", "160x120"], capsys)
+    assert code == 0, err
+    image = np.asarray(Image.open(out))
+    assert image.shape == (120, 160, 4)
+    assert image[..., :3].std() > 10  # not blank
+
+
+def test_output_defaults_to_mesh_name_in_cwd(tmp_path, capsys, monkeypatch, renderer):
+    monkeypatch.chdir(tmp_path)
+    code, err = run(["render", str(MODELS / "featuretype.STL"), "--size", "64x48"], capsys)
+    assert code == 0, err
+    assert (tmp_path / "featuretype.png").is_file()
+
+
+def test_scene_file_matches_reference(tmp_path, capsys, renderer):
+    """What an independent check does: a scene in the contract, rendered by the CLI."""
+    from phongview.mesh import Mesh
+
+    mesh_path = tmp_path / "plane.obj"
+    plane: Mesh = shapes.plane(size=20.0, divisions=4)
+    s = plane.surfaces[0]
+    lines = [f"v {x:.17g} {y:.17g} {z:.17g}" for x, y, z in s.positions]
+    lines += [f"vn {x:.17g} {y:.17g} {z:.17g}" for x, y, z in s.normals]
+    lines += [f"f {a + 1}//{a + 1} {b + 1}//{b + 1} {c + 1}//{c + 1}" for a, b, c in s.indices]
+    mesh_path.write_text("\n".join(lines) + "\n")
+    scene_path = tmp_path / "s.toml"
+    scene_path.write_text('''
+[mesh]
+path = "plane.obj"
+[material]
+ambient = [0.1, 0.1, 0.1]
+diffuse = [0.6, 0.5, 0.4]
+specular = [0.5, 0.5, 0.5]
+shininess = 20.0
+[[light]]
+type = "directional"
+direction = [0.2, 0.1, -1.0]
+[[light]]
+type = "point"
+position = [0.6, 0.8, 1.5]
+diffuse = [0.5, 0.4, 0.3]
+[camera]
+position = [0.3, 0.2, 3.0]
+target = [0.0, 0.0, 0.0]
+[render]
+width = 120
+height = 90
+msaa = 0
+''')
+    out = tmp_path / "out.png"
+    code, err = run(["render", "--scene", str(scene_path), "-o", str(out)], capsys)
+    assert code == 0, err
+    image = np.asarray(Image.open(out))
+    scene = load_scene(scene_path)
+    ref = render_reference(scene, renderer.load(scene.mesh))
+    assert ref.covered.all()
+    assert max_error(image, ref.rgba) <= BOUND_LSB
+
+
+def _bad_mesh(tmp_path: Path) -> Path:
+    path = tmp_path / "broken.ply"
+    path.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 99\nend_header\n\x00")
+    return path
+
+
+def _scene_with(tmp_path: Path, body: str) -> Path:
+    (tmp_path / "m.stl").write_bytes((MODELS / "featuretype.STL").read_bytes())
+    path = tmp_path / "bad.toml"
+    path.write_text('[mesh]\npath = "m.stl"\n' + body)
+    return path
+
+
+BAD_INPUTS = {
+    "missing file": (lambda t: ["render", str(t / "nope.obj")], "not found"),
+    "unreadable mesh": (lambda t: ["render", str(_bad_mesh(t))], "broken.ply"),
+    "unknown scene key": (lambda t: ["render", "--scene",
+                                     str(_scene_with(t, "[render]\nwidht = 3\n"))], "widht"),
+    "negative shininess": (lambda t: ["render", "--scene",
+                                      str(_scene_with(t, "[material]\nshininess = -2.0\n"))],
+                           "material.shininess"),
+    "two-component colour": (lambda t: ["render", "--scene",
+                                        str(_scene_with(t, "[material]\ndiffuse = [1, 0]\n"))],
+                             "material.diffuse"),
+    "zero size": (lambda t: ["render", "--size", "0x10"], "--size"),
+    "bad size": (lambda t: ["render", "--size", "big"], "--size"),
+    "bad msaa": (lambda t: ["render", "--msaa", "-4"], "--msaa"),
+    "missing output dir": (lambda t: ["render", "-o", str(t / "no" / "x.png")], "directory"),
+    "missing scene": (lambda t: ["render", "--scene", str(t / "none.toml")], "not found"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_INPUTS))
+def test_bad_input_is_one_line(tmp_path, capsys, monkeypatch, case):
+    monkeypatch.chdir(tmp_path)
+    make_args, needle = BAD_INPUTS[case]
+    args = make_args(tmp_path)
+    before = set(os.listdir(tmp_path))
+    try:
+        code = main(args + ["-o", str(tmp_path / "out.png")] if "-o" not in args else args)
+    except SystemExit as exc:  # argparse: usage line + our one line, exit 2
+        code = exc.code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code != 0
+    assert err[-1].startswith("phongview: error: ") and needle in err[-1], err
+    assert all(line.startswith(("usage:", " ", "phongview: error")) for line in err), err
+    assert "Traceback" not in "\n".join(err)
+    assert set(os.listdir(tmp_path)) == before  # nothing written
+
+
+def test_console_script_and_module_entry(tmp_path):
+    out = tmp_path / "m.png"
+    proc = subprocess.run([sys.executable, "-m", "phongview", "render", str(MODELS / "featuretype.STL"),
+                           "--size", "64x48", "-o", str(out)], capture_output=True, text=True,
+                          cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert Image.open(out).size == (64, 48)
+
+
+def test_render_imports_no_window_toolkit(tmp_path):
+    code = ("import sys; from phongview.cli import main; "
+            f"rc = main(['render', {str(MODELS / 'featuretype.STL')!r}, '--size', '32x24', "
+            f"'-o', {str(tmp_path / 'a.png')!r}]); "
+            "bad = [m for m in ('glfw', 'imgui_bundle') if m in sys.modules]; "
+            "print(bad); sys.exit(rc or (1 if bad else 0))")
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0

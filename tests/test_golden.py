@@ -1,0 +1,58 @@
+"""Golden images of real meshes (tests/golden/*.png), regenerated only with --update-goldens."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import save_failure
+from PIL import Image
+
+import phongview
+from phongview.resources import default_scene_path
+
+GOLDEN = Path(__file__).parent / "golden"
+MODELS = Path(__file__).parent / "models"
+
+#: Goldens may differ from a re-render on another GL driver only where rasterisation rules
+#: and MSAA sample patterns differ, i.e. along edges: at most this many 8-bit levels ...
+GOLDEN_TOLERANCE_LSB = 2
+#: ... except on at most this fraction of the pixels (silhouette and crease pixels).
+GOLDEN_OUTLIER_FRACTION = 0.005
+
+SIZE = dict(width=240, height=180)
+
+
+def _default_scene() -> phongview.Scene:
+    scene = phongview.load_scene(default_scene_path())
+    return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **SIZE))
+
+
+def _featuretype() -> phongview.Scene:
+    return phongview.Scene(
+        mesh=phongview.MeshSource(MODELS / "featuretype.STL", normals="smooth", crease_angle=30),
+        material=phongview.Material((0.05, 0.05, 0.08), (0.3, 0.45, 0.7), (0.6, 0.6, 0.6), 60.0),
+        lights=(phongview.DirectionalLight(direction=(-0.5, -1.0, -0.7)),
+                phongview.PointLight(position=(3.0, 2.0, 4.0), diffuse=(0.3, 0.3, 0.3))),
+        render=phongview.RenderSettings(msaa=4, background=(1, 1, 1), **SIZE))
+
+
+CASES = {"cow-default": _default_scene, "featuretype-crease30": _featuretype}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_golden(gl, request, name):
+    image = gl.render(CASES[name]())
+    path = GOLDEN / f"{name}.png"
+    if request.config.getoption("--update-goldens"):
+        GOLDEN.mkdir(exist_ok=True)
+        Image.fromarray(image).save(path)
+    assert path.is_file(), f"missing golden {path}: run pytest --update-goldens to create it"
+    golden = np.asarray(Image.open(path).convert("RGBA"))
+    diff = np.abs(image.astype(np.int16) - golden.astype(np.int16))[..., :3].max(-1)
+    outliers = float((diff > GOLDEN_TOLERANCE_LSB).mean())
+    if outliers > GOLDEN_OUTLIER_FRACTION:
+        save_failure(name, image, golden)
+    assert outliers <= GOLDEN_OUTLIER_FRACTION, f"{outliers:.2%} pixels off by > 2 levels"
