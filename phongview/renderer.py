@@ -77,6 +77,12 @@ class Renderer:
         if self._released:
             return
         self._released = True
+        with self.ctx:
+            self._release_objects()
+        if self._owns_context:
+            self.ctx.release()
+
+    def _release_objects(self) -> None:
         for _, uploaded in self._uploads.values():
             uploaded.release()
         self._idle_fbo.use()
@@ -93,8 +99,6 @@ class Renderer:
         self._light_buffer.release()
         self._idle_fbo.release()
         self._idle_color.release()
-        if self._owns_context:
-            self.ctx.release()
 
     # -- caches -----------------------------------------------------------------------------
     def _program_for(self, kind: str, defines: dict[str, int]) -> Any:
@@ -170,6 +174,10 @@ class Renderer:
     # -- drawing ----------------------------------------------------------------------------
     def render(self, scene: Scene, mesh: Mesh | None = None) -> np.ndarray:
         """Draw ``scene`` and read it back: (H, W, 4) uint8, row 0 at the top."""
+        with self.ctx:  # make this context current: another Renderer may have been used
+            return self._render(scene, mesh)
+
+    def _render(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
         settings = scene.render
         target = self.target(settings.width, settings.height, settings.msaa)
         self.draw(scene, mesh, target)

@@ -34,9 +34,11 @@ def renderer():
 @pytest.fixture()
 def gl(renderer):
     """The renderer, with GL errors checked before and after the test."""
-    assert renderer.ctx.error == "GL_NO_ERROR"
+    with renderer.ctx:  # glGetError reads the current context
+        assert renderer.ctx.error == "GL_NO_ERROR"
     yield renderer
-    assert renderer.ctx.error == "GL_NO_ERROR"
+    with renderer.ctx:
+        assert renderer.ctx.error == "GL_NO_ERROR"
 
 
 def save_failure(name: str, actual: np.ndarray, expected: np.ndarray) -> Path:
