@@ -91,13 +91,14 @@ def load_mesh(source: MeshSource) -> Mesh:
     trimesh = _trimesh()
     notes: list[str] = []
     mtl = materials.read_mtl_overrides(path)
+    wraps = materials.wrap_modes(path, mtl)
     surfaces = []
     all_geometry = []
     for world_from_model, geometry in _instances(loaded):
         all_geometry.append(geometry)
         if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
             continue
-        surface = _surface(geometry, world_from_model, source, path, mtl, notes)
+        surface = _surface(geometry, world_from_model, source, path, (mtl, wraps), notes)
         if surface is not None:
             surfaces.append(surface)
     if not surfaces:
@@ -105,8 +106,9 @@ def load_mesh(source: MeshSource) -> Mesh:
     return Mesh(tuple(surfaces), name=path.stem.split(".")[0] or path.name, warnings=tuple(notes))
 
 
-def _valid_faces(vertices: np.ndarray, faces: np.ndarray, name: str, notes: list[str]) -> np.ndarray:
-    """Faces whose indices are in range and whose vertices are finite."""
+def _valid_faces(vertices: np.ndarray, faces: np.ndarray, name: str,
+                 notes: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """(faces whose indices are in range and whose vertices are finite, their positions)."""
     faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     in_range = np.all((faces >= 0) & (faces < len(vertices)), axis=1)
     if not in_range.all():
@@ -116,32 +118,41 @@ def _valid_faces(vertices: np.ndarray, faces: np.ndarray, name: str, notes: list
     keep = np.all(finite_vertex[faces], axis=1)
     if not keep.all():
         notes.append(f"{name}: skipped {int((~keep).sum())} faces with NaN or infinite vertices")
-    return faces[keep]
+    return faces[keep], np.flatnonzero(keep)
 
 
 def _surface(geometry: Any, world_from_model: np.ndarray, source: MeshSource, path: Path,
-             mtl: dict[str, Any], notes: list[str]) -> Surface | None:
+             file_materials: tuple[dict[str, Any], dict[str, str]],
+             notes: list[str]) -> Surface | None:
     vertices = np.asarray(geometry.vertices, dtype=np.float64)
-    faces = _valid_faces(vertices, geometry.faces, path.name, notes)
+    faces, kept = _valid_faces(vertices, geometry.faces, path.name, notes)
     if len(faces) == 0:
         return None
+    look = materials.from_visual(geometry, path, *file_materials, notes)
+    file_normals = _file_normals(geometry, world_from_model[:3, :3])
+    uvs, colors = look.uvs, look.colors
+    if look.face_colors is not None and len(look.face_colors) == len(kept):
+        # One colour per face: unshare the vertices so each corner carries its face's colour.
+        colors = np.repeat(look.face_colors[kept], 3, axis=0)
+        corner = faces.ravel()
+        vertices, faces = vertices[corner], np.arange(len(corner)).reshape(-1, 3)
+        uvs = None if uvs is None else uvs[corner]
+        file_normals = None if file_normals is None else file_normals[corner]
     linear = world_from_model[:3, :3]
     positions = vertices @ linear.T + world_from_model[:3, 3]
     if not np.all(np.isfinite(positions[faces])):
         raise MeshError(f"{path.name}: vertex coordinates overflow after the node transform")
     if np.linalg.det(linear) < 0:
         faces = faces[:, ::-1]  # a mirroring transform flips the winding
-    file_normals = _file_normals(geometry, linear)
-    surface_material, texture, uvs, colors = materials.from_visual(geometry, path, mtl, notes)
     source_vertex, normals, indices = _normals(positions, faces, file_normals, source)
     return Surface(
         positions=positions[source_vertex],
         normals=normals,
         indices=indices,
-        material=surface_material,
+        material=look.material,
         uvs=None if uvs is None else uvs[source_vertex],
         colors=None if colors is None else colors[source_vertex],
-        texture=texture,
+        texture=look.texture,
     )
 
 

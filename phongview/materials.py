@@ -12,7 +12,10 @@ Mappings (also tabled in the README):
 
 from __future__ import annotations
 
+import json
 import re
+import struct
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +26,7 @@ from .scene import DEFAULT_MATERIAL, Material
 
 #: Largest texture side we upload; bigger images are refused with a warning (plain k_d).
 MAX_TEXTURE_SIDE = 16384
-MAX_SHININESS_FROM_ROUGHNESS = 10000.0
+MAX_SHININESS = 10000.0
 
 
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
@@ -61,6 +64,8 @@ def parse_mtl(text: str) -> dict[str, dict[str, Any]]:
                 current[_MTL_KEYS[head]] = tuple(max(v, 0.0) for v in values[:3])
             elif len(values) == 1:  # "Kd 0.5" means grey
                 current[_MTL_KEYS[head]] = (max(values[0], 0.0),) * 3
+        elif current is not None and head == "map_kd":
+            current["wrap"] = "clamp" if re.search(r"-clamp\s+on", rest) else "repeat"
     return out
 
 
@@ -77,7 +82,7 @@ def read_mtl_overrides(obj_path: Path) -> dict[str, dict[str, Any]]:
     for match in re.finditer(rb"^mtllib[ \t]+(.+?)[ \t]*$", head, re.MULTILINE):
         name = match.group(1).decode("utf-8", "replace").strip()
         mtl = (obj_path.parent / name).resolve()
-        if mtl.parent != obj_path.parent.resolve() or not mtl.is_file():
+        if not mtl.is_relative_to(obj_path.parent.resolve()) or not mtl.is_file():
             continue  # never read outside the model's directory
         try:
             out.update(parse_mtl(mtl.read_text("utf-8", "replace")))
@@ -86,23 +91,70 @@ def read_mtl_overrides(obj_path: Path) -> dict[str, dict[str, Any]]:
     return out
 
 
+#: trimesh's placeholder colour (0.4 grey) for a material a file did not give.
+_TRIMESH_DEFAULT = (102, 102, 102)
+
+
+_GL_WRAP = {33071: "clamp", 33648: "mirror", 10497: "repeat"}
+
+
+def _gltf_json(path: Path) -> dict[str, Any]:
+    """The JSON part of a .gltf or .glb file ({} if unreadable)."""
+    try:
+        data = path.read_bytes()
+        if data[:4] == b"glTF":  # GLB: 12-byte header, then the JSON chunk
+            length = struct.unpack_from("<I", data, 12)[0]
+            data = data[20:20 + length]
+        return json.loads(data.decode("utf-8"))
+    except (OSError, ValueError, struct.error, UnicodeDecodeError):
+        return {}
+
+
+def wrap_modes(path: Path, mtl: dict[str, dict[str, Any]]) -> dict[str, str]:
+    """{material name: repeat | clamp | mirror} for the diffuse map, as the file says.
+
+    trimesh drops glTF samplers and MTL map options, so they are read here.
+    """
+    if mtl:
+        return {name: entry.get("wrap", "repeat") for name, entry in mtl.items()}
+    if path.suffix.lower() not in (".gltf", ".glb"):
+        return {}
+    doc = _gltf_json(path)
+    textures, samplers = doc.get("textures", []), doc.get("samplers", [])
+    out = {}
+    for material in doc.get("materials", []):
+        try:
+            texture = textures[material["pbrMetallicRoughness"]["baseColorTexture"]["index"]]
+            sampler = samplers[texture["sampler"]]
+            out[material.get("name", "")] = _GL_WRAP.get(sampler.get("wrapS", 10497), "repeat")
+        except (KeyError, IndexError, TypeError):
+            continue
+    return out
+
+
 def _rgb(value: Any) -> tuple[float, float, float] | None:
+    """A colour from trimesh (uint8 0..255 or float 0..1); None for its placeholder grey."""
     if value is None:
         return None
-    arr = np.asarray(value, dtype=np.float64).ravel()
-    if arr.size < 3 or not np.all(np.isfinite(arr[:3])):
+    arr = np.asarray(value).ravel()
+    if arr.size < 3:
         return None
-    if arr.dtype.kind in "ui" or arr[:3].max() > 1.0:
+    if arr.dtype.kind in "ui":
+        if tuple(int(v) for v in arr[:3]) == _TRIMESH_DEFAULT:
+            return None
         arr = arr / 255.0
+    arr = arr.astype(np.float64)
+    if not np.all(np.isfinite(arr[:3])):
+        return None
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
 def _is_placeholder(image: Any) -> bool:
     """trimesh's 2x2 single-colour image, attached whenever UVs exist without a texture."""
-    return (getattr(image, "size", None) == (2, 2) and getattr(image, "format", None) is None)
+    return getattr(image, "size", None) == (2, 2) and getattr(image, "format", None) is None
 
 
-def _texture(image: Any, name: str, notes: list[str]) -> Texture | None:
+def _texture(image: Any, name: str, notes: list[str], wrap: str = "repeat") -> Texture | None:
     if image is None or _is_placeholder(image):
         return None
     try:
@@ -113,21 +165,24 @@ def _texture(image: Any, name: str, notes: list[str]) -> Texture | None:
             return None
         rgba = np.asarray(image.convert("RGBA"), dtype=np.uint8)
     except Exception as exc:  # an unreadable texture file is a warning, not a failure
-        notes.append(f"{name}: texture unreadable ({exc}); using plain diffuse")
+        notes.append(f"{name}: texture unreadable ({str(exc).splitlines()[0]}); "
+                     "using plain diffuse")
         return None
-    return Texture(np.ascontiguousarray(rgba))
+    return Texture(np.ascontiguousarray(rgba), wrap)
 
 
 def _simple(material: Any, mtl: dict[str, dict[str, Any]]) -> Material:
-    written = mtl.get(getattr(material, "name", None) or "", None)
-    if written is not None:
-        return Material(**written).over(DEFAULT_MATERIAL)
-    if mtl:  # an OBJ with an MTL that doesn't name this material
-        return DEFAULT_MATERIAL
+    """A trimesh SimpleMaterial, with our own MTL reading where the file is an OBJ."""
+    if mtl:  # an OBJ with an MTL: what it wrote, or nothing
+        written = mtl.get(getattr(material, "name", None) or "", {})
+        return Material(**{k: v for k, v in written.items() if k in _MATERIAL_KEYS})
     return Material(ambient=_rgb(getattr(material, "ambient", None)),
                     diffuse=_rgb(getattr(material, "diffuse", None)),
                     specular=_rgb(getattr(material, "specular", None)),
-                    shininess=getattr(material, "glossiness", None)).over(DEFAULT_MATERIAL)
+                    shininess=getattr(material, "glossiness", None))
+
+
+_MATERIAL_KEYS = ("ambient", "diffuse", "specular", "shininess")
 
 
 def pbr_to_phong(base: tuple[float, float, float], metallic: float, roughness: float) -> Material:
@@ -137,41 +192,79 @@ def pbr_to_phong(base: tuple[float, float, float], metallic: float, roughness: f
     r = float(np.clip(roughness, 0.0, 1.0))
     diffuse = b * (1.0 - m)
     specular = 0.04 * (1.0 - m) + b * m
-    shininess = MAX_SHININESS_FROM_ROUGHNESS if r < 0.1 else min(
-        2.0 / r**4 - 2.0, MAX_SHININESS_FROM_ROUGHNESS)
+    shininess = MAX_SHININESS if r < 0.1 else min(2.0 / r**4 - 2.0, MAX_SHININESS)
     return Material(ambient=tuple(diffuse), diffuse=tuple(diffuse), specular=tuple(specular),
                     shininess=max(shininess, 0.0))
 
 
+def _texture_mean(image: Any, channel: int) -> float:
+    """The mean of one channel of a (small, reduced) image, in 0..1; 1.0 if unreadable."""
+    try:
+        small = image.convert("RGB").reduce(max(1, max(image.size) // 64))
+        return float(np.asarray(small, dtype=np.float64)[..., channel].mean() / 255.0)
+    except Exception:
+        return 1.0
+
+
 def _pbr(material: Any) -> Material:
-    base = _rgb(getattr(material, "baseColorFactor", None)) or (1.0, 1.0, 1.0)
+    base = _rgb(getattr(material, "baseColorFactor", None))
+    base = base or (1.0, 1.0, 1.0)
     metallic = getattr(material, "metallicFactor", None)
     roughness = getattr(material, "roughnessFactor", None)
-    return pbr_to_phong(base, 1.0 if metallic is None else metallic,
-                        1.0 if roughness is None else roughness)
+    metallic = 1.0 if metallic is None else float(metallic)  # glTF's defaults
+    roughness = 1.0 if roughness is None else float(roughness)
+    mr = getattr(material, "metallicRoughnessTexture", None)
+    if mr is not None:  # glTF: roughness in G, metallic in B, multiplying the factors
+        roughness *= _texture_mean(mr, 1)
+        metallic *= _texture_mean(mr, 2)
+    return pbr_to_phong(base, metallic, roughness)
+
+
+@dataclass(frozen=True)
+class Look:
+    """What a geometry's visual gives the shader."""
+
+    material: Material               # the file's values; None fields fall back to defaults
+    texture: Texture | None = None
+    uvs: np.ndarray | None = None    # (N, 2) float32
+    colors: np.ndarray | None = None  # (N, 3) linear, per vertex
+    face_colors: np.ndarray | None = None  # (F, 3) linear, per face (the caller unshares)
+
+
+def _resolved(material: Material, textured: bool) -> Material:
+    """Fill unset values: a texture or colours stand for k_d = 1, else the defaults."""
+    if textured and material.diffuse is None:
+        material = Material(diffuse=(1.0, 1.0, 1.0)).over(material)
+    return material.over(DEFAULT_MATERIAL)
 
 
 def from_visual(geometry: Any, path: Path, mtl: dict[str, dict[str, Any]],
-                notes: list[str]) -> tuple[Material, Texture | None, np.ndarray | None,
-                                           np.ndarray | None]:
-    """(material, texture, uvs (N, 2) float32 | None, colours (N, 3) linear | None)."""
+                wraps: dict[str, str], notes: list[str]) -> Look:
     visual = getattr(geometry, "visual", None)
     kind = getattr(visual, "kind", None)
     if kind == "texture":
-        material = visual.material
-        is_pbr = type(material).__name__ == "PBRMaterial"
-        phong = _pbr(material) if is_pbr else _simple(material, mtl)
-        image = getattr(material, "baseColorTexture" if is_pbr else "image", None)
-        uv = getattr(visual, "uv", None)
-        texture = _texture(image, path.name, notes) if uv is not None else None
-        uvs = None
-        if texture is not None and np.shape(uv) == (len(geometry.vertices), 2):
-            uvs = np.nan_to_num(np.asarray(uv, dtype=np.float32))
-        else:
-            texture = None
-        return phong, texture, uvs, None
+        return _textured(geometry, visual, path, mtl, wraps, notes)
     if kind == "vertex":
-        colors = np.asarray(visual.vertex_colors)[:, :3]
-        plain = Material(diffuse=(1.0, 1.0, 1.0)).over(_simple(None, mtl))
-        return plain, None, None, srgb_to_linear(colors / 255.0)
-    return _simple(getattr(visual, "material", None), mtl), None, None, None
+        colors = srgb_to_linear(np.asarray(visual.vertex_colors)[:, :3] / 255.0)
+        return Look(_resolved(_simple(None, mtl), True), colors=colors)
+    if kind == "face":
+        colors = srgb_to_linear(np.asarray(visual.face_colors)[:, :3] / 255.0)
+        return Look(_resolved(_simple(None, mtl), True), face_colors=colors)
+    return Look(_resolved(_simple(getattr(visual, "material", None), mtl), False))
+
+
+def _textured(geometry: Any, visual: Any, path: Path, mtl: dict[str, dict[str, Any]],
+              wraps: dict[str, str], notes: list[str]) -> Look:
+    material = visual.material
+    is_pbr = type(material).__name__ == "PBRMaterial"
+    image = getattr(material, "baseColorTexture" if is_pbr else "image", None)
+    uv = getattr(visual, "uv", None)
+    name = getattr(material, "name", None) or ""
+    texture = None
+    if uv is not None and np.shape(uv) == (len(geometry.vertices), 2):
+        texture = _texture(image, path.name, notes, wraps.get(name, "repeat"))
+    phong = _pbr(material) if is_pbr else _simple(material, mtl)
+    if texture is None:
+        return Look(_resolved(phong, False))
+    uvs = np.nan_to_num(np.asarray(uv, dtype=np.float32))
+    return Look(_resolved(phong, True), texture, uvs)
