@@ -79,15 +79,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def resolve_scene(args: argparse.Namespace) -> Scene:
     """The scene the flags describe: a scene file, or the default scene, with overrides."""
-    from .resources import default_scene_path
-    from .scenefile import load_scene
+    from .scenefile import default_scene, load_scene
 
     if args.scene:
         scene = load_scene(args.scene)
-    else:
-        scene = load_scene(default_scene_path())
-        if args.mesh:  # a user's mesh: its own material and an automatic camera
-            scene = dataclasses.replace(scene, material=type(scene.material)(), camera=None)
+    else:  # a user's mesh alone: its own material and an automatic camera
+        scene = default_scene(args.mesh)
     if args.mesh:
         normals = scene.mesh.normals if scene.mesh else "auto"
         crease = scene.mesh.crease_angle if scene.mesh else None

@@ -16,7 +16,7 @@ import numpy as np
 from . import materials
 from .errors import MeshError
 from .mesh import Mesh, Surface
-from .normals import flat_normals, normalize, smooth_normals
+from .normals import face_normals, flat_normals, normalize, smooth_normals
 from .scene import MeshSource
 
 log = logging.getLogger("phongview")
@@ -102,8 +102,27 @@ def load_mesh(source: MeshSource) -> Mesh:
         if surface is not None:
             surfaces.append(surface)
     if not surfaces:
+        if any(n.endswith("NaN or infinite vertices") for n in notes):
+            raise MeshError(f"{path.name}: no triangle has finite vertices (NaN or infinite "
+                            "coordinates)")
         raise MeshError(f"{path.name} holds {_what(all_geometry)}: nothing to render")
-    return Mesh(tuple(surfaces), name=path.stem.split(".")[0] or path.name, warnings=tuple(notes))
+    mesh = Mesh(tuple(surfaces), name=path.stem.split(".")[0] or path.name, warnings=tuple(notes))
+    _check_extent(mesh, path)
+    return mesh
+
+
+def _check_extent(mesh: Mesh, path: Path) -> None:
+    """Refuse meshes that would draw nothing visible: zero area, or bounds that overflow."""
+    lo, hi = mesh.bounds
+    with np.errstate(over="ignore", invalid="ignore"):
+        extent = float(np.linalg.norm(hi - lo))
+    if not np.isfinite(extent):
+        raise MeshError(f"{path.name}: coordinates span more than floating point can hold")
+    area = sum(float(np.linalg.norm(face_normals(s.positions, s.indices), axis=1).sum())
+               for s in mesh.surfaces)
+    if extent == 0.0 or area == 0.0:
+        raise MeshError(f"{path.name}: all {mesh.triangle_count} triangles have zero area "
+                        "(every vertex at one point or on one line)")
 
 
 def _valid_faces(vertices: np.ndarray, faces: np.ndarray, name: str,

@@ -3,6 +3,8 @@
 Mappings (also tabled in the README):
 - OBJ/MTL: Ka, Kd, Ks, Ns -> k_a, k_d, k_s, alpha, read by our own MTL parser (trimesh drops
   Ka/Kd/Ks from lines with trailing comments and rounds to 8 bits). map_Kd multiplies k_d.
+  ``Ns 0`` means k_s = 0: exporters write it for "unset", and alpha = 0 would light every
+  pixel with the full k_s (0^0 = 1). A scene's [material] shininess = 0 keeps its meaning.
 - glTF PBR (metallic-roughness): k_d = baseColor * (1 - metallic), k_s = lerp(0.04, baseColor,
   metallic), alpha = 2 / r^4 - 2 with r = roughness (the Blinn-Phong/Beckmann equivalence),
   capped at 10,000, and k_a = k_d. baseColorTexture multiplies k_d.
@@ -52,8 +54,8 @@ def parse_mtl(text: str) -> dict[str, dict[str, Any]]:
         line = raw.split("#", 1)[0].strip()
         if not line:
             continue
-        head, _, rest = line.partition(" ")
-        head = head.lower()
+        parts = line.split(None, 1)  # MTL separates with spaces or tabs
+        head, rest = parts[0].lower(), (parts[1].strip() if len(parts) > 1 else "")
         if head == "newmtl":
             current = out.setdefault(rest.strip(), {})
         elif current is not None and head in _MTL_KEYS:
@@ -66,6 +68,11 @@ def parse_mtl(text: str) -> dict[str, dict[str, Any]]:
                 current[_MTL_KEYS[head]] = (max(values[0], 0.0),) * 3
         elif current is not None and head == "map_kd":
             current["wrap"] = "clamp" if re.search(r"-clamp\s+on", rest) else "repeat"
+    for entry in out.values():
+        if entry.get("shininess") == 0.0:
+            # Exporters (MeshLab among them) write "Ns 0" with "Ks 1" for "no exponent set";
+            # taken literally, 0^0 = 1 paints k_s over every lit pixel. Read it as no highlight.
+            entry["specular"] = (0.0, 0.0, 0.0)
     return out
 
 
@@ -179,7 +186,8 @@ def _simple(material: Any, mtl: dict[str, dict[str, Any]]) -> Material:
     return Material(ambient=_rgb(getattr(material, "ambient", None)),
                     diffuse=_rgb(getattr(material, "diffuse", None)),
                     specular=_rgb(getattr(material, "specular", None)),
-                    shininess=getattr(material, "glossiness", None))
+                    # trimesh reports 1.0 for an unset glossiness; only a set one is the file's
+                    shininess=getattr(material, "_glossiness", None))
 
 
 _MATERIAL_KEYS = ("ambient", "diffuse", "specular", "shininess")

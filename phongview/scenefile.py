@@ -3,6 +3,7 @@ written back (by the viewer) in the same contract."""
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import os
 import tomllib
@@ -149,3 +150,16 @@ def save_scene(scene: Scene, path: str | os.PathLike[str]) -> None:
     """Write ``scene`` to ``path`` atomically (a complete file or none)."""
     path = Path(path)
     write_atomic(path, scene_to_toml(scene, path.parent).encode("utf-8"))
+
+
+def default_scene(mesh_path: str | os.PathLike[str] | None = None) -> Scene:
+    """The bundled default scene; with ``mesh_path``, its lights and render settings around
+    that mesh, shown with the mesh's own material and an automatic camera."""
+    from .resources import default_scene_path
+
+    scene = load_scene(default_scene_path())
+    if mesh_path is None:
+        return scene
+    assert scene.mesh is not None
+    mesh = MeshSource(Path(mesh_path), scene.mesh.normals, scene.mesh.crease_angle)
+    return dataclasses.replace(scene, mesh=mesh, material=Material(), camera=None)

@@ -12,6 +12,7 @@ from PIL import Image
 
 import phongview
 from phongview.resources import default_scene_path
+from phongview.scenefile import default_scene
 
 GOLDEN = Path(__file__).parent / "golden"
 MODELS = Path(__file__).parent / "models"
@@ -39,7 +40,24 @@ def _featuretype() -> phongview.Scene:
         render=phongview.RenderSettings(msaa=4, background=(1, 1, 1), **SIZE))
 
 
-CASES = {"cow-default": _default_scene, "featuretype-crease30": _featuretype}
+def _as_given(name: str, **framing):
+    """A model file as ``phongview render FILE`` shows it: its own materials and textures."""
+    def make() -> phongview.Scene:
+        scene = default_scene(MODELS / name)
+        return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **SIZE),
+                                   framing=phongview.Framing(**framing))
+    return make
+
+
+CASES = {
+    "cow-default": _default_scene,                     # textured OBJ, MTL with comments
+    "featuretype-crease30": _featuretype,              # binary STL, crease-angle normals
+    "fuze-obj": _as_given("fuze.obj"),                 # OBJ + MTL + JPEG texture (Ns 0)
+    "duck-glb": _as_given("Duck.glb"),                 # GLB, PBR, embedded palette PNG
+    "multinode-glb": _as_given("multinode.glb", view="front"),  # nested, instanced, mirrored
+    "sphere-mtl": _as_given("sphere.obj"),             # MTL Ka/Kd/Ks/Ns with comments
+    "vertex-colour-ply": _as_given("test_pos_color_ascii.ply"),
+}
 
 
 @pytest.mark.parametrize("name", sorted(CASES))

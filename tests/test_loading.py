@@ -1,0 +1,237 @@
+"""Loading real and broken files: formats, scene graphs, materials, textures, normals."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import phongview
+from phongview.errors import MeshError
+from phongview.loading import load_mesh
+from phongview.materials import parse_mtl
+from phongview.scene import MeshSource
+
+MODELS = Path(__file__).parent / "models"
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "models"
+RENDER = "render"
+
+#: Every file in ../shared/models: renders, or the one-line error containing this text.
+CORPUS = {
+    "assimp/glTF2/BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb": "finite",
+    "assimp/invalid/malformed.obj": "cannot read malformed.obj",
+    "common3d/stanford-bunny.obj": RENDER,
+    "common3d/suzanne.obj": RENDER,
+    "common3d/teapot.obj": RENDER,
+    "draco/inf_nan.obj": "inf_nan.obj",
+    "draco/test_pos_color_ascii.ply": RENDER,
+    "numpy-stl/stl_ascii/HalfDonut.stl": RENDER,
+    "pytorch3d/cow_mesh/cow.obj": RENDER,
+    "tinygltf/Cube/Cube.gltf": RENDER,
+    "trimesh/2D/wrench.dxf": "lines or 2D paths",
+    "trimesh/CesiumMilkTruck.glb": RENDER,
+    "trimesh/Duck.glb": RENDER,
+    "trimesh/ballA.off": RENDER,
+    "trimesh/blue_cube.dae": RENDER,
+    "trimesh/cap.zip": RENDER,
+    "trimesh/empty.stl": "empty.stl",
+    "trimesh/emptyIO/obj_wireframe.obj": "point cloud",
+    "trimesh/featuretype.STL": RENDER,
+    "trimesh/fuze.obj": RENDER,
+    "trimesh/fuze.ply": RENDER,
+    "trimesh/kinematic.tar.gz": RENDER,
+    "trimesh/plane.xaml": RENDER,
+    "trimesh/points_ascii.ply": "point cloud",
+    "trimesh/points_cloudcompare.xyz": "point cloud",
+    "trimesh/pyramids.3mf": RENDER,
+    "trimesh/reference.ply": RENDER,
+    "trimesh/rgb_cube_with_primitives.gltf": RENDER,
+    "trimesh/rock.obj.bz2": RENDER,
+    "trimesh/rod.3DXML": RENDER,
+    "trimesh/shoulder.zae": RENDER,
+    "trimesh/soup.stl": RENDER,
+    "trimesh/wallhole.obj": RENDER,
+}
+SIDECARS = {".mtl", ".png", ".jpg", ".bin", ".md"}
+SMALL = phongview.RenderSettings(width=64, height=48, msaa=0)
+
+
+def _scene(path: Path, **mesh) -> phongview.Scene:
+    return phongview.Scene(mesh=MeshSource(path, **mesh),
+                           lights=(phongview.DirectionalLight(direction=(-1, -1, -1)),),
+                           render=SMALL)
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="no ../shared/models beside this checkout")
+def test_corpus_table_lists_every_file():
+    files = {p.relative_to(SHARED).as_posix() for p in SHARED.rglob("*")
+             if p.is_file() and p.suffix.lower() not in SIDECARS}
+    assert files == set(CORPUS)
+
+
+@pytest.mark.skipif(not SHARED.is_dir(), reason="no ../shared/models beside this checkout")
+@pytest.mark.parametrize("name", sorted(CORPUS))
+def test_corpus_file(gl, name):
+    expected = CORPUS[name]
+    scene = _scene(SHARED / name)
+    if expected != RENDER:
+        with pytest.raises(MeshError) as info:
+            gl.render(scene)
+        assert expected in str(info.value) and "\n" not in str(info.value)
+        return
+    image = gl.render(scene)
+    background = image[0, 0, :3]
+    assert (image[..., :3] != background).any(axis=-1).mean() > 0.01  # the model is drawn
+
+
+def test_mtl_with_trailing_comments():
+    parsed = parse_mtl("newmtl a\nKa 1.000 1.000 1.000  # white\nKd 0.5 0.25 0.125 # x\n"
+                       "Ks 0 0 0\nNs 10.0\nmap_Kd -clamp on tex.png\n")
+    assert parsed == {"a": {"ambient": (1.0, 1.0, 1.0), "diffuse": (0.5, 0.25, 0.125),
+                            "specular": (0.0, 0.0, 0.0), "shininess": 10.0, "wrap": "clamp"}}
+
+
+def test_mtl_tabs_and_ns_zero():
+    # MeshLab writes tabs and "Ns 0" with "Ks 1": no exponent set, read as no highlight.
+    parsed = parse_mtl("newmtl\tm\t\nKs 1.0 1.0 1.0\nNs 0.000000\n")
+    assert parsed == {"m": {"specular": (0.0, 0.0, 0.0), "shininess": 0.0}}
+
+
+def test_obj_mtl_values_reach_the_material():
+    mesh = load_mesh(MeshSource(MODELS / "sphere.obj"))
+    m = mesh.surfaces[0].material
+    assert m.ambient == (0.2, 0.05, 0.05) and m.diffuse == (0.8, 0.1, 0.1)
+    assert m.specular == (0.9, 0.9, 0.9) and m.shininess == 80.0
+
+
+def test_cow_texture_and_white_material():
+    mesh = load_mesh(MeshSource(Path(phongview.__file__).parent.parent / "assets" / "cow.obj"))
+    s = mesh.surfaces[0]
+    assert s.texture is not None and s.texture.image.shape == (1024, 1024, 4)
+    assert s.material.diffuse == (1.0, 1.0, 1.0) and s.material.specular == (0.0, 0.0, 0.0)
+    assert s.uvs is not None and s.uvs.shape == (len(s.positions), 2)
+
+
+def test_placeholder_image_is_not_a_texture(tmp_path):
+    obj = tmp_path / "uv.obj"
+    obj.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n")
+    mesh = load_mesh(MeshSource(obj))
+    assert mesh.surfaces[0].texture is None
+
+
+def test_missing_texture_is_a_warning(tmp_path):
+    (tmp_path / "m.mtl").write_text("newmtl m\nKd 0.2 0.4 0.6\nmap_Kd missing.png\n")
+    obj = tmp_path / "t.obj"
+    obj.write_text("mtllib m.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\n"
+                   "vt 0 1\nf 1/1 2/2 3/3\n")
+    mesh = load_mesh(MeshSource(obj))
+    assert mesh.surfaces[0].texture is None
+    assert mesh.surfaces[0].material.diffuse == (0.2, 0.4, 0.6)
+
+
+def test_vertex_colours_feed_kd():
+    mesh = load_mesh(MeshSource(MODELS / "test_pos_color_ascii.ply"))
+    s = mesh.surfaces[0]
+    assert s.colors is not None and s.colors.shape == (len(s.positions), 3)
+    assert s.material.diffuse == (1.0, 1.0, 1.0)
+    assert s.colors.max() <= 1.0 and s.colors.std() > 0.05
+
+
+def test_scene_graph_nested_instanced_mirrored():
+    mesh = load_mesh(MeshSource(MODELS / "multinode.glb"))
+    assert len(mesh.surfaces) == 3  # box twice (instanced) and the mirrored cone
+    for s in mesh.surfaces:
+        # Winding stays outward after every transform, the mirror included.
+        p = s.positions[s.indices]
+        n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        centroid = s.positions.mean(axis=0)
+        outward = np.einsum("ij,ij->i", n, p.mean(axis=1) - centroid)
+        assert (outward >= -1e-9).mean() > 0.95
+        # Normals are unit and agree with the winding.
+        assert np.allclose(np.linalg.norm(s.normals, axis=1), 1.0)
+    colours = sorted(tuple(round(c, 2) for c in s.material.diffuse) for s in mesh.surfaces)
+    assert colours[0][2] > colours[0][0]  # one blue (the cone), two red boxes
+    sizes = sorted(float(np.ptp(s.positions[:, 1])) for s in mesh.surfaces)
+    assert sizes[0] == pytest.approx(0.5, abs=1e-9) and sizes[-1] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("mode,crease", [("smooth", None), ("smooth", 30.0), ("flat", None)])
+def test_normals_modes_are_unit_and_finite(mode, crease):
+    mesh = load_mesh(MeshSource(MODELS / "featuretype.STL", normals=mode, crease_angle=crease))
+    s = mesh.surfaces[0]
+    assert np.all(np.isfinite(s.normals))
+    assert np.allclose(np.linalg.norm(s.normals, axis=1), 1.0)
+    if mode == "flat":
+        assert len(s.positions) == 3 * len(s.indices)
+
+
+def test_crease_angle_splits_sharp_edges():
+    cube = MODELS / "featuretype.STL"
+    smooth = load_mesh(MeshSource(cube, normals="smooth")).surfaces[0]
+    creased = load_mesh(MeshSource(cube, normals="smooth", crease_angle=30)).surfaces[0]
+
+    def corner_dots(s):  # each corner's normal against its own face's normal
+        p = s.positions[s.indices]
+        fn = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        fn /= np.linalg.norm(fn, axis=1, keepdims=True) + 1e-300
+        return np.einsum("ij,ikj->ik", fn, s.normals[s.indices])
+
+    # A CAD part is mostly flat faces meeting at right angles: smoothing bends the normals at
+    # every edge corner, the 30-degree crease keeps each face's own normal there.
+    assert (corner_dots(smooth) < 0.99).mean() > 0.3
+    assert (corner_dots(creased) < 0.99).mean() < 0.1
+
+
+def test_bad_file_normals_are_recomputed(tmp_path):
+    obj = tmp_path / "n.obj"
+    obj.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvn 0 0 0\nvn nan 0 1\nvn 0 0 5\n"
+                   "vn 0 0 1\nf 1//1 2//2 3//3\nf 2//2 4//4 3//3\n")
+    s = load_mesh(MeshSource(obj)).surfaces[0]
+    assert np.all(np.isfinite(s.normals))
+    assert np.allclose(s.normals, [0, 0, 1])
+
+
+BROKEN = {
+    "empty.obj": (b"", "empty"),
+    "nan.obj": (b"v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "finite"),
+    "inf.stl": (b"solid x\nfacet normal 0 0 1\nouter loop\nvertex inf 0 0\nvertex 1 0 0\n"
+                b"vertex 0 1 0\nendloop\nendfacet\nendsolid x\n", "finite"),
+    "range.off": (b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n", "range"),
+    "negative.off": (b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 -9\n", "negative.off"),
+    "garbage.ply": (b"ply\nformat ascii 1.0\nelement vertex 2\nend_header\nfoo bar\n", "garbage"),
+    "garbage.glb": (b"glTF\x02\x00\x00\x00\xff\xff\x00\x00junk", "garbage.glb"),
+    "point.obj": (b"v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n", "zero area"),
+    "unknown.xyzzy": (b"hello", "xyzzy"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BROKEN))
+def test_broken_files_give_one_line(tmp_path, name):
+    data, needle = BROKEN[name]
+    path = tmp_path / name
+    path.write_bytes(data)
+    with pytest.raises(MeshError) as info:
+        load_mesh(MeshSource(path))
+    message = str(info.value)
+    assert needle in message and "\n" not in message, message
+
+
+def test_partly_nan_mesh_renders_the_finite_part(tmp_path):
+    obj = tmp_path / "part.obj"
+    obj.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nf 1 2 3\nf 1 2 4\n")
+    mesh = load_mesh(MeshSource(obj))
+    assert mesh.triangle_count == 1 and any("NaN" in w for w in mesh.warnings)
+
+
+def test_framing_views_and_up(gl):
+    base = _scene(MODELS / "featuretype.STL")
+    images = {}
+    for view in ("front", "side", "top", "iso"):
+        for up in ("+Y", "+Z"):
+            s = dataclasses.replace(base, framing=phongview.Framing(view=view, up=up))
+            images[view, up] = gl.render(s)
+            assert (images[view, up][..., :3] != images[view, up][0, 0, :3]).any()
+    assert not np.array_equal(images["front", "+Y"], images["side", "+Y"])
+    assert not np.array_equal(images["front", "+Y"], images["front", "+Z"])
