@@ -99,36 +99,40 @@ def upload(ctx: Any, mesh: Mesh) -> GpuMesh:
 
 @dataclass(eq=False)
 class Target:
-    """Offscreen render target: 8-bit output, plus a float MSAA buffer and resolve when on."""
+    """Offscreen render target: the 8-bit image that is read back, and an MSAA buffer when on.
+
+    With MSAA and sRGB output the samples are stored as sRGB8 and the GL encodes on write
+    (GL_FRAMEBUFFER_SRGB), so the resolve averages in linear light, as it should, at the cost
+    of an 8-bit buffer; without MSAA the shader encodes, exactly as the reference does.
+    """
 
     size: tuple[int, int]
     samples: int
-    output: Any                     # RGBA8 framebuffer that is read back
-    multisample: Any | None = None  # RGBA16F MSAA framebuffer drawn into when samples > 1
-    resolved: Any | None = None     # RGBA16F single-sample framebuffer resolved into
-    resolved_texture: Any | None = None
+    srgb_storage: bool              # the MSAA and output buffers are sRGB8 (GL encodes)
+    output: Any                     # framebuffer that is read back (encoded 8-bit RGBA)
+    multisample: Any | None = None  # drawn into when samples > 1, then resolved into output
     owned: list[Any] = field(default_factory=list)
 
     @property
     def draw_framebuffer(self) -> Any:
-        return self.multisample if self.samples > 1 else self.output
+        return self.multisample if self.multisample is not None else self.output
 
     def release(self) -> None:
         for obj in self.owned:
             obj.release()
 
 
-def create_target(ctx: Any, size: tuple[int, int], samples: int) -> Target:
-    color = ctx.renderbuffer(size, 4)
-    depth = ctx.depth_renderbuffer(size) if samples <= 1 else None
-    attachments = [depth] if depth is not None else []
-    output = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+def create_target(ctx: Any, size: tuple[int, int], samples: int, srgb: bool) -> Target:
     if samples <= 1:
-        return Target(size, 1, output, owned=[output, color, *attachments])
-    ms_color = ctx.renderbuffer(size, 4, samples=samples, dtype="f2")
+        color = ctx.renderbuffer(size, 4)
+        depth = ctx.depth_renderbuffer(size)
+        output = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+        return Target(size, 1, False, output, owned=[output, color, depth])
+    fmt = GL_SRGB8_ALPHA8 if srgb else None
+    ms_color = ctx.texture(size, 4, samples=samples, internal_format=fmt)
     ms_depth = ctx.depth_renderbuffer(size, samples=samples)
     multisample = ctx.framebuffer(color_attachments=[ms_color], depth_attachment=ms_depth)
-    resolved_texture = ctx.texture(size, 4, dtype="f2")
-    resolved = ctx.framebuffer(color_attachments=[resolved_texture])
-    owned = [output, color, multisample, ms_color, ms_depth, resolved, resolved_texture]
-    return Target(size, samples, output, multisample, resolved, resolved_texture, owned)
+    color = ctx.texture(size, 4, internal_format=fmt)
+    output = ctx.framebuffer(color_attachments=[color])
+    return Target(size, samples, srgb, output, multisample,
+                  owned=[multisample, ms_color, ms_depth, output, color])

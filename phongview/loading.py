@@ -16,7 +16,14 @@ import numpy as np
 from . import materials
 from .errors import MeshError
 from .mesh import Mesh, Surface
-from .normals import face_normals, flat_normals, normalize, smooth_normals
+from .normals import (
+    face_normals,
+    flat_normals,
+    gather,
+    is_identity,
+    normalize,
+    smooth_normals,
+)
 from .scene import MeshSource
 
 log = logging.getLogger("phongview")
@@ -118,32 +125,42 @@ def _check_extent(mesh: Mesh, path: Path) -> None:
         extent = float(np.linalg.norm(hi - lo))
     if not np.isfinite(extent):
         raise MeshError(f"{path.name}: coordinates span more than floating point can hold")
-    area = sum(float(np.linalg.norm(face_normals(s.positions, s.indices), axis=1).sum())
-               for s in mesh.surfaces)
-    if extent == 0.0 or area == 0.0:
+    if extent == 0.0 or not any(_has_area(s.positions, s.indices) for s in mesh.surfaces):
         raise MeshError(f"{path.name}: all {mesh.triangle_count} triangles have zero area "
                         "(every vertex at one point or on one line)")
+
+
+def _has_area(positions: np.ndarray, indices: np.ndarray) -> bool:
+    """Whether any triangle has non-zero area (a cheap look at the first ones first)."""
+    head = indices[:1024]
+    if np.any(face_normals(positions, head) != 0):
+        return True
+    return bool(np.any(face_normals(positions, indices) != 0))
 
 
 def _valid_faces(vertices: np.ndarray, faces: np.ndarray, name: str,
                  notes: list[str]) -> tuple[np.ndarray, np.ndarray]:
     """(faces whose indices are in range and whose vertices are finite, their positions)."""
     faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
-    in_range = np.all((faces >= 0) & (faces < len(vertices)), axis=1)
-    if not in_range.all():
-        raise MeshError(f"{name}: {int((~in_range).sum())} faces have vertex indices out of "
-                        f"range (0..{len(vertices) - 1})")
-    finite_vertex = np.all(np.isfinite(vertices), axis=1)
+    everything = np.arange(len(faces))
+    if len(faces) == 0:
+        return faces, everything
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        bad = int((~np.all((faces >= 0) & (faces < len(vertices)), axis=1)).sum())
+        raise MeshError(f"{name}: {bad} faces have vertex indices out of range "
+                        f"(0..{len(vertices) - 1})")
+    finite_vertex = np.isfinite(vertices).all(axis=1)
+    if finite_vertex.all():  # the common case: no per-corner gather
+        return faces, everything
     keep = np.all(finite_vertex[faces], axis=1)
-    if not keep.all():
-        notes.append(f"{name}: skipped {int((~keep).sum())} faces with NaN or infinite vertices")
+    notes.append(f"{name}: skipped {int((~keep).sum())} faces with NaN or infinite vertices")
     return faces[keep], np.flatnonzero(keep)
 
 
 def _surface(geometry: Any, world_from_model: np.ndarray, source: MeshSource, path: Path,
              file_materials: tuple[dict[str, Any], dict[str, str]],
              notes: list[str]) -> Surface | None:
-    vertices = np.asarray(geometry.vertices, dtype=np.float64)
+    vertices = np.ascontiguousarray(geometry.vertices, dtype=np.float64)
     faces, kept = _valid_faces(vertices, geometry.faces, path.name, notes)
     if len(faces) == 0:
         return None
@@ -158,21 +175,25 @@ def _surface(geometry: Any, world_from_model: np.ndarray, source: MeshSource, pa
         uvs = None if uvs is None else uvs[corner]
         file_normals = None if file_normals is None else file_normals[corner]
     linear = world_from_model[:3, :3]
-    positions = vertices @ linear.T + world_from_model[:3, 3]
-    if not np.all(np.isfinite(positions[faces])):
-        raise MeshError(f"{path.name}: vertex coordinates overflow after the node transform")
+    if np.array_equal(world_from_model, np.eye(4)):
+        positions = vertices
+    else:
+        with np.errstate(over="ignore", invalid="ignore"):
+            positions = vertices @ linear.T + world_from_model[:3, 3]
+        if not np.all(np.isfinite(positions)):
+            raise MeshError(f"{path.name}: vertex coordinates overflow after the node transform")
     if np.linalg.det(linear) < 0:
         faces = faces[:, ::-1]  # a mirroring transform flips the winding
     source_vertex, normals, indices = _normals(positions, faces, file_normals, source)
-    return Surface(
-        positions=positions[source_vertex],
-        normals=normals,
-        indices=indices,
-        material=look.material,
-        uvs=None if uvs is None else uvs[source_vertex],
-        colors=None if colors is None else colors[source_vertex],
-        texture=look.texture,
-    )
+
+    def remap(a: np.ndarray | None) -> np.ndarray | None:
+        if a is None or is_identity(source_vertex, len(positions)):
+            return a
+        return gather(a, source_vertex)
+
+    return Surface(positions=remap(positions), normals=normals, indices=indices,
+                   material=look.material, uvs=remap(uvs), colors=remap(colors),
+                   texture=look.texture)
 
 
 def _file_normals(geometry: Any, linear: np.ndarray) -> np.ndarray | None:

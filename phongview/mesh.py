@@ -8,6 +8,7 @@ colors (N, 3) float64 linear RGB (multiplies k_d) or None.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -48,17 +49,25 @@ class Mesh:
     def triangle_count(self) -> int:
         return sum(s.triangle_count for s in self.surfaces)
 
-    @property
+    @functools.cached_property
     def bounds(self) -> np.ndarray:
         """(2, 3) float64: the min and max corner over every drawn vertex."""
-        lo = np.min([s.positions[s.indices.ravel()].min(axis=0) for s in self.surfaces], axis=0)
-        hi = np.max([s.positions[s.indices.ravel()].max(axis=0) for s in self.surfaces], axis=0)
-        return np.array([lo, hi])
+        corners = [_drawn_bounds(s) for s in self.surfaces]
+        return np.array([np.min([c[0] for c in corners], axis=0),
+                         np.max([c[1] for c in corners], axis=0)])
 
-    @property
+    @functools.cached_property
     def closed(self) -> bool:
         """Every edge is shared by exactly two faces with opposite directions (watertight)."""
         return all(is_closed(s.positions, s.indices) for s in self.surfaces)
+
+
+def _drawn_bounds(surface: Surface) -> tuple[np.ndarray, np.ndarray]:
+    """Min and max over the vertices the triangles use (a mask, not a 3x gather)."""
+    used = np.zeros(len(surface.positions), dtype=bool)
+    used[surface.indices.ravel()] = True
+    drawn = surface.positions if used.all() else surface.positions[used]
+    return drawn.min(axis=0), drawn.max(axis=0)
 
 
 def is_closed(positions: np.ndarray, indices: np.ndarray) -> bool:

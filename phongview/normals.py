@@ -8,10 +8,21 @@ from __future__ import annotations
 import numpy as np
 
 
+def gather(values: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``values[index]`` along axis 0; np.take is 3-4x faster than fancy indexing here."""
+    return np.take(values, index, axis=0)
+
+
 def face_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
     """(M, 3) cross products: length is twice the area, so sums are area-weighted."""
-    p = positions[indices]
-    return np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    corners = gather(positions, np.asarray(indices, dtype=np.intp).ravel()).reshape(-1, 3, 3)
+    p0 = corners[:, 0]
+    e1 = corners[:, 1] - p0
+    e2 = corners[:, 2] - p0
+    # The cross product written out: numpy's np.cross is several times slower on (M, 3).
+    return np.stack([e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1],
+                     e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2],
+                     e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]], axis=1)
 
 
 def normalize(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
@@ -30,12 +41,33 @@ def _accumulate(index: np.ndarray, values: np.ndarray, count: int) -> np.ndarray
     return np.stack([np.bincount(index, values[:, k], minlength=count) for k in range(3)], axis=1)
 
 
+def is_identity(source_vertex: np.ndarray, count: int) -> bool:
+    """Whether a remap keeps every vertex in place (then no copies are needed)."""
+    return len(source_vertex) == count and bool(np.all(source_vertex == np.arange(count)))
+
+
+def _mix(v: np.ndarray) -> np.ndarray:
+    """splitmix64's finaliser: every input bit reaches every output bit (uint64, wrapping)."""
+    v = (v ^ (v >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    v = (v ^ (v >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return v ^ (v >> np.uint64(31))
+
+
 def position_groups(positions: np.ndarray) -> np.ndarray:
-    """(N,) id of each vertex's position, so seams split by UVs still share a normal."""
-    contiguous = np.ascontiguousarray(positions, dtype=np.float64)
-    rows = contiguous.view(np.dtype((np.void, 24))).ravel()
-    _, inverse = np.unique(rows, return_inverse=True)
-    return inverse.reshape(-1)
+    """(N,) id of each vertex's position, so seams split by UVs still share a normal.
+
+    Rows are hashed to one int64 (sorting those is far faster than sorting 24-byte rows);
+    a hash collision is detected and then the exact row comparison is used instead.
+    """
+    exact = np.ascontiguousarray(positions, dtype=np.float64) + 0.0  # -0.0 -> 0.0
+    bits = exact.view(np.uint64)
+    key = _mix(_mix(_mix(bits[:, 0]) ^ bits[:, 1]) ^ bits[:, 2])
+    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    if np.array_equal(gather(exact, first[inverse]), exact):
+        return inverse
+    rows = exact.view(np.dtype((np.void, 24))).ravel()  # a collision: compare exactly
+    return np.unique(rows, return_inverse=True)[1].reshape(-1)
 
 
 Remap = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -53,11 +85,11 @@ def smooth_normals(positions: np.ndarray, indices: np.ndarray,
     """
     fn = face_normals(positions, indices)
     group = position_groups(positions)
-    corner_group = group[indices].ravel()
+    corner_group = gather(group, np.asarray(indices, dtype=np.intp).ravel())
     if crease_angle is None:
         count = int(group.max()) + 1 if len(group) else 0
         summed = _accumulate(corner_group, np.repeat(fn, 3, axis=0), count)
-        return np.arange(len(positions)), normalize(summed[group]), indices.astype(np.uint32)
+        return np.arange(len(positions)), normalize(gather(summed, group)), indices.astype(np.uint32)
     return _creased(indices, fn, corner_group, crease_angle)
 
 

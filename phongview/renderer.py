@@ -28,6 +28,7 @@ from .variant import Variant, active_lights, variant_for
 log = logging.getLogger("phongview")
 
 MESH_CACHE_SIZE = 4
+GL_FRAMEBUFFER_SRGB = 0x8DB9
 LIGHT_BYTES = 48  # std140: three vec4 per light
 
 
@@ -57,7 +58,6 @@ class Renderer:
         self._uploads: OrderedDict[int, tuple[Mesh, gpu.GpuMesh]] = OrderedDict()
         self._targets: dict[tuple[int, int, int], gpu.Target] = {}
         self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
-        self._fullscreen_vaos: dict[int, Any] = {}
         # moderngl rebinds its "current" framebuffer after creating one: keep a live one bound
         # whenever a target is released, or the next creation raises GL_INVALID_OPERATION.
         self._idle_color = self.ctx.renderbuffer((1, 1), 4)
@@ -88,14 +88,11 @@ class Renderer:
         self._idle_fbo.use()
         for target in self._targets.values():
             target.release()
-        for vao in self._fullscreen_vaos.values():
-            vao.release()
         for program in self._programs.values():
             program.release()
         self._uploads.clear()
         self._targets.clear()
         self._programs.clear()
-        self._fullscreen_vaos.clear()
         self._light_buffer.release()
         self._idle_fbo.release()
         self._idle_color.release()
@@ -105,7 +102,6 @@ class Renderer:
         key = (kind, tuple(sorted(defines.items())))
         if key not in self._programs:
             vert, frag = {"phong": ("phong.vert", "phong.frag"),
-                          "encode": ("fullscreen.vert", "encode.frag"),
                           "flat_color": ("flat_color.vert", "flat_color.frag")}[kind]
             self._programs[key] = self.ctx.program(vertex_shader=shader_source(vert, defines),
                                                    fragment_shader=shader_source(frag, defines))
@@ -153,14 +149,14 @@ class Renderer:
     def upload_count(self) -> int:
         return len(self._uploads)
 
-    def target(self, width: int, height: int, samples: int) -> gpu.Target:
+    def target(self, width: int, height: int, samples: int, srgb: bool) -> gpu.Target:
         samples = self.supported_samples(samples)
-        key = (width, height, samples)
+        key = (width, height, samples, srgb and samples > 1)
         if key not in self._targets:
             for old in [k for k in self._targets if k[:2] != (width, height)]:
                 self._idle_fbo.use()
                 self._targets.pop(old).release()  # keep one size: a resized viewer frees
-            self._targets[key] = gpu.create_target(self.ctx, (width, height), samples)
+            self._targets[key] = gpu.create_target(self.ctx, (width, height), samples, srgb)
         return self._targets[key]
 
     def supported_samples(self, samples: int) -> int:
@@ -179,7 +175,8 @@ class Renderer:
 
     def _render(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
         settings = scene.render
-        target = self.target(settings.width, settings.height, settings.msaa)
+        target = self.target(settings.width, settings.height, settings.msaa,
+                             settings.color_space == "srgb")
         self.draw(scene, mesh, target)
         data = target.output.read(components=4, alignment=1)
         image = np.frombuffer(data, dtype=np.uint8).reshape(settings.height, settings.width, 4)
@@ -192,22 +189,31 @@ class Renderer:
                 raise PhongviewError("the scene has no mesh")
             mesh = self.load(scene.mesh)
         uploaded = self.upload(mesh)
-        settings = scene.render
-        srgb = settings.color_space == "srgb"
-        multisample = target.samples > 1
+        srgb = scene.render.color_space == "srgb"
         fbo = target.draw_framebuffer
         fbo.use()
         self.ctx.viewport = (0, 0, *target.size)
-        background = np.asarray(settings.background, dtype=np.float64)
-        if not multisample:  # the shader encodes; clear to the encoded background
-            encoded = np.clip(background, 0, 1)
-            encoded = linear_to_srgb(encoded) if srgb else encoded
-            background = np.round(encoded * 255.0) / 255.0
-        fbo.clear(*background, 1.0, depth=1.0)
-        self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and not multisample)
-        if multisample:
-            self.ctx.copy_framebuffer(target.resolved, target.multisample)
-            self._encode(target, srgb)
+        if target.srgb_storage:  # the GL encodes writes, clears and the resolve
+            self.ctx.enable_direct(GL_FRAMEBUFFER_SRGB)
+        try:
+            fbo.clear(*self._clear_color(scene, shader_encodes=not target.srgb_storage), 1.0,
+                      depth=1.0)
+            self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and not target.srgb_storage)
+            if target.multisample is not None:
+                self.ctx.copy_framebuffer(target.output, target.multisample)
+        finally:
+            if target.srgb_storage:
+                self.ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
+
+    @staticmethod
+    def _clear_color(scene: Scene, shader_encodes: bool) -> tuple[float, float, float]:
+        """The background as the target stores it: encoded and quantised like the shader's."""
+        background = np.clip(np.asarray(scene.render.background, dtype=np.float64), 0, 1)
+        if not shader_encodes:
+            return tuple(background)
+        if scene.render.color_space == "srgb":
+            background = linear_to_srgb(background)
+        return tuple(np.round(background * 255.0) / 255.0)
 
     def _frame(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh) -> tuple[np.ndarray, ...]:
         """(clip_from_render (4, 4) float32, eye in render space (3,))."""
@@ -274,15 +280,3 @@ class Renderer:
         self._light_buffer.write(block)
         program["Lights"].binding = 0
         self._light_buffer.bind_to_uniform_block(0)
-
-    def _encode(self, target: gpu.Target, srgb: bool) -> None:
-        import moderngl
-
-        program = self._program_for("encode", {"OUTPUT_SRGB": int(srgb)})
-        target.output.use()
-        self.ctx.disable(moderngl.DEPTH_TEST)
-        target.resolved_texture.use(0)
-        program["u_linear"].value = 0
-        if program.glo not in self._fullscreen_vaos:
-            self._fullscreen_vaos[program.glo] = self.ctx.vertex_array(program, [])
-        self._fullscreen_vaos[program.glo].render(vertices=3)

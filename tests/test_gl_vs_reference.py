@@ -89,3 +89,20 @@ def test_msaa_is_close_to_reference_inside(gl):
     ref = render_reference(dataclasses.replace(s, render=dataclasses.replace(s.render, msaa=0)),
                            PLANE)
     assert max_error(image, ref.rgba) <= BOUND_LSB
+
+
+def test_msaa_resolves_in_linear_light(gl):
+    """Edge pixels of a white square on black take encode(k/4), not k/4 in encoded values."""
+    white = phongview.Material((1.0, 1.0, 1.0), (0, 0, 0), (0, 0, 0), 1.0)
+    square = shapes.plane(size=1.0, divisions=1, material=white)
+    s = phongview.Scene(material=white, ambient=phongview.AmbientLight((1.0, 1.0, 1.0)),
+                        camera=phongview.Camera(position=(0.13, 0.07, 3.0), target=(0.13, 0.07, 0)),
+                        render=phongview.RenderSettings(width=64, height=64, msaa=4,
+                                                        color_space="srgb"))
+    values = np.unique(gl.render(s, square)[..., 0])
+    linear_light = {0, 137, 188, 225, 255}  # round(255 * srgb(k / 4)), k = 0..4
+    encoded_space = {64, 128, 191}
+    near = {v for v in values for t in linear_light if abs(int(v) - t) <= 1}
+    assert set(values) == near, values
+    assert not (set(values) & encoded_space)
+    assert len(values) > 2  # there are partly covered pixels
