@@ -122,9 +122,11 @@ class Target:
             obj.release()
 
 
-def create_target(ctx: Any, size: tuple[int, int], samples: int, srgb: bool) -> Target:
-    if samples <= 1:
-        color = ctx.renderbuffer(size, 4)
+def create_target(ctx: Any, size: tuple[int, int], samples: int, srgb: bool,
+                  dtype: str = "f1") -> Target:
+    """``dtype`` "f4" makes a float32 target (no MSAA) for unclamped linear read-back."""
+    if samples <= 1 or dtype != "f1":
+        color = ctx.renderbuffer(size, 4, dtype=dtype)
         depth = ctx.depth_renderbuffer(size)
         output = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
         return Target(size, 1, False, output, owned=[output, color, depth])

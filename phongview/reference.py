@@ -74,7 +74,7 @@ def _rasterise(clip: np.ndarray, width: int, height: int) -> _Fragments:
     inverse[usable] = np.linalg.inv(xyw[usable])
     x0, y0, x1, y1 = _bbox_sizes(clip, width, height)
     bw, bh = x1 - x0 + 1, y1 - y0 + 1
-    usable &= (bw > 0) & (bh > 0)
+    usable &= (bw > 0) & (bh > 0) & np.any(clip[..., 3] > 0, axis=1)  # not wholly behind
     side = np.maximum(bw, bh)
     bucket = np.where(usable, np.ceil(np.log2(np.maximum(side, 1))).astype(np.int64), -1)
     parts = []

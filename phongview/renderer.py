@@ -173,6 +173,20 @@ class Renderer:
         with self.ctx:  # make this context current: another Renderer may have been used
             return self._render(scene, mesh)
 
+    def render_linear(self, scene: Scene, mesh: Mesh | None = None) -> np.ndarray:
+        """The unclamped linear sum in a float32 target, no MSAA: (H, W, 3) float32, top row
+        first. For checking that nothing non-finite reaches the framebuffer."""
+        with self.ctx:
+            w, h = scene.render.width, scene.render.height
+            key = (w, h, 1, "f4")
+            if key not in self._targets:
+                self._targets[key] = gpu.create_target(self.ctx, (w, h), 1, False, "f4")
+            target = self._targets[key]
+            self.draw(scene, mesh, target, linear=True)
+            data = target.output.read(components=4, dtype="f4")
+            image = np.frombuffer(data, dtype=np.float32).reshape(h, w, 4)[::-1, :, :3]
+            return np.ascontiguousarray(image)
+
     def _render(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
         settings = scene.render
         target = self.target(settings.width, settings.height, settings.msaa,
@@ -182,8 +196,10 @@ class Renderer:
         image = np.frombuffer(data, dtype=np.uint8).reshape(settings.height, settings.width, 4)
         return np.ascontiguousarray(image[::-1])
 
-    def draw(self, scene: Scene, mesh: Mesh | None, target: gpu.Target) -> None:
-        """Draw into ``target``; ends with the encoded image in ``target.output``."""
+    def draw(self, scene: Scene, mesh: Mesh | None, target: gpu.Target,
+             linear: bool = False) -> None:
+        """Draw into ``target``; ends with the encoded image in ``target.output``
+        (or, with ``linear``, the unclamped linear sum)."""
         if mesh is None:
             if scene.mesh is None:
                 raise PhongviewError("the scene has no mesh")
@@ -196,9 +212,9 @@ class Renderer:
         if target.srgb_storage:  # the GL encodes writes, clears and the resolve
             self.ctx.enable_direct(GL_FRAMEBUFFER_SRGB)
         try:
-            fbo.clear(*self._clear_color(scene, shader_encodes=not target.srgb_storage), 1.0,
-                      depth=1.0)
-            self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and not target.srgb_storage)
+            encodes = not (target.srgb_storage or linear)
+            fbo.clear(*self._clear_color(scene, shader_encodes=encodes), 1.0, depth=1.0)
+            self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and encodes, clamp=not linear)
             if target.multisample is not None:
                 self.ctx.copy_framebuffer(target.output, target.multisample)
         finally:
@@ -228,7 +244,7 @@ class Renderer:
         return clip_from_render, eye
 
     def _draw_mesh(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh,
-                   output_srgb: bool) -> None:
+                   output_srgb: bool, clamp: bool = True) -> None:
         ctx = self.ctx
         import moderngl
 
@@ -237,7 +253,7 @@ class Renderer:
         clip_from_render, eye = self._frame(scene, mesh, uploaded)
         for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
             material = scene.material.over(surface.material)
-            variant = variant_for(scene, surface, material, output_srgb)
+            variant = variant_for(scene, surface, material, output_srgb, clamp)
             lights = active_lights(scene.lights, material)
             if len(lights) > self.max_lights:
                 raise PhongviewError(f"{len(lights)} lights are more than this OpenGL's "

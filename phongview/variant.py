@@ -41,6 +41,7 @@ class Variant:
     two_sided: bool = True
     shading: str = "phong"       # phong | gouraud | flat
     output_srgb: bool = True     # encode in the shader (else write linear)
+    clamp_output: bool = True    # clamp to [0, 1] (off only for float read-back in tests)
 
     def defines(self) -> dict[str, int]:
         return {
@@ -56,10 +57,12 @@ class Variant:
             "SHADING_GOURAUD": int(self.shading == "gouraud"),
             "SHADING_FLAT": int(self.shading == "flat"),
             "OUTPUT_SRGB": int(self.output_srgb),
+            "CLAMP_OUTPUT": int(self.clamp_output),
         }
 
 
-def variant_for(scene: Scene, surface: Surface, material: Material, output_srgb: bool) -> Variant:
+def variant_for(scene: Scene, surface: Surface, material: Material, output_srgb: bool,
+                clamp_output: bool = True) -> Variant:
     """The variant that draws ``surface`` with the resolved ``material`` in ``scene``."""
     lights = active_lights(scene.lights, material)
     kd, ks = material.diffuse or (0, 0, 0), material.specular or (0, 0, 0)
@@ -74,4 +77,5 @@ def variant_for(scene: Scene, surface: Surface, material: Material, output_srgb:
         two_sided=scene.render.two_sided,
         shading=scene.render.shading,
         output_srgb=output_srgb,
+        clamp_output=clamp_output,
     )

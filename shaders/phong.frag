@@ -25,6 +25,9 @@
 #ifndef OUTPUT_SRGB
 #define OUTPUT_SRGB 1
 #endif
+#ifndef CLAMP_OUTPUT
+#define CLAMP_OUTPUT 1
+#endif
 
 #include "phong_lighting.glsl"
 #include "color.glsl"
@@ -101,7 +104,9 @@ void main() {
 #if USE_SPECULAR
     color += u_specular * sum.specular;
 #endif
+#if CLAMP_OUTPUT
     color = clamp(color, 0.0, 1.0);  // after the sum, so HDR lights saturate correctly
+#endif
 #if OUTPUT_SRGB
     color = linear_to_srgb(color);
 #endif
