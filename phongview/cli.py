@@ -165,18 +165,23 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
 }
 
 
-class _OneLine(logging.Formatter):
-    def format(self, record: logging.LogRecord) -> str:
-        return f"phongview: {record.levelname.lower()}: {record.getMessage()}"
+class _StderrLines(logging.Handler):
+    """Warnings as one line each, ``phongview: warning: ...``, on the current stderr."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        print(f"phongview: {record.levelname.lower()}: {record.getMessage()}", file=sys.stderr)
+
+
+def _setup_logging() -> None:
+    logger = logging.getLogger("phongview")
+    if not any(isinstance(h, _StderrLines) for h in logger.handlers):
+        logger.addHandler(_StderrLines())
+        logger.setLevel(logging.WARNING)
+        logger.propagate = False
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(_OneLine())
-    logger = logging.getLogger("phongview")
-    logger.addHandler(handler)
-    logger.setLevel(logging.WARNING)
-    logger.propagate = False
+    _setup_logging()
     args = build_parser().parse_args(argv)
     try:
         return COMMANDS[args.command](args)

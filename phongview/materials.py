@@ -68,12 +68,45 @@ def parse_mtl(text: str) -> dict[str, dict[str, Any]]:
                 current[_MTL_KEYS[head]] = (max(values[0], 0.0),) * 3
         elif current is not None and head == "map_kd":
             current["wrap"] = "clamp" if re.search(r"-clamp\s+on", rest) else "repeat"
+            current["map"] = _map_file(rest)
     for entry in out.values():
         if entry.get("shininess") == 0.0:
             # Exporters (MeshLab among them) write "Ns 0" with "Ks 1" for "no exponent set";
             # taken literally, 0^0 = 1 paints k_s over every lit pixel. Read it as no highlight.
             entry["specular"] = (0.0, 0.0, 0.0)
     return out
+
+
+def _map_file(rest: str) -> str:
+    """The file name of a map statement, after its options (-clamp on, -s 1 1 1, ...)."""
+    tokens = rest.split()
+    takes = {"-blendu": 1, "-blendv": 1, "-clamp": 1, "-bm": 1, "-imfchan": 1, "-texres": 1,
+             "-mm": 2, "-o": 3, "-s": 3, "-t": 3, "-boost": 1, "-cc": 1, "-type": 1}
+    i = 0
+    while i < len(tokens) and tokens[i].lower() in takes:
+        i += 1 + takes[tokens[i].lower()]
+    return " ".join(tokens[i:])
+
+
+def missing_texture_note(model: Path, name: str) -> str:
+    """Why a texture the MTL names did not load: outside the folder, missing, or too big."""
+    from PIL import Image
+
+    path = (model.parent / name).resolve()
+    if not path.is_relative_to(model.parent.resolve()):
+        return f"{model.name}: texture {name!r} is outside the model's folder; not read"
+    if not path.is_file():
+        return f"{model.name}: texture {name!r} not found; using plain diffuse"
+    try:
+        with Image.open(path) as image:  # reads the header only
+            width, height = image.size
+    except Exception as exc:
+        return f"{model.name}: texture {name!r} unreadable ({exc}); using plain diffuse"
+    limit = Image.MAX_IMAGE_PIXELS or 0
+    if max(width, height) > MAX_TEXTURE_SIDE or (limit and width * height > limit):
+        return (f"{model.name}: texture {name!r} is {width}x{height}, over the size limit "
+                f"({MAX_TEXTURE_SIDE} per side, {limit} pixels); using plain diffuse")
+    return f"{model.name}: texture {name!r} could not be loaded; using plain diffuse"
 
 
 def read_mtl_overrides(obj_path: Path) -> dict[str, dict[str, Any]]:
@@ -273,6 +306,9 @@ def _textured(geometry: Any, visual: Any, path: Path, mtl: dict[str, dict[str, A
         texture = _texture(image, path.name, notes, wraps.get(name, "repeat"))
     phong = _pbr(material) if is_pbr else _simple(material, mtl)
     if texture is None:
+        named = mtl.get(name, {}).get("map")
+        if named:
+            notes.append(missing_texture_note(path, named))
         return Look(_resolved(phong, False))
     uvs = np.nan_to_num(np.asarray(uv, dtype=np.float32))
     return Look(_resolved(phong, True), texture, uvs)

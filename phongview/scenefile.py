@@ -42,6 +42,7 @@ _LIGHTS: dict[str, tuple[type, tuple[str, ...]]] = {
     "point": (PointLight, ("type", "position", "diffuse", "specular", "enabled")),
 }
 _TOP_KEYS = (*_TABLES, "light")
+_REQUIRED = {"mesh": ("path",)}
 
 
 def _check_keys(where: str, given: dict[str, Any], allowed: tuple[str, ...]) -> None:
@@ -77,6 +78,9 @@ def parse_scene(data: dict[str, Any], base_dir: Path) -> Scene:
         if name in data:
             table = _table(name, data[name])
             _check_keys(name, table, keys)
+            for key in _REQUIRED.get(name, ()):
+                if key not in table:
+                    raise SceneError(f"{name}.{key}: missing (required in [{name}])")
             parts[name] = cls(**table)
     if "mesh" in parts:
         mesh: MeshSource = parts["mesh"]

@@ -90,7 +90,8 @@ def test_mtl_with_trailing_comments():
     parsed = parse_mtl("newmtl a\nKa 1.000 1.000 1.000  # white\nKd 0.5 0.25 0.125 # x\n"
                        "Ks 0 0 0\nNs 10.0\nmap_Kd -clamp on tex.png\n")
     assert parsed == {"a": {"ambient": (1.0, 1.0, 1.0), "diffuse": (0.5, 0.25, 0.125),
-                            "specular": (0.0, 0.0, 0.0), "shininess": 10.0, "wrap": "clamp"}}
+                            "specular": (0.0, 0.0, 0.0), "shininess": 10.0, "wrap": "clamp",
+                            "map": "tex.png"}}
 
 
 def test_mtl_tabs_and_ns_zero():
