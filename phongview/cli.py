@@ -70,6 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="open an interactive window")
     _scene_options(view)
     view.add_argument("--save", help="where Ctrl+S writes the scene")
+    view.add_argument("--hide-panel", action="store_true", help="start with the panel hidden")
     bench = sub.add_parser("bench", help="benchmark run time against error")
     bench.add_argument("--quick", action="store_true", help="a small run for CI (< 1 minute)")
     bench.add_argument("--json", help="write one record per configuration to this file")

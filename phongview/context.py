@@ -21,3 +21,14 @@ def create_headless_context() -> Any:
     except Exception as exc:
         detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise ContextError(f"no OpenGL 3.3 context through EGL ({detail}); {_HINT}") from None
+
+
+def attach_to_current_context() -> Any:
+    """A moderngl context for the GL context current on this thread (a window's)."""
+    import moderngl
+
+    try:
+        return moderngl.create_context(require=330)
+    except Exception as exc:
+        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ContextError(f"the window has no OpenGL 3.3 context ({detail})") from None
