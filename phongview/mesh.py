@@ -74,8 +74,9 @@ def is_closed(positions: np.ndarray, indices: np.ndarray) -> bool:
     """Watertight and consistently wound: each directed edge appears once, with its twin."""
     if len(indices) == 0:
         return False
-    _, inverse = np.unique(positions, axis=0, return_inverse=True)
-    tri = inverse.reshape(-1)[indices]
+    from .normals import position_groups
+
+    tri = np.take(position_groups(positions), np.asarray(indices, dtype=np.intp))
     edges = np.stack([tri, np.roll(tri, -1, axis=1)], axis=-1).reshape(-1, 2).astype(np.int64)
     key = edges[:, 0] * (int(edges.max()) + 1) + edges[:, 1]
     twin = edges[:, 1] * (int(edges.max()) + 1) + edges[:, 0]

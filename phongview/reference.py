@@ -25,7 +25,7 @@ import numpy as np
 
 from .materials import linear_to_srgb, srgb_to_linear
 from .mesh import Mesh, Surface
-from .scene import DirectionalLight, Light, Material, Scene
+from .scene import DEFAULT_MATERIAL, DirectionalLight, Light, Material, Scene
 from .transforms import clip_from_world, scene_camera
 from .variant import active_lights
 
@@ -275,3 +275,53 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     return ReferenceImage(np.ascontiguousarray(rgba), np.ascontiguousarray(linear),
                           covered.reshape(height, width)[::-1].copy(),
                           triangle.reshape(height, width)[::-1].copy())
+
+
+#: OpenGL's standard 4x MSAA sample positions within a pixel (as Mesa uses them).
+MSAA4_SAMPLES = ((0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875))
+
+
+def render_exact_sphere(scene: Scene, centre=(0.0, 0.0, 0.0), radius: float = 1.0,
+                        samples: int = 1) -> np.ndarray:
+    """The analytic sphere, ray-cast per sample in float64 and shaded like the reference:
+    (H, W, 4) uint8. With 4 samples, averaged in linear light as the MSAA resolve does."""
+    width, height = scene.render.width, scene.render.height
+    c = np.asarray(centre, dtype=np.float64)
+    bounds = np.array([c - radius, c + radius])
+    camera = scene_camera(scene, bounds)
+    world_from_clip = np.linalg.inv(clip_from_world(camera, bounds, width, height))
+    offsets = MSAA4_SAMPLES if samples == 4 else ((0.5, 0.5),)
+    total = np.zeros((height * width, 3))
+    for ox, oy in offsets:
+        total += _exact_sphere_sample(scene, camera, world_from_clip, c, radius, ox, oy)
+    linear = (total / len(offsets)).reshape(height, width, 3)[::-1]
+    rgb = encode(linear, scene.render.color_space)
+    return np.concatenate([rgb, np.full((height, width, 1), 255, np.uint8)], axis=2)
+
+
+def _exact_sphere_sample(scene: Scene, camera, world_from_clip: np.ndarray, c: np.ndarray,
+                         radius: float, ox: float, oy: float) -> np.ndarray:
+    width, height = scene.render.width, scene.render.height
+    ys, xs = np.mgrid[0:height, 0:width]
+    ndc = np.stack([(xs.ravel() + ox) / width * 2 - 1, (ys.ravel() + oy) / height * 2 - 1], 1)
+    far = np.concatenate([ndc, np.ones((len(ndc), 2))], 1) @ world_from_clip.T
+    eye = np.asarray(camera.position, dtype=np.float64)
+    d = _unit(far[:, :3] / far[:, 3:] - eye)
+    oc = eye - c
+    b = d @ oc
+    disc = b * b - (oc @ oc - radius * radius)
+    hit = disc >= 0
+    t = -b[hit] - np.sqrt(disc[hit])
+    P = eye + t[:, None] * d[hit]
+    N = (P - c) / radius
+    flip = (np.einsum("ij,ij->i", N, d[hit]) > 0) & scene.render.two_sided
+    N = np.where(flip[:, None], -N, N)
+    material = scene.material.over(DEFAULT_MATERIAL)
+    lights = active_lights(scene.lights, material)
+    diffuse, specular = light_sums(P, N, _unit(eye - P), lights, material.shininess)
+    out = np.empty((len(ndc), 3))
+    out[:] = np.asarray(scene.render.background)
+    out[hit] = (np.asarray(material.ambient) * np.asarray(scene.ambient.color)
+                + np.asarray(material.diffuse) * diffuse
+                + np.asarray(material.specular) * specular)
+    return out

@@ -23,7 +23,7 @@ from .mesh import Mesh
 from .scene import DirectionalLight, Light, MeshSource, Scene
 from .shaders import shader_source
 from .transforms import clip_from_world, scene_camera
-from .variant import Variant, active_lights, variant_for
+from .variant import Variant, active_lights, generic_variant, variant_for
 
 log = logging.getLogger("phongview")
 
@@ -60,6 +60,10 @@ class Renderer:
         self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
         # moderngl rebinds its "current" framebuffer after creating one: keep a live one bound
         # whenever a target is released, or the next creation raises GL_INVALID_OPERATION.
+        #: The skips, each switchable so that ``phongview bench`` can measure it off.
+        self.specialise = True  # compile out zero terms and zero-colour lights
+        self.cull = True        # cull back faces of closed meshes seen from outside
+        self._frames_of: dict[int, int] = {}
         self._idle_color = self.ctx.renderbuffer((1, 1), 4)
         self._idle_fbo = self.ctx.framebuffer(color_attachments=[self._idle_color])
         limit = self.ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384)
@@ -141,7 +145,8 @@ class Renderer:
         uploaded = gpu.upload(self.ctx, mesh)
         self._uploads[key] = (mesh, uploaded)
         while len(self._uploads) > MESH_CACHE_SIZE:
-            _, (_, old) = self._uploads.popitem(last=False)
+            old_key, (_, old) = self._uploads.popitem(last=False)
+            self._frames_of.pop(old_key, None)
             old.release()
         return uploaded
 
@@ -186,6 +191,32 @@ class Renderer:
             data = target.output.read(components=4, dtype="f4")
             image = np.frombuffer(data, dtype=np.float32).reshape(h, w, 4)[::-1, :, :3]
             return np.ascontiguousarray(image)
+
+    def render_flat_color(self, scene: Scene, mesh: Mesh) -> np.ndarray:
+        """The benchmark's floor: the same geometry, target and read-back, one flat colour."""
+        import moderngl
+
+        with self.ctx:
+            settings = scene.render
+            target = self.target(settings.width, settings.height, settings.msaa, False)
+            uploaded = self.upload(mesh)
+            program = self._program_for("flat_color", {})
+            clip_from_render, eye = self._frame(scene, mesh, uploaded)
+            program["u_clip_from_world"].write(clip_from_render.T.astype(np.float32).tobytes())
+            program["u_color"].value = (0.8, 0.5, 0.2)
+            fbo = target.draw_framebuffer
+            fbo.use()
+            self.ctx.viewport = (0, 0, *target.size)
+            fbo.clear(0.0, 0.0, 0.0, 1.0, depth=1.0)
+            self.ctx.enable(moderngl.DEPTH_TEST)
+            self._set_culling(self._can_cull(mesh, eye, uploaded))  # as the Phong frame does
+            for gpu_surface in uploaded.surfaces:
+                gpu_surface.vao(self.ctx, program).render()
+            if target.multisample is not None:
+                self.ctx.copy_framebuffer(target.output, target.multisample)
+            data = target.output.read(components=4, alignment=1)
+            image = np.frombuffer(data, np.uint8).reshape(settings.height, settings.width, 4)
+            return np.ascontiguousarray(image[::-1])
 
     def _render(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
         settings = scene.render
@@ -249,12 +280,15 @@ class Renderer:
         import moderngl
 
         ctx.enable(moderngl.DEPTH_TEST)
-        ctx.disable(moderngl.CULL_FACE)
         clip_from_render, eye = self._frame(scene, mesh, uploaded)
+        self._set_culling(self._can_cull(mesh, eye, uploaded))
         for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
             material = scene.material.over(surface.material)
             variant = variant_for(scene, surface, material, output_srgb, clamp)
             lights = active_lights(scene.lights, material)
+            if not self.specialise:  # every term and light computed (bench baseline)
+                lights = tuple(li for li in scene.lights if li.enabled)
+                variant = generic_variant(variant, lights)
             if len(lights) > self.max_lights:
                 raise PhongviewError(f"{len(lights)} lights are more than this OpenGL's "
                                      f"limit of {self.max_lights}")
@@ -265,6 +299,29 @@ class Renderer:
                 gpu_surface.texture.use(0)
                 program["u_diffuse_map"].value = 0
             gpu_surface.vao(ctx, program).render()
+
+    def _set_culling(self, on: bool) -> None:
+        import moderngl
+
+        if on:
+            self.ctx.enable(moderngl.CULL_FACE)
+            self.ctx.front_face = "ccw"
+            self.ctx.cull_face = "back"
+        else:
+            self.ctx.disable(moderngl.CULL_FACE)
+
+    def _can_cull(self, mesh: Mesh, eye: np.ndarray, uploaded: gpu.GpuMesh) -> bool:
+        """Back faces cannot show on a closed mesh seen from outside its bounds.
+
+        Whether a mesh is closed costs a sort of its edges, so it is asked only from a mesh's
+        second frame on: a one-shot render never pays for it.
+        """
+        frames = self._frames_of[id(mesh)] = self._frames_of.get(id(mesh), 0) + 1
+        if not self.cull or frames < 2:
+            return False
+        lo, hi = (mesh.bounds - uploaded.centre) / uploaded.radius
+        outside = bool(np.any(eye < lo) or np.any(eye > hi))
+        return outside and mesh.closed
 
     def _set_uniforms(self, program: Any, material: Any, scene: Scene,
                       clip_from_render: np.ndarray, eye: np.ndarray) -> None:

@@ -55,3 +55,18 @@ def _subdivide(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     faces = np.concatenate([np.stack([a, ab, ca], 1), np.stack([b, bc, ab], 1),
                             np.stack([c, ca, bc], 1), np.stack([ab, bc, ca], 1)])
     return np.concatenate([v, mid]), faces
+
+
+def uv_sphere(rings: int, radius: float = 1.0, material: Material = DEFAULT_MATERIAL) -> Mesh:
+    """A latitude-longitude sphere: ``rings`` bands by 2 * rings segments, 4 * rings^2 faces
+    (the poles' degenerate halves included), normals exactly radial. Fast to build at 4M."""
+    theta = np.linspace(0.0, np.pi, rings + 1)
+    phi = np.linspace(0.0, 2.0 * np.pi, 2 * rings + 1)
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    unit = np.stack([np.sin(t) * np.cos(p), np.cos(t), -np.sin(t) * np.sin(p)], -1).reshape(-1, 3)
+    cols = 2 * rings + 1
+    i, j = np.meshgrid(np.arange(rings), np.arange(2 * rings), indexing="ij")
+    a = (i * cols + j).ravel()
+    b, c, d = a + cols, a + cols + 1, a + 1
+    faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.uint32)
+    return Mesh((Surface(unit * radius, unit.copy(), faces, material),), name="uv_sphere")

@@ -7,7 +7,7 @@ computed and multiplied by zero.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from .mesh import Surface
 from .scene import DirectionalLight, Light, Material, PointLight, Scene
@@ -79,3 +79,11 @@ def variant_for(scene: Scene, surface: Surface, material: Material, output_srgb:
         output_srgb=output_srgb,
         clamp_output=clamp_output,
     )
+
+
+def generic_variant(variant: Variant, lights: tuple[Light, ...]) -> Variant:
+    """The same features with every term on and every enabled light evaluated: what a
+    renderer without compile-time skips runs (``phongview bench`` measures the difference)."""
+    return replace(variant, ambient=True, diffuse=True, specular=True,
+                   directional_lights=sum(isinstance(li, DirectionalLight) for li in lights),
+                   point_lights=sum(isinstance(li, PointLight) for li in lights))
