@@ -1,0 +1,36 @@
+"""``phongview bench --quick`` as a smoke test: the fields exist and are finite (not speed)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+FIELDS = ("case", "mode", "msaa", "faces", "width", "height", "lights", "frame_ms_median",
+          "frame_ms_min", "frame_ms_max", "error_max_lsb", "error_mean_lsb", "error_p999_lsb")
+
+
+def test_quick_bench_writes_finite_records(tmp_path):
+    out, plot = tmp_path / "out.json", tmp_path / "plot.png"
+    proc = subprocess.run([sys.executable, "-m", "phongview", "bench", "--quick", "--json",
+                           str(out), "--plot", str(plot)], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    records = json.loads(out.read_text())
+    assert {r["case"] for r in records} >= {"accuracy", "floor", "scale_faces", "scale_pixels",
+                                            "scale_lights", "skip", "goal"}
+    for r in records:
+        assert all(k in r for k in FIELDS)
+        assert r["frame_ms_min"] <= r["frame_ms_median"] <= r["frame_ms_max"]
+        assert all(math.isfinite(r[k]) for k in FIELDS[7:10])
+    accuracy = [r for r in records if r["case"] == "accuracy"]
+    assert {(r["mode"], r["msaa"]) for r in accuracy} == {
+        (m, s) for m in ("phong", "gouraud", "flat") for s in (0, 4)}
+    assert all(math.isfinite(r[k]) for r in accuracy for k in FIELDS[10:])
+    # Finer tessellation gets closer to the exact sphere (per-fragment Phong, no MSAA).
+    phong = sorted((r["faces"], r["error_mean_lsb"]) for r in accuracy
+                   if r["mode"] == "phong" and r["msaa"] == 0)
+    assert phong[-1][1] < phong[0][1]
+    assert plot.stat().st_size > 1000
+    assert "floor" in proc.stdout and "ms median" in proc.stdout
