@@ -66,7 +66,9 @@ def _scene(width: int, height: int, msaa: int = 0, mode: str = "phong", lights=(
 
 
 def time_frames(draw: Callable[[], Any], frames: int) -> tuple[float, float, float]:
-    """(median, min, max) milliseconds of ``frames`` calls after one warm-up call."""
+    """(median, min, max) milliseconds of ``frames`` calls after two warm-up calls (the
+    renderer decides on culling at a mesh's second frame)."""
+    draw()
     draw()
     times = []
     for _ in range(frames):
@@ -224,7 +226,7 @@ def run_bench(quick: bool = False, json_path: str | None = None,
             print(f"phongview bench: {step.__name__} done ({time.perf_counter() - start:.0f} s)",
                   file=sys.stderr)
         info = renderer.ctx.info.get("GL_RENDERER", "?")
-    print(f"GL renderer: {info}; frames per configuration: {bench.frames} after a warm-up")
+    print(f"GL renderer: {info}; frames per configuration: {bench.frames} after two warm-up frames")
     print(render_table(bench.records))
     if json_path:
         data = [dataclasses.asdict(r) for r in bench.records]

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import re
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -270,6 +271,54 @@ class Look:
     uvs: np.ndarray | None = None    # (N, 2) float32
     colors: np.ndarray | None = None  # (N, 3) linear, per vertex
     face_colors: np.ndarray | None = None  # (F, 3) linear, per face (the caller unshares)
+
+
+LookFactory = Callable[[np.ndarray | None], Look]
+
+
+def plain_look() -> Look:
+    """A file with no material: the defaults."""
+    return Look(_resolved(Material(), False))
+
+
+def vertex_color_look(rgb8: np.ndarray) -> Look:
+    """(N, 3) uint8 sRGB vertex colours: decoded to linear, multiplying k_d = 1."""
+    return Look(_resolved(Material(), True), colors=srgb_to_linear(np.asarray(rgb8) / 255.0))
+
+
+def _texture_file(model: Path, name: str, wrap: str, notes: list[str]) -> Texture | None:
+    """The texture ``name`` beside ``model`` (never outside its folder), or None with a note."""
+    from PIL import Image
+
+    path = (model.parent / name).resolve()
+    if path.is_relative_to(model.parent.resolve()) and path.is_file():
+        try:
+            with Image.open(path) as image:
+                image.load()
+                texture = _texture(image, model.name, [], wrap)
+            if texture is not None:
+                return texture
+        except Exception:
+            pass
+    notes.append(missing_texture_note(model, name))
+    return None
+
+
+def mtl_look_factory(model: Path, mtl: dict[str, dict[str, Any]], name: str,
+                     notes: list[str]) -> LookFactory:
+    """How an OBJ group using material ``name`` looks, given its UVs (or None)."""
+    entry = mtl.get(name, {})
+    written = Material(**{k: v for k, v in entry.items() if k in _MATERIAL_KEYS})
+
+    def look(uvs: np.ndarray | None) -> Look:
+        if uvs is None or not entry.get("map"):
+            return Look(_resolved(written, False))
+        texture = _texture_file(model, entry["map"], entry.get("wrap", "repeat"), notes)
+        if texture is None:
+            return Look(_resolved(written, False))
+        return Look(_resolved(written, True), texture, np.nan_to_num(uvs))
+
+    return look
 
 
 def _resolved(material: Material, textured: bool) -> Material:

@@ -71,18 +71,19 @@ def _drawn_bounds(surface: Surface) -> tuple[np.ndarray, np.ndarray]:
 
 
 def is_closed(positions: np.ndarray, indices: np.ndarray) -> bool:
-    """Watertight and consistently wound: each directed edge appears once, with its twin."""
+    """Watertight and consistently wound: each directed edge appears once, with its twin.
+
+    The multiset of directed edges then equals that of the reversed edges: two sorts and a
+    comparison, no per-edge search.
+    """
     if len(indices) == 0:
         return False
     from .normals import position_groups
 
     tri = np.take(position_groups(positions), np.asarray(indices, dtype=np.intp))
-    edges = np.stack([tri, np.roll(tri, -1, axis=1)], axis=-1).reshape(-1, 2).astype(np.int64)
-    key = edges[:, 0] * (int(edges.max()) + 1) + edges[:, 1]
-    twin = edges[:, 1] * (int(edges.max()) + 1) + edges[:, 0]
-    key_sorted = np.sort(key)
-    if np.any(key_sorted[1:] == key_sorted[:-1]):
+    start, end = tri.ravel(), np.roll(tri, -1, axis=1).ravel()
+    scale = np.int64(int(tri.max()) + 1)
+    key = np.sort(start * scale + end)
+    if np.any(key[1:] == key[:-1]):
         return False
-    pos = np.searchsorted(key_sorted, twin)
-    pos = np.minimum(pos, len(key_sorted) - 1)
-    return bool(np.all(key_sorted[pos] == twin))
+    return bool(np.array_equal(key, np.sort(end * scale + start)))

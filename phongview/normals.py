@@ -13,16 +13,24 @@ def gather(values: np.ndarray, index: np.ndarray) -> np.ndarray:
     return np.take(values, index, axis=0)
 
 
+FACE_CHUNK = 1 << 18  # faces per step: bounds the temporaries (about 20 MB) on big meshes
+
+
 def face_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
     """(M, 3) cross products: length is twice the area, so sums are area-weighted."""
-    corners = gather(positions, np.asarray(indices, dtype=np.intp).ravel()).reshape(-1, 3, 3)
-    p0 = corners[:, 0]
-    e1 = corners[:, 1] - p0
-    e2 = corners[:, 2] - p0
-    # The cross product written out: numpy's np.cross is several times slower on (M, 3).
-    return np.stack([e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1],
-                     e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2],
-                     e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]], axis=1)
+    idx = np.asarray(indices, dtype=np.intp)
+    out = np.empty((len(idx), 3), dtype=np.float64)
+    for start in range(0, len(idx), FACE_CHUNK):
+        part = idx[start:start + FACE_CHUNK]
+        corners = gather(positions, part.ravel()).reshape(-1, 3, 3)
+        e1 = corners[:, 1] - corners[:, 0]
+        e2 = corners[:, 2] - corners[:, 0]
+        # The cross product written out: np.cross is several times slower on (M, 3).
+        view = out[start:start + len(part)]
+        view[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+        view[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+        view[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    return out
 
 
 def normalize(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
@@ -85,11 +93,12 @@ def smooth_normals(positions: np.ndarray, indices: np.ndarray,
     """
     fn = face_normals(positions, indices)
     group = position_groups(positions)
-    corner_group = gather(group, np.asarray(indices, dtype=np.intp).ravel())
     if crease_angle is None:
         count = int(group.max()) + 1 if len(group) else 0
-        summed = _accumulate(corner_group, np.repeat(fn, 3, axis=0), count)
+        face_group = gather(group, np.asarray(indices, dtype=np.intp))  # (M, 3)
+        summed = sum(_accumulate(face_group[:, c], fn, count) for c in range(3))
         return np.arange(len(positions)), normalize(gather(summed, group)), indices.astype(np.uint32)
+    corner_group = gather(group, np.asarray(indices, dtype=np.intp).ravel())
     return _creased(indices, fn, corner_group, crease_angle)
 
 

@@ -236,3 +236,53 @@ def test_framing_views_and_up(gl):
             assert (images[view, up][..., :3] != images[view, up][0, 0, :3]).any()
     assert not np.array_equal(images["front", "+Y"], images["side", "+Y"])
     assert not np.array_equal(images["front", "+Y"], images["front", "+Z"])
+
+
+FAST_FILES = ["featuretype.STL", "fuze.obj", "sphere.obj"]
+
+
+@pytest.mark.parametrize("name", FAST_FILES + ["cow"])
+def test_fast_path_equals_trimesh_path(gl, monkeypatch, name, tmp_path):
+    """The trimesh-free readers give the image trimesh's path gives."""
+    import phongview.loading as loading
+    from phongview.fastload import read_fast
+
+    path = (Path(phongview.__file__).parent.parent / "assets" / "cow.obj" if name == "cow"
+            else MODELS / name)
+    assert read_fast(path) is not None  # it does take the fast path
+    scene = _scene(path)
+    scene = dataclasses.replace(scene, render=phongview.RenderSettings(width=160, height=120,
+                                                                       msaa=0))
+    fast_mesh = load_mesh(MeshSource(path))
+    monkeypatch.setattr(loading, "read_fast", lambda p: None)
+    slow_mesh = load_mesh(MeshSource(path))
+    assert [s.material for s in fast_mesh.surfaces] == [s.material for s in slow_mesh.surfaces]
+    assert [s.texture is None for s in fast_mesh.surfaces] == \
+        [s.texture is None for s in slow_mesh.surfaces]
+    assert np.allclose(fast_mesh.bounds, slow_mesh.bounds)
+    fast, slow = gl.render(scene, fast_mesh), gl.render(scene, slow_mesh)
+    diff = np.abs(fast.astype(int) - slow.astype(int))[..., :3].max(-1)
+    assert (diff > 1).mean() < 0.002  # at most a few edge pixels where ties break differently
+
+
+def test_fast_ply_with_colours_and_stl(tmp_path, monkeypatch):
+    import trimesh
+
+    import phongview.loading as loading
+    from phongview.fastload import read_fast
+
+    sphere = trimesh.creation.icosphere(2)
+    sphere.visual.vertex_colors = np.random.default_rng(0).integers(0, 255, (len(sphere.vertices), 4))
+    for name in ("c.ply", "c.stl"):
+        (tmp_path / name).write_bytes(sphere.export(file_type=name[-3:]))
+        assert read_fast(tmp_path / name) is not None
+        fast = load_mesh(MeshSource(tmp_path / name))
+        monkeypatch.setattr(loading, "read_fast", lambda p: None)
+        slow = load_mesh(MeshSource(tmp_path / name))
+        monkeypatch.undo()
+        a, b = fast.surfaces[0], slow.surfaces[0]
+        assert np.allclose(a.positions, b.positions) and np.allclose(a.normals, b.normals)
+        assert (a.colors is None) == (b.colors is None)
+        if a.colors is not None:
+            assert np.allclose(a.colors, b.colors)
+        assert a.material == b.material
