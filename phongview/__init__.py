@@ -25,7 +25,8 @@ from .scene import (
 from .scenefile import load_scene, save_scene
 
 __all__ = [
-    "AmbientLight", "Camera", "ContextError", "DirectionalLight", "Framing", "Material", "MeshError",
+    "AmbientLight", "Camera", "ContextError", "DirectionalLight", "Framing", "Material",
+    "MeshError",
     "MeshSource", "PhongviewError", "PointLight", "RenderSettings", "Renderer", "Scene",
     "SceneError", "load_scene", "render", "save_scene",
 ]

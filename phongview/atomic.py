@@ -37,4 +37,7 @@ def write_atomic_with(path: Path, write: Callable[[BinaryIO], None]) -> None:
 
 
 def write_atomic(path: Path, data: bytes) -> None:
-    write_atomic_with(path, lambda f: f.write(data))
+    def write(f: BinaryIO) -> None:
+        f.write(data)
+
+    write_atomic_with(path, write)

@@ -12,9 +12,18 @@ import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from .errors import PhongviewError
-from .scene import COLOR_SPACES, NORMALS_MODES, UP_AXIS_NAMES, VIEW_NAMES, Framing, MeshSource, Scene
+from .scene import (
+    COLOR_SPACES,
+    NORMALS_MODES,
+    UP_AXIS_NAMES,
+    VIEW_NAMES,
+    Framing,
+    MeshSource,
+    Scene,
+)
 
 EXIT_ERROR = 1
 #: zlib level for PNGs: 1 compresses a 1080p render in a few ms, within ~15% of level 6's size.
@@ -25,7 +34,8 @@ def _size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 800x600, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected WIDTHxHEIGHT such as 800x600, got {text!r}") from None
     if not (1 <= w <= 16384 and 1 <= h <= 16384):
         raise argparse.ArgumentTypeError(f"width and height must be 1..16384, got {text!r}")
     return w, h
@@ -35,7 +45,8 @@ def _samples(text: str) -> int:
     try:
         n = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a sample count (0, 1, 2, 4, 8), got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected a sample count (0, 1, 2, 4, 8), got {text!r}") from None
     if not 0 <= n <= 64:
         raise argparse.ArgumentTypeError(f"expected 0..64 samples, got {text!r}")
     return n
@@ -96,7 +107,7 @@ def resolve_scene(args: argparse.Namespace) -> Scene:
 
 
 def _apply_flags(scene: Scene, args: argparse.Namespace) -> Scene:
-    render: dict[str, object] = {}
+    render: dict[str, Any] = {}
     if args.size:
         render["width"], render["height"] = args.size
     if args.msaa is not None:

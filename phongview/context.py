@@ -17,7 +17,7 @@ def create_headless_context() -> Any:
     except ImportError as exc:  # pragma: no cover - a broken install
         raise ContextError(f"moderngl is not importable ({exc}); pip install moderngl") from None
     try:
-        return moderngl.create_standalone_context(require=330, backend="egl")
+        return moderngl.create_standalone_context(require=330, backend="egl")  # type: ignore[arg-type]
     except Exception as exc:
         detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise ContextError(f"no OpenGL 3.3 context through EGL ({detail}); {_HINT}") from None

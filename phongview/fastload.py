@@ -174,7 +174,7 @@ def _corners(faces: list[list[str]]) -> np.ndarray:
         if fast.size == 0 or fast.min() < 0:
             raise _NotFast
         return fast
-    rows = []
+    rows: list[list[str]] = []
     for face in faces:
         if len(face) < 3:
             raise _NotFast

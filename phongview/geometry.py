@@ -113,14 +113,14 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
         faces = faces[:, ::-1]  # a mirroring transform flips the winding
     source_vertex, normals, indices = _normals(positions, faces, file_normals, source)
 
-    def remap(a: np.ndarray | None) -> np.ndarray | None:
-        if a is None or is_identity(source_vertex, len(positions)):
-            return a
-        return gather(a, source_vertex)
+    identity = is_identity(source_vertex, len(positions))
+
+    def remap(a: np.ndarray) -> np.ndarray:
+        return a if identity else gather(a, source_vertex)
 
     return Surface(positions=remap(positions), normals=normals, indices=indices,
-                   material=look.material, uvs=remap(uvs), colors=remap(colors),
-                   texture=look.texture)
+                   material=look.material, uvs=None if uvs is None else remap(uvs),
+                   colors=None if colors is None else remap(colors), texture=look.texture)
 
 
 def _world_normals(normals: np.ndarray | None, vertices: np.ndarray,

@@ -98,10 +98,10 @@ def load_mesh(source: MeshSource) -> Mesh:
     _check_file(path)
     fast = read_fast(path)
     if fast is not None:
-        notes: list[str] = list(fast.notes)
-        surfaces = [s for raw in fast.geometries
-                    if (s := build_surface(raw, np.eye(4), source, path, notes)) is not None]
-        return finish_mesh(surfaces, path, notes, "no triangles")
+        fast_notes = list(fast.notes)
+        fast_surfaces = [s for raw in fast.geometries if (s := build_surface(
+            raw, np.eye(4), source, path, fast_notes)) is not None]
+        return finish_mesh(fast_surfaces, path, fast_notes, "no triangles")
     loaded = _read(path)
     trimesh = _trimesh()
     notes: list[str] = []

@@ -335,10 +335,9 @@ def from_visual(geometry: Any, path: Path, mtl: dict[str, dict[str, Any]],
     if kind == "texture":
         return _textured(geometry, visual, path, mtl, wraps, notes)
     if kind == "vertex":
-        colors = srgb_to_linear(np.asarray(visual.vertex_colors)[:, :3] / 255.0)
-        return Look(_resolved(_simple(None, mtl), True), colors=colors)
+        return vertex_color_look(np.asarray(visual.vertex_colors)[:, :3])  # type: ignore[union-attr]
     if kind == "face":
-        colors = srgb_to_linear(np.asarray(visual.face_colors)[:, :3] / 255.0)
+        colors = srgb_to_linear(np.asarray(visual.face_colors)[:, :3] / 255.0)  # type: ignore[union-attr]
         return Look(_resolved(_simple(None, mtl), True), face_colors=colors)
     return Look(_resolved(_simple(getattr(visual, "material", None), mtl), False))
 

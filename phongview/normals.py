@@ -96,8 +96,11 @@ def smooth_normals(positions: np.ndarray, indices: np.ndarray,
     if crease_angle is None:
         count = int(group.max()) + 1 if len(group) else 0
         face_group = gather(group, np.asarray(indices, dtype=np.intp))  # (M, 3)
-        summed = sum(_accumulate(face_group[:, c], fn, count) for c in range(3))
-        return np.arange(len(positions)), normalize(gather(summed, group)), indices.astype(np.uint32)
+        summed = _accumulate(face_group[:, 0], fn, count)
+        for corner in (1, 2):
+            summed += _accumulate(face_group[:, corner], fn, count)
+        normals = normalize(gather(summed, group))
+        return np.arange(len(positions)), normals, indices.astype(np.uint32)
     corner_group = gather(group, np.asarray(indices, dtype=np.intp).ravel())
     return _creased(indices, fn, corner_group, crease_angle)
 
@@ -111,7 +114,8 @@ def _corner_pairs(corner_group: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     size_of = np.repeat(sizes, sizes)  # per sorted corner: its group's size
     a = np.repeat(np.arange(len(order)), size_of)
     first_pair = np.cumsum(size_of) - size_of
-    b = np.repeat(np.repeat(starts, sizes), size_of) + (np.arange(len(a)) - np.repeat(first_pair, size_of))
+    offset = np.arange(len(a)) - np.repeat(first_pair, size_of)
+    b = np.repeat(np.repeat(starts, sizes), size_of) + offset
     return order[a], order[b]
 
 

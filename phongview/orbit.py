@@ -51,7 +51,7 @@ class Orbit:
         pitch = math.asin(float(np.clip(np.dot(d, u), -1.0, 1.0)))
         yaw = math.atan2(float(np.dot(d, r)), float(np.dot(d, f)))
         pitch = float(np.clip(pitch, -MAX_PITCH, MAX_PITCH))
-        return cls(tuple(camera.target), distance, yaw, pitch, up, camera.fov_y)
+        return cls(camera.target, distance, yaw, pitch, up, camera.fov_y)
 
     @classmethod
     def framing(cls, bounds: np.ndarray, aspect: float, up: str = "+Y",

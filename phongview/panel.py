@@ -71,7 +71,8 @@ def _material(scene: Scene, state: PanelState) -> Scene:
         changed, value = _color(label, getattr(shown, name), state)
         if changed:
             changes[name] = value
-    changed, alpha = imgui.slider_float("shininess", float(shown.shininess), 0.0, MAX_SHININESS,
+    changed, alpha = imgui.slider_float("shininess", float(shown.shininess or 0.0), 0.0,
+                                        MAX_SHININESS,
                                         "%.2f", imgui.SliderFlags_.logarithmic)
     _remember(state, "shininess")
     if changed:
@@ -117,10 +118,11 @@ def _light(index: int, light: Light) -> Light | None:
 
 
 def _converted(light: Light, kind: str) -> Light:
-    common = dict(diffuse=light.diffuse, specular=light.specular, enabled=light.enabled)
     if kind == "point":
-        return PointLight(position=(2.0, 2.0, 2.0), **common)
-    return DirectionalLight(direction=(-1.0, -1.0, -1.0), **common)
+        return PointLight(position=(2.0, 2.0, 2.0), diffuse=light.diffuse,
+                          specular=light.specular, enabled=light.enabled)
+    return DirectionalLight(direction=(-1.0, -1.0, -1.0), diffuse=light.diffuse,
+                            specular=light.specular, enabled=light.enabled)
 
 
 def _lights(scene: Scene) -> Scene:

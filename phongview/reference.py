@@ -213,7 +213,7 @@ def _shade_surface(scene: Scene, surface: Surface, material: Material, tri: np.n
         diffuse, specular = _gouraud(surface, corner_ids, alpha, flip, eye, lights, material)
     else:
         N = np.where(flip, -N, N)
-        diffuse, specular = light_sums(P, N, V, lights, material.shininess)
+        diffuse, specular = light_sums(P, N, V, lights, material.shininess or 0.0)
     kd = np.broadcast_to(np.asarray(material.diffuse), P.shape).copy()
     if surface.texture is not None and surface.uvs is not None:
         kd *= sample_texture(surface.texture.image,
@@ -231,7 +231,7 @@ def _gouraud(surface: Surface, corner_ids: np.ndarray, alpha: np.ndarray, flip: 
     P = surface.positions[corner_ids].reshape(-1, 3)
     N = _unit(surface.normals[corner_ids].reshape(-1, 3))
     N = np.where(np.repeat(flip, 3, axis=0), -N, N)
-    d, s = light_sums(P, N, _unit(eye - P), lights, material.shininess)
+    d, s = light_sums(P, N, _unit(eye - P), lights, material.shininess or 0.0)
     d, s = d.reshape(-1, 3, 3), s.reshape(-1, 3, 3)
     return np.einsum("ki,kij->kj", alpha, d), np.einsum("ki,kij->kj", alpha, s)
 
@@ -318,7 +318,7 @@ def _exact_sphere_sample(scene: Scene, camera, world_from_clip: np.ndarray, c: n
     N = np.where(flip[:, None], -N, N)
     material = scene.material.over(DEFAULT_MATERIAL)
     lights = active_lights(scene.lights, material)
-    diffuse, specular = light_sums(P, N, _unit(eye - P), lights, material.shininess)
+    diffuse, specular = light_sums(P, N, _unit(eye - P), lights, material.shininess or 0.0)
     out = np.empty((len(ndc), 3))
     out[:] = np.asarray(scene.render.background)
     out[hit] = (np.asarray(material.ambient) * np.asarray(scene.ambient.color)

@@ -56,7 +56,7 @@ class Renderer:
         self._programs: dict[Any, Any] = {}
         self._meshes: OrderedDict[tuple, Mesh] = OrderedDict()
         self._uploads: OrderedDict[int, tuple[Mesh, gpu.GpuMesh]] = OrderedDict()
-        self._targets: dict[tuple[int, int, int], gpu.Target] = {}
+        self._targets: dict[tuple[Any, ...], gpu.Target] = {}
         self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
         # moderngl rebinds its "current" framebuffer after creating one: keep a live one bound
         # whenever a target is released, or the next creation raises GL_INVALID_OPERATION.

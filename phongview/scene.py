@@ -80,7 +80,7 @@ def _set(obj: object, name: str, value: Any) -> None:
     object.__setattr__(obj, name, value)
 
 
-def _norm(v: Vec3) -> float:
+def _norm(v: tuple[float, ...]) -> float:
     return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
 
 
@@ -122,7 +122,7 @@ class AmbientLight:
 
 @dataclass(frozen=True, slots=True)
 class DirectionalLight:
-    """A light at infinity. ``direction`` is the way the light travels: L = -normalize(direction)."""
+    """A light at infinity; ``direction`` is the way it travels: L = -normalize(direction)."""
 
     direction: Vec3 = (-1.0, -1.0, -1.0)
     diffuse: Color = (1.0, 1.0, 1.0)   # i_d

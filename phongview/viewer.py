@@ -16,18 +16,18 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import imgui_bundle  # noqa: F401  -- first: it points pyGLFW at its bundled GLFW library
 import glfw  # noqa: I001
+import imgui_bundle  # noqa: F401  -- first: it points pyGLFW at its bundled GLFW library
 from imgui_bundle import imgui
 
 from .cli import resolve_scene, write_png
 from .context import attach_to_current_context
 from .errors import PhongviewError
+from .loading import load_mesh
 from .mesh import Mesh
 from .orbit import Orbit
 from .panel import PanelState, draw_panel
 from .renderer import Renderer
-from .loading import load_mesh
 from .scene import UP_AXIS_NAMES, Scene
 from .scenefile import load_scene, save_scene
 
@@ -57,7 +57,7 @@ class Viewer:
         self._install_callbacks()
         imgui.create_context()
         imgui.get_io().set_ini_filename("")
-        window_address = ctypes.cast(self.window, ctypes.c_void_p).value
+        window_address = ctypes.cast(self.window, ctypes.c_void_p).value or 0
         imgui.backends.glfw_init_for_opengl(window_address, True)  # chains to ours
         imgui.backends.opengl3_init("#version 330")
 
@@ -146,9 +146,13 @@ class Viewer:
         glfw.set_mouse_button_callback(w, self._on_button)
         glfw.set_cursor_pos_callback(w, self._on_cursor)
         glfw.set_scroll_callback(w, self._on_scroll)
-        glfw.set_drop_callback(w, lambda _w, paths: self.open_file(Path(paths[0])))
+        glfw.set_drop_callback(w, self._on_drop)  # type: ignore[arg-type]
         glfw.set_framebuffer_size_callback(w, lambda *_: self._wake())
         glfw.set_window_refresh_callback(w, lambda *_: self._wake())
+
+    def _on_drop(self, window: Any, paths: list[str]) -> None:
+        self._wake()
+        self.open_file(Path(paths[0]))
 
     def _wake(self) -> None:
         self.pending = FRAMES_AFTER_INPUT

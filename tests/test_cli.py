@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import BOUND_LSB, interior, max_error
+from helpers import BOUND_LSB, max_error
 from PIL import Image
 
 from phongview import load_scene, shapes
@@ -139,7 +139,8 @@ def test_bad_input_is_one_line(tmp_path, capsys, monkeypatch, case):
 
 def test_console_script_and_module_entry(tmp_path):
     out = tmp_path / "m.png"
-    proc = subprocess.run([sys.executable, "-m", "phongview", "render", str(MODELS / "featuretype.STL"),
+    proc = subprocess.run([sys.executable, "-m", "phongview", "render",
+                           str(MODELS / "featuretype.STL"),
                            "--size", "64x48", "-o", str(out)], capture_output=True, text=True,
                           cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr

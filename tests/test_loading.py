@@ -272,7 +272,8 @@ def test_fast_ply_with_colours_and_stl(tmp_path, monkeypatch):
     from phongview.fastload import read_fast
 
     sphere = trimesh.creation.icosphere(2)
-    sphere.visual.vertex_colors = np.random.default_rng(0).integers(0, 255, (len(sphere.vertices), 4))
+    rng = np.random.default_rng(0)
+    sphere.visual.vertex_colors = rng.integers(0, 255, (len(sphere.vertices), 4))
     for name in ("c.ply", "c.stl"):
         (tmp_path / name).write_bytes(sphere.export(file_type=name[-3:]))
         assert read_fast(tmp_path / name) is not None

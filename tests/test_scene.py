@@ -121,6 +121,7 @@ def test_missing_scene_file():
 
 def test_scene_import_pulls_in_no_gl_or_trimesh():
     code = ("import sys, phongview.scene, phongview.scenefile; "
-            "bad = [m for m in ('moderngl', 'trimesh', 'glfw', 'imgui_bundle') if m in sys.modules]; "
+            "bad = [m for m in ('moderngl', 'trimesh', 'glfw', 'imgui_bundle') "
+            "if m in sys.modules]; "
             "print(bad); sys.exit(1 if bad else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0

@@ -181,7 +181,7 @@ def test_node_transforms_use_the_inverse_transpose(tmp_path, scale):
     from phongview.loading import load_mesh
 
     sphere = trimesh.creation.icosphere(3)
-    sphere.vertex_normals  # stored in the file, so the loader transforms them
+    assert sphere.vertex_normals.shape == sphere.vertices.shape  # exported: the loader reads them
     node = np.diag([*scale, 1.0])
     scene_ = trimesh.Scene()
     scene_.add_geometry(sphere, node_name="n", transform=node)
