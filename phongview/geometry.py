@@ -33,6 +33,32 @@ class RawGeometry:
     look: Look
 
 
+#: Peak bytes per face and per vertex while building and uploading a surface (measured on a
+#: 1.31M-face sphere: about 350 MiB for 1.31M faces and 655k vertices, rounded up).
+BYTES_PER_FACE, BYTES_PER_VERTEX = 240, 160
+
+
+def _available_memory() -> int | None:
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return None
+
+
+def check_memory(vertices: int, faces: int, name: str) -> None:
+    """Refuse, in one line, a mesh that would not fit in memory (rather than be killed)."""
+    need = vertices * BYTES_PER_VERTEX + faces * BYTES_PER_FACE
+    available = _available_memory()
+    if available is not None and need > available:
+        raise MeshError(f"{name}: {faces:,} faces and {vertices:,} vertices need about "
+                        f"{need / 2**30:.1f} GiB, but only {available / 2**30:.1f} GiB of "
+                        "memory is free")
+
+
 def finish_mesh(surfaces: list[Surface], path: Path, notes: list[str], what: str) -> Mesh:
     """The mesh of ``surfaces``, or the one-line error for a file that draws nothing."""
     if not surfaces:
@@ -87,6 +113,7 @@ def _valid_faces(vertices: np.ndarray, faces: np.ndarray, name: str,
 def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSource,
                   path: Path, notes: list[str]) -> Surface | None:
     """The drawable surface of ``raw`` placed by ``world_from_model`` (4, 4) float64."""
+    check_memory(len(raw.vertices), len(raw.faces), path.name)
     vertices = np.ascontiguousarray(raw.vertices, dtype=np.float64)
     faces, kept = _valid_faces(vertices, raw.faces, path.name, notes)
     if len(faces) == 0:

@@ -237,3 +237,18 @@ def test_failed_render_leaves_the_renderer_usable(gl, tmp_path):
     good = dataclasses.replace(bad, mesh=MeshSource(MODELS / "featuretype.STL"),
                                render=phongview.RenderSettings(width=32, height=24))
     assert gl.render(good)[..., :3].std() > 0
+
+
+def test_mesh_too_big_for_memory_is_refused(monkeypatch):
+    import phongview.geometry as geometry
+
+    monkeypatch.setattr(geometry, "_available_memory", lambda: 2**20)  # 1 MiB free
+    with pytest.raises(MeshError, match="GiB of memory is free"):
+        load_mesh(MeshSource(MODELS / "featuretype.STL"))  # needs about 2.5 MB
+
+
+def test_unwritable_output_is_one_line(tmp_path, capsys):
+    code = main(["render", str(MODELS / "featuretype.STL"), "--size", "16x12", "-o",
+                 "/proc/phongview-test.png"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code != 0 and len(err) == 1 and err[0].startswith("phongview: error: cannot write")

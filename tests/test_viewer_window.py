@@ -149,3 +149,29 @@ def test_bad_file_at_start_is_one_line(display, tmp_path):
     assert proc.returncode != 0
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("phongview: error: ")
+
+
+def test_dropped_files_load_or_show_their_error(display, scene_file, tmp_path, monkeypatch):
+    """A dropped scene or mesh replaces the current one; a bad file shows its error in the
+    panel and the session goes on (in-process, on the Xvfb display)."""
+    monkeypatch.setenv("DISPLAY", display)
+    from phongview.viewer import Viewer
+
+    viewer = Viewer(phongview.load_scene(scene_file), scene_file, None, size=SIZE)
+    try:
+        viewer.draw()
+        bad = tmp_path / "bad.ply"
+        bad.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\nend_header\n1 2\n")
+        before = viewer.scene
+        viewer._on_drop(viewer.window, [str(bad)])
+        assert viewer.state.message.startswith("error: ") and viewer.scene is before
+        viewer.draw()  # still drawing
+        stl = Path(__file__).parent / "models" / "featuretype.STL"
+        viewer._on_drop(viewer.window, [str(stl)])
+        assert viewer.scene.mesh.path == stl and viewer.state.triangles == 3476
+        viewer._on_drop(viewer.window, [str(scene_file)])
+        assert viewer.scene.mesh.path.name == "cow.obj"
+        viewer.draw()
+        assert viewer.renderer.ctx.error == "GL_NO_ERROR"
+    finally:
+        viewer.close()
