@@ -181,6 +181,7 @@ class Bench:
                          note=f"back-face culling (closed mesh): {'on' if on else 'off'}")
         self.r.cull = True
         self._upload_skip(size, mesh)
+        self._context_skip(size, mesh)
         for msaa in (0, 4):
             self.measure("skip", _scene(*size, msaa), mesh,
                          note=f"MSAA resolve only when on: msaa {msaa}")
@@ -197,6 +198,21 @@ class Bench:
             self.records.append(Record("skip", "phong", 0, mesh.triangle_count, *size, 1,
                                        median, low, high,
                                        note=f"geometry uploaded once: {name}"))
+
+
+    def _context_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
+        """A batch (turntable) render: one Renderer for every frame, or a fresh one each."""
+        scene = _scene(*size)
+
+        def fresh() -> None:
+            with Renderer() as renderer:
+                renderer.render(scene, mesh)
+
+        for name, draw in (("on", lambda: self.r.render(scene, mesh)), ("off", fresh)):
+            median, low, high = time_frames(draw, self.frames)
+            self.records.append(Record("skip", "phong", 0, mesh.triangle_count, *size, 1,
+                                       median, low, high,
+                                       note=f"context, programs, buffers reused: {name}"))
 
 
 def render_table(records: list[Record]) -> str:

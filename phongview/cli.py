@@ -14,6 +14,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .errors import PhongviewError
 from .scene import (
     COLOR_SPACES,
@@ -26,7 +28,9 @@ from .scene import (
 )
 
 EXIT_ERROR = 1
-#: zlib level for PNGs: 1 compresses a 1080p render in a few ms, within ~15% of level 6's size.
+#: zlib level for PNGs, by measurement on a 1080p render of the default scene (the frame:
+#: 71 ms): level 1 takes 50 ms for 267 KiB, Pillow's default 6 takes 97 ms for 220 KiB,
+#: 9 takes 449 ms. Level 1 keeps compression shorter than rendering.
 PNG_COMPRESS_LEVEL = 1
 
 
@@ -125,13 +129,13 @@ def _apply_flags(scene: Scene, args: argparse.Namespace) -> Scene:
     return scene
 
 
-def write_png(path: Path, rgba: object) -> None:
-    """Write an (H, W, 4) uint8 image as PNG, atomically."""
+def write_png(path: Path, rgba: np.ndarray) -> None:
+    """Write an (H, W, 4) uint8 image as an RGB PNG (the alpha is always opaque), atomically."""
     from PIL import Image
 
     from .atomic import write_atomic_with
 
-    image = Image.fromarray(rgba, "RGBA")  # type: ignore[arg-type]
+    image = Image.fromarray(np.ascontiguousarray(rgba[..., :3]), "RGB")
     write_atomic_with(path, lambda f: image.save(f, format="PNG",
                                                  compress_level=PNG_COMPRESS_LEVEL))
 
