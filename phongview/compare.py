@@ -24,6 +24,7 @@ import numpy as np
 from . import shapes
 from .bench import _scene, time_frames
 from .renderer import Renderer
+from .scene import Scene
 
 _OTHERS = r'''
 import json, os, sys, time
@@ -94,10 +95,16 @@ def main() -> int:
     with Renderer() as renderer:
         for msaa in (0, 4):
             scene = _scene(1920, 1080, msaa)
-            rows[f"phongview floor (flat colour), msaa {msaa}"] = list(time_frames(
-                lambda scene=scene: renderer.render_flat_color(scene, sphere), args.frames))
-            rows[f"phongview Phong, msaa {msaa}"] = list(time_frames(
-                lambda scene=scene: renderer.render(scene, sphere), args.frames))
+
+            def floor(scene: Scene = scene) -> None:
+                renderer.render_flat_color(scene, sphere)
+
+            def phong(scene: Scene = scene) -> None:
+                renderer.render(scene, sphere)
+
+            rows[f"phongview floor (flat colour), msaa {msaa}"] = list(
+                time_frames(floor, args.frames))
+            rows[f"phongview Phong, msaa {msaa}"] = list(time_frames(phong, args.frames))
     with tempfile.TemporaryDirectory() as tmp:
         mesh_file = Path(tmp) / "sphere.npz"
         np.savez(mesh_file, v=s.positions, f=s.indices, n=s.normals)
