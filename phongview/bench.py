@@ -107,12 +107,14 @@ class Bench:
         self.records.append(rec)
         return rec
 
-    def floor(self, scene: Scene, mesh: Mesh) -> Record:
-        """The same geometry with a flat-colour shader: rasterise and read back, no shading."""
-        median, low, high = time_frames(lambda: self.r.render_flat_color(scene, mesh),
+    def floor(self, scene: Scene, mesh: Mesh, cull: bool = False) -> Record:
+        """The same geometry with a flat-colour shader: rasterise and read back, no shading.
+        The floor is the minimal program (no culling); ``cull`` measures it culled as well."""
+        median, low, high = time_frames(lambda: self.r.render_flat_color(scene, mesh, cull),
                                         self.frames)
         rec = Record("floor", "flat_color", scene.render.msaa, mesh.triangle_count,
-                     scene.render.width, scene.render.height, 0, median, low, high)
+                     scene.render.width, scene.render.height, 0, median, low, high,
+                     note="culled like the Phong frame" if cull else "minimal: no culling")
         self.records.append(rec)
         return rec
 
@@ -155,8 +157,10 @@ class Bench:
         size = (640, 360) if self.quick else (1920, 1080)
         for msaa in (0, 4):
             floor = self.floor(_scene(*size, msaa), mesh)
+            culled = self.floor(_scene(*size, msaa), mesh, cull=True)
             rec = self.measure("goal", _scene(*size, msaa), mesh)
             rec.ratio_to_floor = rec.frame_ms_median / floor.frame_ms_median
+            culled.ratio_to_floor = rec.frame_ms_median / culled.frame_ms_median
 
     def skips(self) -> None:
         """Each skip on against off on the same scene."""
@@ -168,13 +172,15 @@ class Bench:
         cases = {
             "zero specular compiled out": _scene(*size, material=no_spec),
             "15 zero-colour lights compiled out": _scene(*size, lights=(KEY_LIGHT, *dark)),
-            "no lights: ambient only": _scene(*size, lights=()),
         }
         for name, scene in cases.items():
             for on in (True, False):
                 self.r.specialise = on
                 self.measure("skip", scene, mesh, note=f"{name}: {'on' if on else 'off'}")
         self.r.specialise = True
+        for lights in ((), (KEY_LIGHT,)):  # what no lights save against one
+            self.measure("skip", _scene(*size, lights=lights), mesh,
+                         note=f"no lights (ambient only) against one: {len(lights)} lights")
         for on in (True, False):
             self.r.cull = on
             self.measure("skip", _scene(*size), mesh,

@@ -192,8 +192,10 @@ class Renderer:
             image = np.frombuffer(data, dtype=np.float32).reshape(h, w, 4)[::-1, :, :3]
             return np.ascontiguousarray(image)
 
-    def render_flat_color(self, scene: Scene, mesh: Mesh) -> np.ndarray:
-        """The benchmark's floor: the same geometry, target and read-back, one flat colour."""
+    def render_flat_color(self, scene: Scene, mesh: Mesh, cull: bool = False) -> np.ndarray:
+        """The benchmark's floor: the same geometry, target and read-back, one flat colour.
+        Without ``cull`` it is the minimal program (every triangle rasterised); with it, it
+        culls exactly when the Phong frame would."""
         import moderngl
 
         with self.ctx:
@@ -209,7 +211,7 @@ class Renderer:
             self.ctx.viewport = (0, 0, *target.size)
             fbo.clear(0.0, 0.0, 0.0, 1.0, depth=1.0)
             self.ctx.enable(moderngl.DEPTH_TEST)
-            self._set_culling(self._can_cull(mesh, eye, uploaded))  # as the Phong frame does
+            self._set_culling(cull and self._can_cull(mesh, eye, uploaded))
             for gpu_surface in uploaded.surfaces:
                 gpu_surface.vao(self.ctx, program).render()
             if target.multisample is not None:
