@@ -147,6 +147,15 @@ def test_console_script_and_module_entry(tmp_path):
     assert Image.open(out).size == (64, 48)
 
 
+def test_default_scene_render_skips_trimesh_and_scipy(tmp_path):
+    """The lean one-shot path: the bundled OBJ takes the fast reader, no trimesh import."""
+    code = ("import sys; from phongview.cli import main; "
+            f"rc = main(['render', '--size', '32x24', '-o', {str(tmp_path / 'c.png')!r}]); "
+            "bad = [m for m in ('trimesh', 'scipy', 'glfw', 'imgui_bundle') if m in sys.modules]; "
+            "print(bad); sys.exit(rc or (1 if bad else 0))")
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
 def test_render_imports_no_window_toolkit(tmp_path):
     code = ("import sys; from phongview.cli import main; "
             f"rc = main(['render', {str(MODELS / 'featuretype.STL')!r}, '--size', '32x24', "
