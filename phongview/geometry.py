@@ -18,6 +18,7 @@ from .normals import (
     is_identity,
     normalize,
     smooth_normals,
+    unique_positions,
 )
 from .scene import MeshSource
 
@@ -138,7 +139,11 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
             raise MeshError(f"{path.name}: vertex coordinates overflow after the node transform")
     if np.linalg.det(linear) < 0:
         faces = faces[:, ::-1]  # a mirroring transform flips the winding
-    source_vertex, normals, indices = _normals(positions, faces, file_normals, source)
+    group = None
+    if uvs is None and colors is None and file_normals is None and source.normals != "flat":
+        positions, faces = _merged(positions, faces)
+        group = np.arange(len(positions))  # every position now distinct
+    source_vertex, normals, indices = _normals(positions, faces, file_normals, source, group)
 
     identity = is_identity(source_vertex, len(positions))
 
@@ -148,6 +153,18 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
     return Surface(positions=remap(positions), normals=normals, indices=indices,
                    material=look.material, uvs=None if uvs is None else remap(uvs),
                    colors=None if colors is None else remap(colors), texture=look.texture)
+
+
+def _merged(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One vertex per distinct position, where nothing else tells equal positions apart.
+
+    An STL (or any triangle soup) stores each corner on its own: merging loses nothing and
+    makes normals and the upload work on a third of the vertices.
+    """
+    group, first = unique_positions(positions)
+    if len(first) == len(positions):
+        return positions, faces
+    return gather(positions, first), gather(group, faces)
 
 
 def _world_normals(normals: np.ndarray | None, vertices: np.ndarray,
@@ -163,7 +180,8 @@ def _world_normals(normals: np.ndarray | None, vertices: np.ndarray,
 
 
 def _normals(positions: np.ndarray, faces: np.ndarray, file_normals: np.ndarray | None,
-             source: MeshSource) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+             source: MeshSource,
+             group: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if source.normals == "flat":
         return flat_normals(positions, faces)
     if source.normals == "auto" and file_normals is not None:
@@ -175,4 +193,4 @@ def _normals(positions: np.ndarray, faces: np.ndarray, file_normals: np.ndarray 
         _, smooth, _ = smooth_normals(positions, faces)
         mixed = np.where(good[:, None], normalize(file_normals), smooth)
         return np.arange(len(positions)), mixed, faces.astype(np.uint32)
-    return smooth_normals(positions, faces, source.crease_angle)
+    return smooth_normals(positions, faces, source.crease_angle, group)

@@ -62,7 +62,12 @@ def _mix(v: np.ndarray) -> np.ndarray:
 
 
 def position_groups(positions: np.ndarray) -> np.ndarray:
-    """(N,) id of each vertex's position, so seams split by UVs still share a normal.
+    """(N,) id of each vertex's position, so seams split by UVs still share a normal."""
+    return unique_positions(positions)[0]
+
+
+def unique_positions(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(group (N,) of each vertex, first (G,) vertex of each group), groups by position.
 
     Rows are hashed to one int64 (sorting those is far faster than sorting 24-byte rows);
     a hash collision is detected and then the exact row comparison is used instead.
@@ -73,9 +78,10 @@ def position_groups(positions: np.ndarray) -> np.ndarray:
     _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
     inverse = inverse.reshape(-1)
     if np.array_equal(gather(exact, first[inverse]), exact):
-        return inverse
+        return inverse, first
     rows = exact.view(np.dtype((np.void, 24))).ravel()  # a collision: compare exactly
-    return np.unique(rows, return_inverse=True)[1].reshape(-1)
+    _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
+    return inverse.reshape(-1), first
 
 
 Remap = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -84,15 +90,17 @@ Remap = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 def smooth_normals(positions: np.ndarray, indices: np.ndarray,
-                   crease_angle: float | None = None) -> Remap:
+                   crease_angle: float | None = None,
+                   group: np.ndarray | None = None) -> Remap:
     """Area-weighted smooth normals, shared by every vertex at the same position.
 
     Without a crease angle the topology is unchanged. With one, each corner averages only the
     faces around its position whose normals are within ``crease_angle`` degrees of its own
-    face's, and each distinct (vertex, normal) pair becomes its own vertex.
+    face's, and each distinct (vertex, normal) pair becomes its own vertex. ``group`` is
+    ``position_groups(positions)`` where the caller has it already.
     """
     fn = face_normals(positions, indices)
-    group = position_groups(positions)
+    group = position_groups(positions) if group is None else group
     if crease_angle is None:
         count = int(group.max()) + 1 if len(group) else 0
         face_group = gather(group, np.asarray(indices, dtype=np.intp))  # (M, 3)
