@@ -7,7 +7,7 @@ Mappings (also tabled in the README):
   pixel with the full k_s (0^0 = 1). A scene's [material] shininess = 0 keeps its meaning.
 - glTF PBR (metallic-roughness): k_d = baseColor * (1 - metallic), k_s = lerp(0.04, baseColor,
   metallic), alpha = 2 / r^4 - 2 with r = roughness (the Blinn-Phong/Beckmann equivalence),
-  capped at 10,000, and k_a = k_d. baseColorTexture multiplies k_d.
+  kept within [1, 10,000], and k_a = k_d. baseColorTexture multiplies k_d.
 - Vertex or face colours (PLY, OFF, ...): sRGB 8-bit, decoded to linear, multiply k_d.
 - Anything else: ``scene.DEFAULT_MATERIAL``.
 """
@@ -30,6 +30,7 @@ from .scene import DEFAULT_MATERIAL, Material
 #: Largest texture side we upload; bigger images are refused with a warning (plain k_d).
 MAX_TEXTURE_SIDE = 16384
 MAX_SHININESS = 10000.0
+MIN_SHININESS_FROM_ROUGHNESS = 1.0
 
 
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
@@ -235,8 +236,10 @@ def pbr_to_phong(base: tuple[float, float, float], metallic: float, roughness: f
     diffuse = b * (1.0 - m)
     specular = 0.04 * (1.0 - m) + b * m
     shininess = MAX_SHININESS if r < 0.1 else min(2.0 / r**4 - 2.0, MAX_SHININESS)
+    # Fully rough gives 0 by the formula, and 0^0 = 1 would spread k_s evenly over every lit
+    # pixel; the broadest real lobe, alpha = 1, is what "rough" means.
     return Material(ambient=tuple(diffuse), diffuse=tuple(diffuse), specular=tuple(specular),
-                    shininess=max(shininess, 0.0))
+                    shininess=max(shininess, MIN_SHININESS_FROM_ROUGHNESS))
 
 
 def _texture_mean(image: Any, channel: int) -> float:

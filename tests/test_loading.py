@@ -287,3 +287,17 @@ def test_fast_ply_with_colours_and_stl(tmp_path, monkeypatch):
         if a.colors is not None:
             assert np.allclose(a.colors, b.colors)
         assert a.material == b.material
+
+
+def test_pbr_to_phong_rule():
+    from phongview.materials import pbr_to_phong
+
+    dielectric = pbr_to_phong((0.8, 0.4, 0.2), metallic=0.0, roughness=0.5)
+    assert dielectric.diffuse == pytest.approx((0.8, 0.4, 0.2))
+    assert dielectric.specular == pytest.approx((0.04,) * 3)
+    assert dielectric.shininess == pytest.approx(2 / 0.5**4 - 2)  # 30
+    metal = pbr_to_phong((0.9, 0.6, 0.3), metallic=1.0, roughness=1.0)
+    assert metal.diffuse == pytest.approx((0, 0, 0))
+    assert metal.specular == pytest.approx((0.9, 0.6, 0.3))
+    assert metal.shininess == 1.0  # fully rough: the broadest lobe, not 0^0 = 1 everywhere
+    assert pbr_to_phong((1, 1, 1), 0.0, 0.0).shininess == 10000.0
