@@ -20,7 +20,7 @@ def render_space(mesh: Mesh) -> tuple[np.ndarray, float]:
     Recentring in float64 keeps float32 exact for meshes far from the origin (1e7) and at any
     scale (1e-6 .. 1e6); the scale is uniform, so normals and every angle are unchanged.
     """
-    lo, hi = mesh.bounds
+    lo, hi = mesh.view_bounds
     centre = (lo + hi) / 2.0
     radius = float(np.linalg.norm(hi - lo)) / 2.0
     return centre, radius if radius > 0 else 1.0

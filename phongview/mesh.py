@@ -57,6 +57,23 @@ class Mesh:
                          np.max([c[1] for c in corners], axis=0)])
 
     @functools.cached_property
+    def view_bounds(self) -> np.ndarray:
+        """(2, 3) float64: what the camera frames and the depth range covers.
+
+        ``bounds``, unless a few far-flung vertices dominate it (a corrupt file, a stray
+        point): when the central 98% of the vertices, per axis, span under 1/1000 of the full
+        box, that central box is used, so the bulk of the mesh is what shows.
+        """
+        full = self.bounds
+        extent = float(np.linalg.norm(full[1] - full[0]))
+        drawn = np.concatenate([s.positions for s in self.surfaces])
+        sample = drawn[::max(1, len(drawn) // 100_000)]
+        core = np.percentile(sample, [1.0, 99.0], axis=0)
+        if float(np.linalg.norm(core[1] - core[0])) < 1e-3 * extent:
+            return core
+        return full
+
+    @functools.cached_property
     def closed(self) -> bool:
         """Every edge is shared by exactly two faces with opposite directions (watertight)."""
         return all(is_closed(s.positions, s.indices) for s in self.surfaces)

@@ -247,7 +247,7 @@ def encode(linear: np.ndarray, color_space: str) -> np.ndarray:
 def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     """Render ``scene`` with ``mesh`` in float64. Slow but exact; MSAA is not modelled."""
     width, height = scene.render.width, scene.render.height
-    bounds = mesh.bounds
+    bounds = mesh.view_bounds
     camera = scene_camera(scene, bounds)
     clip_from = clip_from_world(camera, bounds, width, height)
     stacked = _stack(mesh)

@@ -267,7 +267,7 @@ class Renderer:
     def _frame(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh) -> tuple[np.ndarray, ...]:
         """(clip_from_render (4, 4) float32, eye in render space (3,))."""
         w, h = scene.render.width, scene.render.height
-        bounds = mesh.bounds
+        bounds = mesh.view_bounds
         camera = scene_camera(scene, bounds)
         world_from_render = np.eye(4)
         world_from_render[:3, :3] *= uploaded.radius

@@ -77,7 +77,7 @@ class Viewer:
         up = self.scene.framing.up
         if self.scene.camera is not None:
             return Orbit.from_camera(self.scene.camera, up)
-        return Orbit.framing(self.mesh.bounds, self._aspect(), up)
+        return Orbit.framing(self.mesh.view_bounds, self._aspect(), up)
 
     def frame_scene(self) -> Scene:
         """The scene as the window shows it: the orbit's camera, the framebuffer's size."""
@@ -130,7 +130,8 @@ class Viewer:
     def _keys(self) -> dict[tuple[int, bool], Callable[[], None]]:
         return {
             (glfw.KEY_F, False): lambda: setattr(self, "orbit",
-                                                 self.orbit.fit(self.mesh.bounds, self._aspect())),
+                                                 self.orbit.fit(self.mesh.view_bounds,
+                                                                self._aspect())),
             (glfw.KEY_R, False): lambda: setattr(self, "orbit", self.home),
             (glfw.KEY_U, False): self.cycle_up,
             (glfw.KEY_TAB, False): lambda: setattr(self, "show_panel", not self.show_panel),

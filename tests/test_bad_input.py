@@ -252,3 +252,22 @@ def test_unwritable_output_is_one_line(tmp_path, capsys):
                  "/proc/phongview-test.png"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code != 0 and len(err) == 1 and err[0].startswith("phongview: error: cannot write")
+
+
+def test_far_outlier_vertices_do_not_blank_the_image(gl, tmp_path):
+    """A corrupt vertex at 1e30 must not frame the mesh down to nothing."""
+    from phongview import shapes
+
+    s = shapes.icosphere(3).surfaces[0]
+    lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in s.positions] + ["v 1e30 0 0"]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in s.indices]
+    n = len(s.positions)
+    lines.append(f"f 1 2 {n + 1}")  # one face reaching the outlier
+    path = tmp_path / "outlier.obj"
+    path.write_text("\n".join(lines) + "\n")
+    scene = phongview.Scene(mesh=MeshSource(path),
+                            lights=(phongview.DirectionalLight(direction=(-1, -1, -1)),),
+                            render=phongview.RenderSettings(width=64, height=48, msaa=0))
+    image = gl.render(scene)
+    background = image[0, 0, :3]
+    assert (image[..., :3] != background).any(axis=-1).mean() > 0.1
