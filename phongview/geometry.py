@@ -116,6 +116,10 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
     """The drawable surface of ``raw`` placed by ``world_from_model`` (4, 4) float64."""
     check_memory(len(raw.vertices), len(raw.faces), path.name)
     vertices = np.ascontiguousarray(raw.vertices, dtype=np.float64)
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or np.ndim(raw.faces) != 2 or \
+            np.shape(raw.faces)[1] != 3:
+        raise MeshError(f"{path.name}: malformed geometry (vertices {vertices.shape}, faces "
+                        f"{np.shape(raw.faces)}; expected (N, 3) each)")
     faces, kept = _valid_faces(vertices, raw.faces, path.name, notes)
     if len(faces) == 0:
         return None

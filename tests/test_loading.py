@@ -301,3 +301,18 @@ def test_pbr_to_phong_rule():
     assert metal.specular == pytest.approx((0.9, 0.6, 0.3))
     assert metal.shininess == 1.0  # fully rough: the broadest lobe, not 0^0 = 1 everywhere
     assert pbr_to_phong((1, 1, 1), 0.0, 0.0).shininess == 10000.0
+
+
+def test_malformed_vertex_rows_are_one_line(tmp_path):
+    # trimesh reads a corrupted OBJ like this one into a (N, 1) vertex array.
+    text = (MODELS / "sphere.obj").read_text().splitlines()
+    text[10] = "v 0.1 0.2"
+    text.insert(20, "v 1 2 3 4 5 6 7")
+    path = tmp_path / "bad.obj"
+    path.write_text("\n".join(text) + "\n")
+    try:
+        mesh = load_mesh(MeshSource(path))
+    except MeshError as exc:
+        assert "\n" not in str(exc)
+    else:
+        assert all(s.positions.shape[1] == 3 for s in mesh.surfaces)
