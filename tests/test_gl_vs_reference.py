@@ -82,13 +82,18 @@ def test_many_lights_match_reference(gl):
     check(gl, s, PLANE, "lights64", full=True)
 
 
-def test_msaa_is_close_to_reference_inside(gl):
-    # MSAA averages samples inside a pixel: within the bound away from edges on a smooth plane.
-    s = scene("srgb", msaa=4)
-    image = gl.render(s, PLANE)
+@pytest.mark.parametrize("color_space", ["linear", "srgb"])
+@pytest.mark.parametrize("mesh_name", ["plane", "sphere"])
+def test_msaa_is_within_the_bound_inside(gl, color_space, mesh_name):
+    """With 4x MSAA, pixels away from the silhouette are shaded once at their centre and the
+    GL encodes sRGB on write: still within the core's bound of the (non-MSAA) reference."""
+    mesh, full = (PLANE, True) if mesh_name == "plane" else (SPHERE, False)
+    s = scene(color_space, size=(240, 180), msaa=4)
+    image = gl.render(s, mesh)
     ref = render_reference(dataclasses.replace(s, render=dataclasses.replace(s.render, msaa=0)),
-                           PLANE)
-    assert max_error(image, ref.rgba) <= BOUND_LSB
+                           mesh)
+    mask = np.ones(ref.covered.shape, bool) if full else interior(ref.covered)
+    assert max_error(image, ref.rgba, mask) <= BOUND_LSB
 
 
 def test_msaa_resolves_in_linear_light(gl):
