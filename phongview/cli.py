@@ -28,8 +28,8 @@ from .scene import (
 )
 
 EXIT_ERROR = 1
-#: zlib level for PNGs, by measurement on a 1080p render of the default scene (the frame:
-#: 71 ms): level 1 takes 50 ms for 267 KiB, Pillow's default 6 takes 97 ms for 220 KiB,
+#: zlib level for PNGs, by measurement on a 1080p RGBA render of the default scene (the frame:
+#: 71 ms): level 1 takes 50 ms for 317 KiB, Pillow's default 6 takes 97 ms for 220 KiB,
 #: 9 takes 449 ms. Level 1 keeps compression shorter than rendering.
 PNG_COMPRESS_LEVEL = 1
 
@@ -130,12 +130,13 @@ def _apply_flags(scene: Scene, args: argparse.Namespace) -> Scene:
 
 
 def write_png(path: Path, rgba: np.ndarray) -> None:
-    """Write an (H, W, 4) uint8 image as an RGB PNG (the alpha is always opaque), atomically."""
+    """Write an (H, W, 4) uint8 image as an RGBA PNG, atomically (what render() returns, as
+    is: RGB would be 15% smaller and no faster to write)."""
     from PIL import Image
 
     from .atomic import write_atomic_with
 
-    image = Image.fromarray(np.ascontiguousarray(rgba[..., :3]), "RGB")
+    image = Image.fromarray(np.ascontiguousarray(rgba), "RGBA")
     write_atomic_with(path, lambda f: image.save(f, format="PNG",
                                                  compress_level=PNG_COMPRESS_LEVEL))
 

@@ -31,7 +31,7 @@ def test_default_scene_renders(tmp_path, capsys, renderer):
     code, err = run(["render", "-o", str(out), "--size", "160x120"], capsys)
     assert code == 0, err
     image = np.asarray(Image.open(out))
-    assert image.shape == (120, 160, 3)
+    assert image.shape == (120, 160, 4)
     assert image[..., :3].std() > 10  # not blank
 
 
