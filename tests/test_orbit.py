@@ -1,0 +1,57 @@
+"""The turntable camera maths (no GL, no window)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import phongview
+from phongview.orbit import MAX_PITCH, Orbit
+
+
+def _forward(camera):
+    d = np.asarray(camera.target) - np.asarray(camera.position)
+    return d / np.linalg.norm(d)
+
+
+@pytest.mark.parametrize("up", ["+Y", "+Z", "-Y", "+X"])
+def test_from_camera_round_trip(up):
+    axis = {"+Y": (0, 1, 0), "+Z": (0, 0, 1), "-Y": (0, -1, 0), "+X": (1, 0, 0)}[up]
+    position = np.array([2.0, 1.5, 3.0]) + np.asarray(axis) * 0.3
+    camera = phongview.Camera(position=tuple(position), target=(0.1, 0.2, 0.3), up=axis)
+    again = Orbit.from_camera(camera, up).camera()
+    assert np.allclose(again.position, camera.position) and again.target == camera.target
+
+
+def test_turntable_has_no_roll_and_no_flip():
+    orbit = Orbit(target=(0.0, 0.0, 0.0), distance=5.0)
+    for _ in range(200):  # drag far past the pole
+        orbit = orbit.rotate(13.0, -9.0)
+        camera = orbit.camera()
+        forward = _forward(camera)
+        right = np.cross(forward, camera.up)
+        assert abs(right[1]) < 1e-9  # the horizon stays level: no roll
+        assert abs(orbit.pitch) <= MAX_PITCH + 1e-12  # never over the pole
+    assert math.isclose(np.linalg.norm(np.asarray(orbit.camera().position)), 5.0)
+
+
+@pytest.mark.parametrize("size", [1e-3, 1.0, 1e3])
+def test_pan_and_zoom_scale_with_the_model(size):
+    orbit = Orbit(target=(0.0, 0.0, 0.0), distance=3.0 * size, fov_y=45.0)
+    moved = orbit.pan(100.0, 0.0, viewport_height=600.0)
+    step = np.linalg.norm(np.asarray(moved.target))
+    # 100 px of a 600 px high view at the focal plane: 100/600 of the visible height.
+    visible = 2 * 3.0 * size * math.tan(math.radians(22.5))
+    assert math.isclose(step, visible * 100 / 600, rel_tol=1e-9)
+    assert math.isclose(orbit.zoom(1).distance / orbit.distance, 0.85)
+    assert orbit.zoom(1000).distance > 0  # never through the target
+
+
+def test_fit_keeps_the_direction_and_frames_the_bounds():
+    orbit = Orbit(target=(9.0, 9.0, 9.0), distance=100.0, yaw=0.7, pitch=0.3)
+    bounds = np.array([[-1.0, -2.0, -1.0], [1.0, 2.0, 1.0]])
+    fitted = orbit.fit(bounds, aspect=4 / 3)
+    assert np.allclose(fitted.target, 0.0) and (fitted.yaw, fitted.pitch) == (0.7, 0.3)
+    assert fitted.distance < orbit.distance
