@@ -46,6 +46,14 @@ def _light_block(lights: tuple[Light, ...], centre: np.ndarray, radius: float) -
     return np.asarray(rows, dtype=np.float32).tobytes()
 
 
+def _read_back(target: gpu.Target) -> np.ndarray:
+    """The target's 8-bit image as (H, W, 4) uint8, row 0 at the top (GL's is the bottom)."""
+    width, height = target.size
+    data = target.output.read(components=4, alignment=1)
+    image = np.frombuffer(data, dtype=np.uint8).reshape(height, width, 4)
+    return np.ascontiguousarray(image[::-1])
+
+
 class Renderer:
     """Renders scenes headlessly (or into a given context). Use as a context manager."""
 
@@ -58,12 +66,12 @@ class Renderer:
         self._uploads: OrderedDict[int, tuple[Mesh, gpu.GpuMesh]] = OrderedDict()
         self._targets: dict[tuple[Any, ...], gpu.Target] = {}
         self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
-        # moderngl rebinds its "current" framebuffer after creating one: keep a live one bound
-        # whenever a target is released, or the next creation raises GL_INVALID_OPERATION.
         #: The skips, each switchable so that ``phongview bench`` can measure it off.
         self.specialise = True  # compile out zero terms and zero-colour lights
         self.cull = True        # cull back faces of closed meshes seen from outside
         self._frames_of: dict[int, int] = {}
+        # moderngl rebinds its "current" framebuffer after creating one: keep a live one bound
+        # whenever a target is released, or the next creation raises GL_INVALID_OPERATION.
         self._idle_color = self.ctx.renderbuffer((1, 1), 4)
         self._idle_fbo = self.ctx.framebuffer(color_attachments=[self._idle_color])
         limit = self.ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384)
@@ -216,18 +224,14 @@ class Renderer:
                 gpu_surface.vao(self.ctx, program).render()
             if target.multisample is not None:
                 self.ctx.copy_framebuffer(target.output, target.multisample)
-            data = target.output.read(components=4, alignment=1)
-            image = np.frombuffer(data, np.uint8).reshape(settings.height, settings.width, 4)
-            return np.ascontiguousarray(image[::-1])
+            return _read_back(target)
 
     def _render(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
         settings = scene.render
         target = self.target(settings.width, settings.height, settings.msaa,
                              settings.color_space == "srgb")
         self.draw(scene, mesh, target)
-        data = target.output.read(components=4, alignment=1)
-        image = np.frombuffer(data, dtype=np.uint8).reshape(settings.height, settings.width, 4)
-        return np.ascontiguousarray(image[::-1])
+        return _read_back(target)
 
     def draw(self, scene: Scene, mesh: Mesh | None, target: gpu.Target,
              linear: bool = False) -> None:
@@ -265,7 +269,7 @@ class Renderer:
         return tuple(np.round(background * 255.0) / 255.0)
 
     def _frame(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh) -> tuple[np.ndarray, ...]:
-        """(clip_from_render (4, 4) float32, eye in render space (3,))."""
+        """(clip_from_render (4, 4) float64, the eye in render space (3,) float64)."""
         w, h = scene.render.width, scene.render.height
         bounds = mesh.view_bounds
         camera = scene_camera(scene, bounds)
