@@ -192,19 +192,21 @@ class Bench:
             self.measure("skip", _scene(*size, msaa), mesh,
                          note=f"MSAA resolve only when on: msaa {msaa}")
 
+    def _on_off(self, note: str, size: tuple[int, int], mesh: Mesh,
+                on: Callable[[], Any], off: Callable[[], Any]) -> None:
+        for name, draw in (("on", on), ("off", off)):
+            median, low, high = time_frames(draw, self.frames)
+            self.records.append(Record("skip", "phong", 0, mesh.triangle_count, *size, 1,
+                                       median, low, high, note=f"{note}: {name}"))
+
     def _upload_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
         scene = _scene(*size)
 
         def reupload() -> None:  # what a renderer without a mesh cache does each frame
-            copy = Mesh(mesh.surfaces, mesh.name)
-            self.r.render(scene, copy)
+            self.r.render(scene, Mesh(mesh.surfaces, mesh.name))
 
-        for name, draw in (("on", lambda: self.r.render(scene, mesh)), ("off", reupload)):
-            median, low, high = time_frames(draw, self.frames)
-            self.records.append(Record("skip", "phong", 0, mesh.triangle_count, *size, 1,
-                                       median, low, high,
-                                       note=f"geometry uploaded once: {name}"))
-
+        self._on_off("geometry uploaded once", size, mesh,
+                     lambda: self.r.render(scene, mesh), reupload)
 
     def _context_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
         """A batch (turntable) render: one Renderer for every frame, or a fresh one each."""
@@ -214,11 +216,8 @@ class Bench:
             with Renderer() as renderer:
                 renderer.render(scene, mesh)
 
-        for name, draw in (("on", lambda: self.r.render(scene, mesh)), ("off", fresh)):
-            median, low, high = time_frames(draw, self.frames)
-            self.records.append(Record("skip", "phong", 0, mesh.triangle_count, *size, 1,
-                                       median, low, high,
-                                       note=f"context, programs, buffers reused: {name}"))
+        self._on_off("context, programs, buffers reused", size, mesh,
+                     lambda: self.r.render(scene, mesh), fresh)
 
 
 def render_table(records: list[Record]) -> str:

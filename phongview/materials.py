@@ -216,8 +216,7 @@ def _texture(image: Any, name: str, notes: list[str], wrap: str = "repeat") -> T
 def _simple(material: Any, mtl: dict[str, dict[str, Any]]) -> Material:
     """A trimesh SimpleMaterial, with our own MTL reading where the file is an OBJ."""
     if mtl:  # an OBJ with an MTL: what it wrote, or nothing
-        written = mtl.get(getattr(material, "name", None) or "", {})
-        return Material(**{k: v for k, v in written.items() if k in _MATERIAL_KEYS})
+        return mtl_material(mtl, getattr(material, "name", None) or "")
     return Material(ambient=_rgb(getattr(material, "ambient", None)),
                     diffuse=_rgb(getattr(material, "diffuse", None)),
                     specular=_rgb(getattr(material, "specular", None)),
@@ -226,6 +225,11 @@ def _simple(material: Any, mtl: dict[str, dict[str, Any]]) -> Material:
 
 
 _MATERIAL_KEYS = ("ambient", "diffuse", "specular", "shininess")
+
+
+def mtl_material(mtl: dict[str, dict[str, Any]], name: str) -> Material:
+    """The Phong values the MTL wrote for material ``name`` (unset ones stay None)."""
+    return Material(**{k: v for k, v in mtl.get(name, {}).items() if k in _MATERIAL_KEYS})
 
 
 def pbr_to_phong(base: tuple[float, float, float], metallic: float, roughness: float) -> Material:
@@ -311,7 +315,7 @@ def mtl_look_factory(model: Path, mtl: dict[str, dict[str, Any]], name: str,
                      notes: list[str]) -> LookFactory:
     """How an OBJ group using material ``name`` looks, given its UVs (or None)."""
     entry = mtl.get(name, {})
-    written = Material(**{k: v for k, v in entry.items() if k in _MATERIAL_KEYS})
+    written = mtl_material(mtl, name)
 
     def look(uvs: np.ndarray | None) -> Look:
         if uvs is None or not entry.get("map"):

@@ -220,6 +220,12 @@ def _shade_surface(scene: Scene, surface: Surface, material: Material, tri: np.n
                              np.einsum("ki,kij->kj", alpha, surface.uvs[corner_ids]))
     if surface.colors is not None:
         kd *= np.einsum("ki,kij->kj", alpha, surface.colors[corner_ids])
+    return combine(scene, material, kd, diffuse, specular)
+
+
+def combine(scene: Scene, material: Material, kd: np.ndarray, diffuse: np.ndarray,
+            specular: np.ndarray) -> np.ndarray:
+    """k_a i_a + k_d (sum of i_d max(N.L, 0)) + k_s (sum of the specular terms): (K, 3)."""
     ambient = np.asarray(material.ambient) * np.asarray(scene.ambient.color)
     return ambient + kd * diffuse + np.asarray(material.specular) * specular
 
@@ -321,7 +327,5 @@ def _exact_sphere_sample(scene: Scene, camera, world_from_clip: np.ndarray, c: n
     diffuse, specular = light_sums(P, N, _unit(eye - P), lights, material.shininess or 0.0)
     out = np.empty((len(ndc), 3))
     out[:] = np.asarray(scene.render.background)
-    out[hit] = (np.asarray(material.ambient) * np.asarray(scene.ambient.color)
-                + np.asarray(material.diffuse) * diffuse
-                + np.asarray(material.specular) * specular)
+    out[hit] = combine(scene, material, np.asarray(material.diffuse), diffuse, specular)
     return out
