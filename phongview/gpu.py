@@ -101,14 +101,14 @@ def upload(ctx: Any, mesh: Mesh) -> GpuMesh:
 class Target:
     """Offscreen render target: the 8-bit image that is read back, and an MSAA buffer when on.
 
-    With MSAA and sRGB output the samples are stored as sRGB8 and the GL encodes on write
-    (GL_FRAMEBUFFER_SRGB), so the resolve averages in linear light, as it should, at the cost
-    of an 8-bit buffer; without MSAA the shader encodes, exactly as the reference does.
+    The shader always encodes, exactly as the reference does. With MSAA and sRGB output the
+    samples are stored as sRGB8, so that the resolve (with GL_FRAMEBUFFER_SRGB on) averages in
+    linear light, as it should.
     """
 
     size: tuple[int, int]
     samples: int
-    srgb_storage: bool              # the MSAA and output buffers are sRGB8 (GL encodes)
+    srgb_storage: bool              # the MSAA and output buffers are sRGB8
     output: Any                     # framebuffer that is read back (encoded 8-bit RGBA)
     multisample: Any | None = None  # drawn into when samples > 1, then resolved into output
     owned: list[Any] = field(default_factory=list)

@@ -223,7 +223,7 @@ class Renderer:
             for gpu_surface in uploaded.surfaces:
                 gpu_surface.vao(self.ctx, program).render()
             if target.multisample is not None:
-                self.ctx.copy_framebuffer(target.output, target.multisample)
+                self._resolve(target)
             return _read_back(target)
 
     def _render(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
@@ -246,14 +246,20 @@ class Renderer:
         fbo = target.draw_framebuffer
         fbo.use()
         self.ctx.viewport = (0, 0, *target.size)
-        if target.srgb_storage:  # the GL encodes writes, clears and the resolve
+        encodes = not linear  # the shader encodes (exactly as the reference rounds)
+        fbo.clear(*self._clear_color(scene, shader_encodes=encodes), 1.0, depth=1.0)
+        self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and encodes, clamp=not linear)
+        if target.multisample is not None:
+            self._resolve(target)
+
+    def _resolve(self, target: gpu.Target) -> None:
+        """MSAA resolve. sRGB8 samples hold the shader's encoded values; with
+        GL_FRAMEBUFFER_SRGB on for the blit alone, the GL decodes them, averages in linear
+        light and encodes the result (cheaper than encoding every sample on write)."""
+        if target.srgb_storage:
             self.ctx.enable_direct(GL_FRAMEBUFFER_SRGB)
         try:
-            encodes = not (target.srgb_storage or linear)
-            fbo.clear(*self._clear_color(scene, shader_encodes=encodes), 1.0, depth=1.0)
-            self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and encodes, clamp=not linear)
-            if target.multisample is not None:
-                self.ctx.copy_framebuffer(target.output, target.multisample)
+            self.ctx.copy_framebuffer(target.output, target.multisample)
         finally:
             if target.srgb_storage:
                 self.ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
