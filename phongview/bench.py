@@ -58,7 +58,7 @@ class Record:
     ratio_to_floor: float = float("nan")
 
 
-def _scene(width: int, height: int, msaa: int = 0, mode: str = "phong", lights=(KEY_LIGHT,),
+def bench_scene(width: int, height: int, msaa: int = 0, mode: str = "phong", lights=(KEY_LIGHT,),
            material: Material = MATERIAL) -> Scene:
     return Scene(material=material, ambient=AmbientLight((0.2, 0.2, 0.2)), lights=tuple(lights),
                  camera=CAMERA, render=RenderSettings(width=width, height=height, msaa=msaa,
@@ -124,31 +124,32 @@ class Bench:
         width, height = (320, 240) if self.quick else (1920, 1080)
         levels = (1, 3, 5) if self.quick else (1, 2, 3, 4, 5, 6, 7, 8)  # 80 .. 1.31M faces
         for msaa in (0, 4):
-            exact = render_exact_sphere(_scene(width, height, msaa), samples=msaa or 1)
+            exact = render_exact_sphere(bench_scene(width, height, msaa), samples=msaa or 1)
             for level in levels:
                 mesh = self.sphere(level)
-                floor = self.floor(_scene(width, height, msaa), mesh)
+                floor = self.floor(bench_scene(width, height, msaa), mesh)
                 for mode in ("phong", "gouraud", "flat"):
-                    rec = self.measure("accuracy", _scene(width, height, msaa, mode), mesh, exact)
+                    scene = bench_scene(width, height, msaa, mode)
+                    rec = self.measure("accuracy", scene, mesh, exact)
                     rec.ratio_to_floor = rec.frame_ms_median / floor.frame_ms_median
 
     def scaling(self) -> None:
         faces = (10_000, 100_000) if self.quick else (10_000, 100_000, 1_000_000, 4_000_000)
         for count in faces:  # a UV sphere of about ``count`` faces (4 n^2 for n rings)
             mesh = shapes.uv_sphere(int(math.sqrt(count / 4)), material=MATERIAL)
-            self.measure("scale_faces", _scene(*((320, 240) if self.quick else (1920, 1080))),
+            self.measure("scale_faces", bench_scene(*((320, 240) if self.quick else (1920, 1080))),
                          mesh)
         pixels = ((320, 240), (640, 480)) if self.quick else (
             (640, 400), (1280, 800), (1920, 1080), (2560, 1600), (3840, 2160))
         mesh = self.sphere(4 if self.quick else 6)
         for width, height in pixels:
-            self.measure("scale_pixels", _scene(width, height), mesh)
+            self.measure("scale_pixels", bench_scene(width, height), mesh)
         rng = np.random.default_rng(0)
         for count in (0, 1, 4, 16, 64):
             lights = tuple(PointLight(position=tuple(rng.uniform(-3, 3, 3) + (0, 0, 2)),
                                       diffuse=(0.05,) * 3, specular=(0.05,) * 3)
                            for _ in range(count))
-            self.measure("scale_lights", _scene(*((320, 240) if self.quick else (1920, 1080)),
+            self.measure("scale_lights", bench_scene(*((320, 240) if self.quick else (1920, 1080)),
                                                 lights=lights), mesh)
 
     def goal(self) -> None:
@@ -156,9 +157,9 @@ class Bench:
         mesh = self.sphere(5 if self.quick else 8)
         size = (640, 360) if self.quick else (1920, 1080)
         for msaa in (0, 4):
-            floor = self.floor(_scene(*size, msaa), mesh)
-            culled = self.floor(_scene(*size, msaa), mesh, cull=True)
-            rec = self.measure("goal", _scene(*size, msaa), mesh)
+            floor = self.floor(bench_scene(*size, msaa), mesh)
+            culled = self.floor(bench_scene(*size, msaa), mesh, cull=True)
+            rec = self.measure("goal", bench_scene(*size, msaa), mesh)
             rec.ratio_to_floor = rec.frame_ms_median / floor.frame_ms_median
             culled.ratio_to_floor = rec.frame_ms_median / culled.frame_ms_median
 
@@ -170,8 +171,8 @@ class Bench:
         dark = tuple(DirectionalLight(direction=(0.1 * i, -1.0, -1.0), diffuse=(0, 0, 0),
                                       specular=(0, 0, 0)) for i in range(15))
         cases = {
-            "zero specular compiled out": _scene(*size, material=no_spec),
-            "15 zero-colour lights compiled out": _scene(*size, lights=(KEY_LIGHT, *dark)),
+            "zero specular compiled out": bench_scene(*size, material=no_spec),
+            "15 zero-colour lights compiled out": bench_scene(*size, lights=(KEY_LIGHT, *dark)),
         }
         for name, scene in cases.items():
             for on in (True, False):
@@ -179,17 +180,17 @@ class Bench:
                 self.measure("skip", scene, mesh, note=f"{name}: {'on' if on else 'off'}")
         self.r.specialise = True
         for lights in ((), (KEY_LIGHT,)):  # what no lights save against one
-            self.measure("skip", _scene(*size, lights=lights), mesh,
+            self.measure("skip", bench_scene(*size, lights=lights), mesh,
                          note=f"no lights (ambient only) against one: {len(lights)} lights")
         for on in (True, False):
             self.r.cull = on
-            self.measure("skip", _scene(*size), mesh,
+            self.measure("skip", bench_scene(*size), mesh,
                          note=f"back-face culling (closed mesh): {'on' if on else 'off'}")
         self.r.cull = True
         self._upload_skip(size, mesh)
         self._context_skip(size, mesh)
         for msaa in (0, 4):
-            self.measure("skip", _scene(*size, msaa), mesh,
+            self.measure("skip", bench_scene(*size, msaa), mesh,
                          note=f"MSAA resolve only when on: msaa {msaa}")
 
     def _on_off(self, note: str, size: tuple[int, int], mesh: Mesh,
@@ -200,7 +201,7 @@ class Bench:
                                        median, low, high, note=f"{note}: {name}"))
 
     def _upload_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
-        scene = _scene(*size)
+        scene = bench_scene(*size)
 
         def reupload() -> None:  # what a renderer without a mesh cache does each frame
             self.r.render(scene, Mesh(mesh.surfaces, mesh.name))
@@ -210,7 +211,7 @@ class Bench:
 
     def _context_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
         """A batch (turntable) render: one Renderer for every frame, or a fresh one each."""
-        scene = _scene(*size)
+        scene = bench_scene(*size)
 
         def fresh() -> None:
             with Renderer() as renderer:

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from . import shapes
-from .bench import _scene, time_frames
+from .bench import bench_scene, time_frames
 from .renderer import Renderer
 from .scene import Scene
 
@@ -94,7 +94,7 @@ def main() -> int:
     rows: dict[str, list[float] | str] = {}
     with Renderer() as renderer:
         for msaa in (0, 4):
-            scene = _scene(1920, 1080, msaa)
+            scene = bench_scene(1920, 1080, msaa)
 
             def floor(scene: Scene = scene) -> None:
                 renderer.render_flat_color(scene, sphere)
