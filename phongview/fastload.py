@@ -115,7 +115,7 @@ def _ply(path: Path) -> FastRead:
 
 # ---- OBJ ------------------------------------------------------------------------------------
 
-_OBJ_IGNORED = {"o", "g", "s", "mtllib"}
+_OBJ_IGNORED = {"o", "g", "s"}
 
 
 @dataclass
@@ -124,6 +124,7 @@ class _ObjText:
     vt: list[str] = field(default_factory=list)
     vn: list[str] = field(default_factory=list)
     faces: dict[str, list[list[str]]] = field(default_factory=dict)  # by material name
+    mtllibs: list[str] = field(default_factory=list)
 
 
 def _obj_lines(text: str) -> _ObjText:
@@ -141,6 +142,8 @@ def _obj_lines(text: str) -> _ObjText:
             current.append(rest.split())
         elif key == "usemtl":
             current = out.faces.setdefault(rest.strip(), [])
+        elif key == "mtllib":
+            out.mtllibs.append(rest.strip())
         elif key not in _OBJ_IGNORED:
             raise _NotFast  # lines, points, curves, free-form: trimesh's path
     return out
@@ -158,10 +161,10 @@ def _uniform_triangles(faces: list[list[str]]) -> np.ndarray | None:
     or a/b/c). None where the faces are mixed."""
     if any(len(f) != 3 for f in faces):
         return None
-    text = " ".join(" ".join(f) for f in faces)
     slashes = faces[0][0].count("/")
-    if text.count("/") != slashes * 3 * len(faces):
-        return None
+    if {token.count("/") for face in faces for token in face} != {slashes}:
+        return None  # mixed forms: a total count could match while the tokens differ
+    text = " ".join(" ".join(f) for f in faces)
     values = np.array(text.replace("//", "/0/").replace("/", " ").split(), dtype=np.int64)
     table = values.reshape(len(faces) * 3, slashes + 1)
     return np.pad(table, ((0, 0), (0, 2 - slashes)))
@@ -209,7 +212,7 @@ def _obj(path: Path) -> FastRead:
     v = _floats(parsed.v, 3)
     vt = _floats([" ".join(line.split()[:2]) for line in parsed.vt], 2)
     vn = _floats(parsed.vn, 3)
-    mtl = materials.read_mtl_overrides(path)
+    mtl = materials.read_mtl_libraries(path, parsed.mtllibs)  # the OBJ is read once
     read = FastRead([])
     for name, faces in parsed.faces.items():
         if faces:

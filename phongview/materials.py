@@ -115,14 +115,20 @@ def read_mtl_overrides(obj_path: Path) -> dict[str, dict[str, Any]]:
     """The MTL values for an OBJ file, read from its mtllib lines (same directory only)."""
     if obj_path.suffix.lower() != ".obj":
         return {}
-    out: dict[str, dict[str, Any]] = {}
     try:
         with open(obj_path, "rb") as f:
             head = f.read(1 << 20)  # mtllib lines come first in practice
     except OSError:
         return {}
-    for match in re.finditer(rb"^mtllib[ \t]+(.+?)[ \t]*$", head, re.MULTILINE):
-        name = match.group(1).decode("utf-8", "replace").strip()
+    names = [m.group(1).decode("utf-8", "replace").strip()
+             for m in re.finditer(rb"^mtllib[ \t]+(.+?)[ \t]*$", head, re.MULTILINE)]
+    return read_mtl_libraries(obj_path, names)
+
+
+def read_mtl_libraries(obj_path: Path, names: list[str]) -> dict[str, dict[str, Any]]:
+    """The MTL files ``names`` beside ``obj_path`` (never outside its folder), parsed."""
+    out: dict[str, dict[str, Any]] = {}
+    for name in names:
         mtl = (obj_path.parent / name).resolve()
         if not mtl.is_relative_to(obj_path.parent.resolve()) or not mtl.is_file():
             continue  # never read outside the model's directory

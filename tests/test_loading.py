@@ -316,3 +316,15 @@ def test_malformed_vertex_rows_are_one_line(tmp_path):
         assert "\n" not in str(exc)
     else:
         assert all(s.positions.shape[1] == 3 for s in mesh.surfaces)
+
+
+def test_fast_obj_reader_does_not_misread_mixed_face_forms(tmp_path):
+    # One slash per token on average, but three different forms: must not be read as a/b.
+    path = tmp_path / "mixed.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvn 0 0 1\n"
+                    "f 1/1 2/2/1 3\n")
+    mesh = load_mesh(MeshSource(path))
+    s = mesh.surfaces[0]
+    assert mesh.triangle_count == 1
+    assert np.allclose(sorted(map(tuple, s.positions[s.indices[0]])),
+                       [(0, 0, 0), (0, 1, 0), (1, 0, 0)])
