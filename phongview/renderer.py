@@ -296,8 +296,8 @@ class Renderer:
         self._set_culling(self._can_cull(mesh, eye, uploaded))
         for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
             material = scene.material.over(surface.material)
-            variant = variant_for(scene, surface, material, output_srgb, clamp)
             lights = active_lights(scene.lights, material)
+            variant = variant_for(scene, surface, material, lights, output_srgb, clamp)
             if not self.specialise:  # every term and light computed (bench baseline)
                 lights = tuple(li for li in scene.lights if li.enabled)
                 variant = generic_variant(variant, lights)

@@ -61,10 +61,10 @@ class Variant:
         }
 
 
-def variant_for(scene: Scene, surface: Surface, material: Material, output_srgb: bool,
-                clamp_output: bool = True) -> Variant:
-    """The variant that draws ``surface`` with the resolved ``material`` in ``scene``."""
-    lights = active_lights(scene.lights, material)
+def variant_for(scene: Scene, surface: Surface, material: Material, lights: tuple[Light, ...],
+                output_srgb: bool, clamp_output: bool = True) -> Variant:
+    """The variant that draws ``surface`` with the resolved ``material`` in ``scene``;
+    ``lights`` is ``active_lights(scene.lights, material)``, which the caller binds too."""
     kd, ks = material.diffuse or (0, 0, 0), material.specular or (0, 0, 0)
     return Variant(
         directional_lights=sum(isinstance(li, DirectionalLight) for li in lights),
