@@ -66,8 +66,8 @@ def bench_scene(width: int, height: int, msaa: int = 0, mode: str = "phong", lig
 
 
 def time_frames(draw: Callable[[], Any], frames: int) -> tuple[float, float, float]:
-    """(median, min, max) milliseconds of ``frames`` calls after two warm-up calls (the
-    renderer decides on culling at a mesh's second frame)."""
+    """(median, min, max) milliseconds of ``frames`` calls after two warm-up calls (shader
+    compilation, uploads and first-touch memory stay out of the steady state)."""
     draw()
     draw()
     times = []

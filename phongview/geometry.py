@@ -156,7 +156,8 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
 
     return Surface(positions=remap(positions), normals=normals, indices=indices,
                    material=look.material, uvs=None if uvs is None else remap(uvs),
-                   colors=None if colors is None else remap(colors), texture=look.texture)
+                   colors=None if colors is None else remap(colors), texture=look.texture,
+                   distinct_positions=group is not None and identity)
 
 
 def _merged(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

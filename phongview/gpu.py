@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .locality import spatial_order
 from .mesh import Mesh, Surface, Texture
 
 GL_SRGB8_ALPHA8 = 0x8C43
@@ -86,7 +87,8 @@ def _surface(ctx: Any, surface: Surface, centre: np.ndarray, radius: float) -> G
     }
     buffers = {name: ctx.buffer(np.ascontiguousarray(a, dtype=np.float32).tobytes())
                for name, a in arrays.items() if a is not None}
-    index_buffer = ctx.buffer(np.ascontiguousarray(surface.indices, dtype=np.uint32).tobytes())
+    ordered = spatial_order(surface.positions, surface.indices)  # vertex reuse: see locality
+    index_buffer = ctx.buffer(np.ascontiguousarray(ordered, dtype=np.uint32).tobytes())
     texture = _texture(ctx, surface.texture) if surface.texture is not None else None
     return GpuSurface(buffers, index_buffer, texture)
 

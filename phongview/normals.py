@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .mesh import extent
+
 
 def gather(values: np.ndarray, index: np.ndarray) -> np.ndarray:
     """``values[index]`` along axis 0; np.take is 3-4x faster than fancy indexing here."""
@@ -16,21 +18,52 @@ def gather(values: np.ndarray, index: np.ndarray) -> np.ndarray:
 FACE_CHUNK = 1 << 18  # faces per step: bounds the temporaries (about 20 MB) on big meshes
 
 
-def face_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
-    """(M, 3) cross products: length is twice the area, so sums are area-weighted."""
+def _coordinates(positions: np.ndarray) -> np.ndarray:
+    """(3, N) float64: gathering from each coordinate's own array is about twice as fast as
+    gathering (N, 3) rows."""
+    return np.ascontiguousarray(np.asarray(positions, dtype=np.float64).T)
+
+
+def _face_chunks(positions: np.ndarray, indices: np.ndarray):  # type: ignore[no-untyped-def]
+    """(start, a, b, c) per chunk of faces, corners as (3, K) coordinate arrays."""
+    coords = _coordinates(positions)
     idx = np.asarray(indices, dtype=np.intp)
-    out = np.empty((len(idx), 3), dtype=np.float64)
     for start in range(0, len(idx), FACE_CHUNK):
         part = idx[start:start + FACE_CHUNK]
-        corners = gather(positions, part.ravel()).reshape(-1, 3, 3)
-        e1 = corners[:, 1] - corners[:, 0]
-        e2 = corners[:, 2] - corners[:, 0]
-        # The cross product written out: np.cross is several times slower on (M, 3).
-        view = out[start:start + len(part)]
-        view[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-        view[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-        view[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        yield (start, *(np.take(coords, part[:, k], axis=1) for k in range(3)))
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """u x v for (3, K) arrays, written out (np.cross is several times slower here)."""
+    return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
+
+
+def face_normal_columns(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """(3, M) cross products, one row per coordinate: length is twice the area, so sums
+    are area-weighted."""
+    out = np.empty((3, len(indices)), dtype=np.float64)
+    for start, a, b, c in _face_chunks(positions, indices):
+        for k, column in enumerate(_cross(b - a, c - a)):
+            out[k, start:start + a.shape[1]] = column
     return out
+
+
+def face_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """(M, 3) cross products (a view of ``face_normal_columns``)."""
+    return face_normal_columns(positions, indices).T
+
+
+def signed_volume(positions: np.ndarray, indices: np.ndarray) -> float:
+    """Volume enclosed by closed triangles, positive when they are wound outward
+    (counter-clockwise seen from outside); taken about the bounds' centre, for precision."""
+    if len(indices) == 0:
+        return 0.0
+    lo, hi = extent(positions)
+    total = 0.0
+    for _, a, b, c in _face_chunks(positions - (lo + hi) / 2.0, indices):
+        # Six times the volume of each triangle's cone to the centre: a . (b x c).
+        total += float(sum(float(np.dot(a[k], column)) for k, column in enumerate(_cross(b, c))))
+    return total / 6.0
 
 
 def normalize(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
@@ -49,12 +82,21 @@ def _accumulate(index: np.ndarray, values: np.ndarray, count: int) -> np.ndarray
     return np.stack([np.bincount(index, values[:, k], minlength=count) for k in range(3)], axis=1)
 
 
+def _sum_at_corners(face_group: np.ndarray, columns: np.ndarray, count: int) -> np.ndarray:
+    """(count, 3): each face's (3, M) ``columns`` added to the groups of its three corners."""
+    corners = np.ascontiguousarray(face_group.T)
+    summed = np.empty((count, 3), dtype=np.float64)
+    for k in range(3):
+        summed[:, k] = sum(np.bincount(corner, columns[k], minlength=count) for corner in corners)
+    return summed
+
+
 def is_identity(source_vertex: np.ndarray, count: int) -> bool:
     """Whether a remap keeps every vertex in place (then no copies are needed)."""
     return len(source_vertex) == count and bool(np.all(source_vertex == np.arange(count)))
 
 
-def _mix(v: np.ndarray) -> np.ndarray:
+def mix64(v: np.ndarray) -> np.ndarray:
     """splitmix64's finaliser: every input bit reaches every output bit (uint64, wrapping)."""
     v = (v ^ (v >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
     v = (v ^ (v >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
@@ -70,11 +112,16 @@ def unique_positions(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(group (N,) of each vertex, first (G,) vertex of each group), groups by position.
 
     Rows are hashed to one int64 (sorting those is far faster than sorting 24-byte rows);
-    a hash collision is detected and then the exact row comparison is used instead.
+    distinct hashes mean distinct positions; a collision is detected and then the exact row
+    comparison is used instead.
     """
     exact = np.ascontiguousarray(positions, dtype=np.float64) + 0.0  # -0.0 -> 0.0
     bits = exact.view(np.uint64)
-    key = _mix(_mix(_mix(bits[:, 0]) ^ bits[:, 1]) ^ bits[:, 2])
+    key = mix64(mix64(mix64(bits[:, 0]) ^ bits[:, 1]) ^ bits[:, 2])
+    ordered = np.sort(key)  # a plain sort: distinct keys (the common case) settle it, cheaply
+    if not np.any(ordered[1:] == ordered[:-1]):
+        every = np.arange(len(exact))
+        return every, every
     _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
     inverse = inverse.reshape(-1)
     if np.array_equal(gather(exact, first[inverse]), exact):
@@ -99,18 +146,16 @@ def smooth_normals(positions: np.ndarray, indices: np.ndarray,
     face's, and each distinct (vertex, normal) pair becomes its own vertex. ``group`` is
     ``position_groups(positions)`` where the caller has it already.
     """
-    fn = face_normals(positions, indices)
+    columns = face_normal_columns(positions, indices)
     group = position_groups(positions) if group is None else group
     if crease_angle is None:
         count = int(group.max()) + 1 if len(group) else 0
         face_group = gather(group, np.asarray(indices, dtype=np.intp))  # (M, 3)
-        summed = _accumulate(face_group[:, 0], fn, count)
-        for corner in (1, 2):
-            summed += _accumulate(face_group[:, corner], fn, count)
-        normals = normalize(gather(summed, group))
-        return np.arange(len(positions)), normals, indices.astype(np.uint32)
+        summed = _sum_at_corners(face_group, columns, count)
+        shared = summed if is_identity(group, count) else gather(summed, group)
+        return np.arange(len(positions)), normalize(shared), indices.astype(np.uint32)
     corner_group = gather(group, np.asarray(indices, dtype=np.intp).ravel())
-    return _creased(indices, fn, corner_group, crease_angle)
+    return _creased(indices, columns.T, corner_group, crease_angle)
 
 
 def _corner_pairs(corner_group: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -69,7 +69,6 @@ class Renderer:
         #: The skips, each switchable so that ``phongview bench`` can measure it off.
         self.specialise = True  # compile out zero terms and zero-colour lights
         self.cull = True        # cull back faces of closed meshes seen from outside
-        self._frames_of: dict[int, int] = {}
         # moderngl rebinds its "current" framebuffer after creating one: keep a live one bound
         # whenever a target is released, or the next creation raises GL_INVALID_OPERATION.
         self._idle_color = self.ctx.renderbuffer((1, 1), 4)
@@ -154,7 +153,6 @@ class Renderer:
         self._uploads[key] = (mesh, uploaded)
         while len(self._uploads) > MESH_CACHE_SIZE:
             old_key, (_, old) = self._uploads.popitem(last=False)
-            self._frames_of.pop(old_key, None)
             old.release()
         return uploaded
 
@@ -323,13 +321,10 @@ class Renderer:
             self.ctx.disable(moderngl.CULL_FACE)
 
     def _can_cull(self, mesh: Mesh, eye: np.ndarray, uploaded: gpu.GpuMesh) -> bool:
-        """Back faces cannot show on a closed mesh seen from outside its bounds.
-
-        Whether a mesh is closed costs a sort of its edges, so it is asked only from a mesh's
-        second frame on: a one-shot render never pays for it.
-        """
-        frames = self._frames_of[id(mesh)] = self._frames_of.get(id(mesh), 0) + 1
-        if not self.cull or frames < 2:
+        """Back faces cannot show on a closed, outward-wound mesh seen from outside its
+        bounds. Deciding costs a linear pass over the edges (cached per mesh): less than
+        what culling saves on the first frame, so one-shot renders cull too."""
+        if not self.cull:
             return False
         lo, hi = (mesh.bounds - uploaded.centre) / uploaded.radius
         outside = bool(np.any(eye < lo) or np.any(eye > hi))

@@ -11,6 +11,7 @@ from helpers import BOUND_LSB, MATERIAL, interior, max_error, scene
 
 import phongview
 from phongview import shapes
+from phongview.mesh import Mesh
 from phongview.reference import render_reference
 
 PLANE = shapes.plane(size=20.0, divisions=16, material=MATERIAL)  # fills the whole view
@@ -127,3 +128,38 @@ def test_back_face_culling_changes_no_pixel(gl, camera):
     away = interior(ref.covered) | interior(~ref.covered)
     assert np.array_equal(first[away], second[away])
     assert max_error(second, ref.rgba, interior(ref.covered)) <= BOUND_LSB
+
+
+def test_inward_wound_closed_mesh_is_not_culled(gl):
+    """A closed mesh wound inside out shows its near side as back faces: culling would show
+    its far inside instead, so it is not culled and every frame is the same."""
+    sphere = SPHERE.surfaces[0]
+    inside_out = Mesh((dataclasses.replace(
+        sphere, indices=np.ascontiguousarray(sphere.indices[:, ::-1]), normals=-sphere.normals),))
+    assert not inside_out.closed and SPHERE.closed
+    s = scene("srgb", size=(96, 72))
+    first = gl.render(s, inside_out)
+    assert np.array_equal(first, gl.render(s, inside_out))
+    assert max_error(first, gl.render(s, SPHERE), np.ones(first.shape[:2], bool)) <= BOUND_LSB
+
+
+def test_srgb_encoding_rounds_like_the_reference(gl):
+    """The shader's sRGB encoding (a polynomial above the linear toe) against the exact curve
+    on 2,049 linear values: never a level off by more than 1, and rarely off at all."""
+    from phongview.materials import linear_to_srgb
+
+    flat = phongview.Material(ambient=(1.0, 1.0, 1.0), diffuse=(0, 0, 0), specular=(0, 0, 0),
+                              shininess=1.0)
+    square = shapes.plane(size=20.0, divisions=1, material=flat)
+    values = np.linspace(0.0, 1.0, 2049)
+    got = []
+    for start in range(0, len(values), 3):
+        rgb = tuple(values[start:start + 3]) + (0.0,) * (3 - len(values[start:start + 3]))
+        s = dataclasses.replace(scene("srgb", size=(4, 4), lights=()), material=flat,
+                                ambient=phongview.AmbientLight(rgb))
+        got.extend(gl.render(s, square)[2, 2, :3])
+    got = np.array(got[:len(values)], dtype=int)
+    exact = np.round(linear_to_srgb(values) * 255.0).astype(int)
+    off = np.abs(got - exact)
+    assert off.max() <= 1
+    assert np.count_nonzero(off) <= len(values) // 100, np.flatnonzero(off)
