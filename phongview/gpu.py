@@ -79,16 +79,19 @@ class GpuMesh:
 
 
 def _surface(ctx: Any, surface: Surface, centre: np.ndarray, radius: float) -> GpuSurface:
+    shifted = surface.positions - centre  # float64, then one float32 copy for the GPU
+    shifted /= radius
     arrays = {
-        "a_position": (surface.positions - centre) / radius,
+        "a_position": shifted,
         "a_normal": surface.normals,
         "a_uv": surface.uvs,
         "a_color": surface.colors,
     }
-    buffers = {name: ctx.buffer(np.ascontiguousarray(a, dtype=np.float32).tobytes())
+    # Arrays go to the GL as buffers (no bytes copies): the peak memory of a big mesh counts.
+    buffers = {name: ctx.buffer(np.ascontiguousarray(a, dtype=np.float32))
                for name, a in arrays.items() if a is not None}
     ordered = spatial_order(surface.positions, surface.indices)  # vertex reuse: see locality
-    index_buffer = ctx.buffer(np.ascontiguousarray(ordered, dtype=np.uint32).tobytes())
+    index_buffer = ctx.buffer(np.ascontiguousarray(ordered, dtype=np.uint32))
     texture = _texture(ctx, surface.texture) if surface.texture is not None else None
     return GpuSurface(buffers, index_buffer, texture)
 

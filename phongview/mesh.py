@@ -109,16 +109,20 @@ def is_closed(surface: Surface) -> bool:
     """
     if len(surface.indices) == 0:
         return False
-    from .normals import mix64, position_groups, signed_volume
+    from .normals import FACE_CHUNK, mix64, position_groups, signed_volume
 
-    corners = np.asarray(surface.indices, dtype=np.intp)
-    group = corners if surface.distinct_positions else \
-        np.take(position_groups(surface.positions), corners)
-    start = group.ravel().astype(np.uint64)
-    end = np.roll(group, -1, axis=1).ravel().astype(np.uint64)
-    low, high = np.minimum(start, end), np.maximum(start, end)
-    edge_hash = mix64(low * np.uint64(int(group.max()) + 1) + high)
-    rising = start < end
-    balanced = int(edge_hash[rising].sum(dtype=np.uint64)) == \
-        int(edge_hash[~rising].sum(dtype=np.uint64))
+    corners = np.asarray(surface.indices)
+    group = None if surface.distinct_positions else position_groups(surface.positions)
+    count = np.uint64(len(surface.positions) if group is None else int(group.max()) + 1)
+    rising_sum, falling_sum = 0, 0
+    for first in range(0, len(corners), FACE_CHUNK):  # in chunks: bounded temporaries
+        part = corners[first:first + FACE_CHUNK].astype(np.intp)
+        part = part if group is None else np.take(group, part)
+        start = part.ravel().astype(np.uint64)
+        end = np.roll(part, -1, axis=1).ravel().astype(np.uint64)
+        rising = start < end
+        edge_hash = mix64(np.minimum(start, end) * count + np.maximum(start, end))
+        rising_sum += int(edge_hash[rising].sum(dtype=np.uint64))
+        falling_sum += int(edge_hash[~rising].sum(dtype=np.uint64))
+    balanced = (rising_sum - falling_sum) % (1 << 64) == 0
     return balanced and signed_volume(surface.positions, corners) > 0.0

@@ -25,12 +25,12 @@ def _coordinates(positions: np.ndarray) -> np.ndarray:
 
 
 def _face_chunks(positions: np.ndarray, indices: np.ndarray):  # type: ignore[no-untyped-def]
-    """(start, a, b, c) per chunk of faces, corners as (3, K) coordinate arrays."""
+    """(start, part, a, b, c) per chunk of faces: ``part`` its (K, 3) intp indices, corners as
+    (3, K) coordinate arrays. Chunks keep every temporary small on big meshes."""
     coords = _coordinates(positions)
-    idx = np.asarray(indices, dtype=np.intp)
-    for start in range(0, len(idx), FACE_CHUNK):
-        part = idx[start:start + FACE_CHUNK]
-        yield (start, *(np.take(coords, part[:, k], axis=1) for k in range(3)))
+    for start in range(0, len(indices), FACE_CHUNK):
+        part = np.asarray(indices[start:start + FACE_CHUNK], dtype=np.intp)
+        yield (start, part, *(np.take(coords, part[:, k], axis=1) for k in range(3)))
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -42,7 +42,7 @@ def face_normal_columns(positions: np.ndarray, indices: np.ndarray) -> np.ndarra
     """(3, M) cross products, one row per coordinate: length is twice the area, so sums
     are area-weighted."""
     out = np.empty((3, len(indices)), dtype=np.float64)
-    for start, a, b, c in _face_chunks(positions, indices):
+    for start, _, a, b, c in _face_chunks(positions, indices):
         for k, column in enumerate(_cross(b - a, c - a)):
             out[k, start:start + a.shape[1]] = column
     return out
@@ -60,7 +60,7 @@ def signed_volume(positions: np.ndarray, indices: np.ndarray) -> float:
         return 0.0
     lo, hi = extent(positions)
     total = 0.0
-    for _, a, b, c in _face_chunks(positions - (lo + hi) / 2.0, indices):
+    for _, _, a, b, c in _face_chunks(positions - (lo + hi) / 2.0, indices):
         # Six times the volume of each triangle's cone to the centre: a . (b x c).
         total += float(sum(float(np.dot(a[k], column)) for k, column in enumerate(_cross(b, c))))
     return total / 6.0
@@ -82,13 +82,18 @@ def _accumulate(index: np.ndarray, values: np.ndarray, count: int) -> np.ndarray
     return np.stack([np.bincount(index, values[:, k], minlength=count) for k in range(3)], axis=1)
 
 
-def _sum_at_corners(face_group: np.ndarray, columns: np.ndarray, count: int) -> np.ndarray:
-    """(count, 3): each face's (3, M) ``columns`` added to the groups of its three corners."""
-    corners = np.ascontiguousarray(face_group.T)
-    summed = np.empty((count, 3), dtype=np.float64)
-    for k in range(3):
-        summed[:, k] = sum(np.bincount(corner, columns[k], minlength=count) for corner in corners)
-    return summed
+def _summed_face_normals(positions: np.ndarray, indices: np.ndarray, group: np.ndarray | None,
+                         count: int) -> np.ndarray:
+    """(count, 3): every face's area-weighted normal added to the groups of its corners
+    (``group`` None: each vertex its own group). No (M, 3) temporaries: chunk by chunk."""
+    summed = np.zeros((3, count), dtype=np.float64)
+    for _, part, a, b, c in _face_chunks(positions, indices):
+        normal = _cross(b - a, c - a)
+        corners = np.ascontiguousarray((part if group is None else np.take(group, part)).T)
+        for k in range(3):
+            for corner in corners:
+                summed[k] += np.bincount(corner, normal[k], minlength=count)
+    return summed.T
 
 
 def is_identity(source_vertex: np.ndarray, count: int) -> bool:
@@ -146,16 +151,15 @@ def smooth_normals(positions: np.ndarray, indices: np.ndarray,
     face's, and each distinct (vertex, normal) pair becomes its own vertex. ``group`` is
     ``position_groups(positions)`` where the caller has it already.
     """
-    columns = face_normal_columns(positions, indices)
     group = position_groups(positions) if group is None else group
     if crease_angle is None:
         count = int(group.max()) + 1 if len(group) else 0
-        face_group = gather(group, np.asarray(indices, dtype=np.intp))  # (M, 3)
-        summed = _sum_at_corners(face_group, columns, count)
-        shared = summed if is_identity(group, count) else gather(summed, group)
+        identity = is_identity(group, count)
+        summed = _summed_face_normals(positions, indices, None if identity else group, count)
+        shared = summed if identity else gather(summed, group)
         return np.arange(len(positions)), normalize(shared), indices.astype(np.uint32)
     corner_group = gather(group, np.asarray(indices, dtype=np.intp).ravel())
-    return _creased(indices, columns.T, corner_group, crease_angle)
+    return _creased(indices, face_normals(positions, indices), corner_group, crease_angle)
 
 
 def _corner_pairs(corner_group: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -49,9 +49,9 @@ def _light_block(lights: tuple[Light, ...], centre: np.ndarray, radius: float) -
 def _read_back(target: gpu.Target) -> np.ndarray:
     """The target's 8-bit image as (H, W, 4) uint8, row 0 at the top (GL's is the bottom)."""
     width, height = target.size
-    data = target.output.read(components=4, alignment=1)
-    image = np.frombuffer(data, dtype=np.uint8).reshape(height, width, 4)
-    return np.ascontiguousarray(image[::-1])
+    image = np.empty((height, width, 4), dtype=np.uint8)
+    target.output.read_into(image, components=4, alignment=1)  # no intermediate bytes
+    return image[::-1].copy()
 
 
 class Renderer:
