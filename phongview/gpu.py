@@ -78,11 +78,18 @@ class GpuMesh:
             surface.release()
 
 
+def _render_positions(positions: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """(world - centre) / radius in float64, stored as float32, a column at a time (no full
+    float64 temporaries on big meshes)."""
+    out = np.empty(positions.shape, dtype=np.float32)
+    for axis in range(positions.shape[1]):
+        out[:, axis] = (positions[:, axis] - centre[axis]) / radius
+    return out
+
+
 def _surface(ctx: Any, surface: Surface, centre: np.ndarray, radius: float) -> GpuSurface:
-    shifted = surface.positions - centre  # float64, then one float32 copy for the GPU
-    shifted /= radius
     arrays = {
-        "a_position": shifted,
+        "a_position": _render_positions(surface.positions, centre, radius),
         "a_normal": surface.normals,
         "a_uv": surface.uvs,
         "a_color": surface.colors,

@@ -27,7 +27,9 @@ def spatial_order(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
         return indices
     lo, hi = extent(positions)
     scale = ((1 << GRID_BITS) - 1) / np.where(hi > lo, hi - lo, 1.0)
-    cell = ((positions - lo) * scale).astype(np.uint8)  # per vertex: (N, 3) in 0..31
-    vertex_key = _SPREAD[cell[:, 0]] | (_SPREAD[cell[:, 1]] << 1) | (_SPREAD[cell[:, 2]] << 2)
+    vertex_key = np.zeros(len(positions), dtype=np.uint16)
+    for axis in range(3):  # a column at a time: small temporaries on big meshes
+        cell = ((positions[:, axis] - lo[axis]) * scale[axis]).astype(np.uint8)  # 0..31
+        vertex_key |= _SPREAD[cell] << axis
     key = np.take(vertex_key, indices[:, 0])
     return np.take(indices, np.argsort(key, kind="stable"), axis=0)  # stable: a radix sort

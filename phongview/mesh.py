@@ -67,8 +67,8 @@ class Mesh:
         """
         full = self.bounds
         extent = float(np.linalg.norm(full[1] - full[0]))
-        drawn = np.concatenate([s.positions for s in self.surfaces])
-        sample = drawn[::max(1, len(drawn) // 100_000)]
+        step = max(1, sum(len(s.positions) for s in self.surfaces) // 100_000)
+        sample = np.concatenate([s.positions[::step] for s in self.surfaces])  # no full copy
         core = np.percentile(sample, [1.0, 99.0], axis=0)
         if float(np.linalg.norm(core[1] - core[0])) < 1e-3 * extent:
             return core

@@ -15,19 +15,25 @@ def gather(values: np.ndarray, index: np.ndarray) -> np.ndarray:
     return np.take(values, index, axis=0)
 
 
-FACE_CHUNK = 1 << 18  # faces per step: bounds the temporaries (about 20 MB) on big meshes
+FACE_CHUNK = 1 << 16  # faces per step: bounds the temporaries (a few MB) on big meshes
 
 
-def _coordinates(positions: np.ndarray) -> np.ndarray:
-    """(3, N) float64: gathering from each coordinate's own array is about twice as fast as
-    gathering (N, 3) rows."""
-    return np.ascontiguousarray(np.asarray(positions, dtype=np.float64).T)
+def _coordinates(positions: np.ndarray, origin: np.ndarray | None = None) -> np.ndarray:
+    """(3, N) float64 positions - origin: gathering from each coordinate's own array is about
+    twice as fast as gathering (N, 3) rows."""
+    coords = np.empty((positions.shape[1], len(positions)), dtype=np.float64)
+    for axis in range(positions.shape[1]):
+        coords[axis] = positions[:, axis]
+        if origin is not None:
+            coords[axis] -= origin[axis]
+    return coords
 
 
-def _face_chunks(positions: np.ndarray, indices: np.ndarray):  # type: ignore[no-untyped-def]
+def _face_chunks(positions: np.ndarray, indices: np.ndarray,  # type: ignore[no-untyped-def]
+                 origin: np.ndarray | None = None):
     """(start, part, a, b, c) per chunk of faces: ``part`` its (K, 3) intp indices, corners as
-    (3, K) coordinate arrays. Chunks keep every temporary small on big meshes."""
-    coords = _coordinates(positions)
+    (3, K) coordinate arrays relative to ``origin``. Chunks keep every temporary small."""
+    coords = _coordinates(positions, origin)
     for start in range(0, len(indices), FACE_CHUNK):
         part = np.asarray(indices[start:start + FACE_CHUNK], dtype=np.intp)
         yield (start, part, *(np.take(coords, part[:, k], axis=1) for k in range(3)))
@@ -60,7 +66,7 @@ def signed_volume(positions: np.ndarray, indices: np.ndarray) -> float:
         return 0.0
     lo, hi = extent(positions)
     total = 0.0
-    for _, _, a, b, c in _face_chunks(positions - (lo + hi) / 2.0, indices):
+    for _, _, a, b, c in _face_chunks(positions, indices, origin=(lo + hi) / 2.0):
         # Six times the volume of each triangle's cone to the centre: a . (b x c).
         total += float(sum(float(np.dot(a[k], column)) for k, column in enumerate(_cross(b, c))))
     return total / 6.0
