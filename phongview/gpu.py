@@ -9,6 +9,7 @@ import numpy as np
 
 from .locality import spatial_order
 from .mesh import Mesh, Surface, Texture
+from .mipmaps import upload_mipmaps
 
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_LINEAR_MIPMAP_LINEAR = 0x2703
@@ -30,8 +31,9 @@ def render_space(mesh: Mesh) -> tuple[np.ndarray, float]:
 def _texture(ctx: Any, texture: Texture) -> Any:
     image = np.ascontiguousarray(texture.image[::-1])  # GL's row 0 is v = 0, the image bottom
     height, width = image.shape[:2]
-    tex = ctx.texture((width, height), 4, image.tobytes(), internal_format=GL_SRGB8_ALPHA8)
-    tex.build_mipmaps()
+    tex = ctx.texture((width, height), 4, image, internal_format=GL_SRGB8_ALPHA8)
+    if not upload_mipmaps(ctx, tex, image):
+        tex.build_mipmaps()
     tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
     tex.repeat_x = tex.repeat_y = texture.wrap != "clamp"
     tex.anisotropy = 8.0

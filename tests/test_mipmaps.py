@@ -1,0 +1,57 @@
+"""The CPU mip chain given to the GL level by level, against glGenerateMipmap's."""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+import pytest
+
+from phongview.gpu import GL_SRGB8_ALPHA8
+from phongview.mipmaps import mip_levels, upload_mipmaps
+
+
+def test_level_sizes_halve_down_to_one_texel():
+    sizes = [level.shape[:2] for level in mip_levels(np.zeros((6, 17, 4), np.uint8))]
+    assert sizes == [(3, 8), (1, 4), (1, 2), (1, 1)]
+
+
+def test_levels_average_in_linear_light():
+    checker = np.zeros((8, 8, 4), np.uint8)
+    checker[::2, ::2] = checker[1::2, 1::2] = 255
+    checker[..., 3] = 255
+    first = mip_levels(checker)[0]
+    # Half white in linear light is sRGB 188, not the 128 of averaging encoded values.
+    assert np.all(first[..., :3] == 188) and np.all(first[..., 3] == 255)
+    flat = np.full((4, 4, 4), 77, np.uint8)
+    assert all(np.all(level == 77) for level in mip_levels(flat))
+
+
+def read_level(ctx, texture, level: int, shape: tuple[int, ...]) -> np.ndarray:
+    """A level as the GL holds it (moderngl reads only the levels it generated itself)."""
+    get = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_int, ctypes.c_uint, ctypes.c_uint,
+                           ctypes.c_void_p)(ctx.mglo._context.load("glGetTexImage"))
+    out = np.zeros(shape, np.uint8)
+    texture.use(0)
+    get(0x0DE1, level, 0x1908, 0x1401, out.ctypes.data)  # GL_TEXTURE_2D, RGBA, UNSIGNED_BYTE
+    return out
+
+
+@pytest.mark.parametrize("size", [(64, 64), (100, 37)])
+def test_uploaded_levels_match_the_gl_generated_ones(gl, size):
+    image = np.random.default_rng(0).integers(0, 256, (size[1], size[0], 4), dtype=np.uint8)
+    ctx = gl.ctx
+    with ctx:
+        ours = ctx.texture(size, 4, image, internal_format=GL_SRGB8_ALPHA8)
+        assert upload_mipmaps(ctx, ours, image)
+        theirs = ctx.texture(size, 4, image, internal_format=GL_SRGB8_ALPHA8)
+        theirs.build_mipmaps()
+        levels = mip_levels(image)
+        for level, expected in enumerate(levels, start=1):
+            a = read_level(ctx, ours, level, expected.shape)
+            b = read_level(ctx, theirs, level, expected.shape)
+            assert np.array_equal(a, expected)
+            if all(s % (2 ** level) == 0 for s in size):  # the GL filters odd sizes its own way
+                assert np.abs(a.astype(int) - b).max() <= 1, level
+        ours.release()
+        theirs.release()
