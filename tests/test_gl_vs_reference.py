@@ -116,12 +116,16 @@ def test_msaa_resolves_in_linear_light(gl):
 
 @pytest.mark.parametrize("camera", [(0.3, 0.2, 3.0), (0.05, 0.0, 0.3)], ids=["outside", "inside"])
 def test_back_face_culling_changes_no_pixel(gl, camera):
-    """From the second frame on a closed mesh seen from outside is culled: the same pixels,
-    except where a back face owned a silhouette pixel by the rasterisation rules."""
+    """A closed mesh seen from outside is culled (from its first frame): the same pixels as
+    unculled, except where a back face owned a silhouette pixel by the rasterisation rules."""
     mesh = shapes.icosphere(4, material=MATERIAL)
     s = scene("srgb", size=(160, 120), camera=phongview.Camera(position=camera,
                                                                target=(0.0, 0.0, -1.0)))
-    first = gl.render(s, mesh)
+    gl.cull = False
+    try:
+        first = gl.render(s, mesh)
+    finally:
+        gl.cull = True
     second = gl.render(s, mesh)  # culls when the camera is outside
     assert mesh.closed
     ref = render_reference(s, mesh)
