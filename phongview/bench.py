@@ -187,6 +187,7 @@ class Bench:
             self.measure("skip", bench_scene(*size), mesh,
                          note=f"back-face culling (closed mesh): {'on' if on else 'off'}")
         self.r.cull = True
+        self._order_skip(size, mesh)
         self._upload_skip(size, mesh)
         self._context_skip(size, mesh)
         for msaa in (0, 4):
@@ -199,6 +200,17 @@ class Bench:
             median, low, high = time_frames(draw, self.frames)
             self.records.append(Record("skip", "phong", 0, mesh.triangle_count, *size, 1,
                                        median, low, high, note=f"{note}: {name}"))
+
+    def _order_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
+        """Triangles in spatial order against the mesh's own, each uploaded once."""
+        for msaa in (0, 4):
+            for on in (True, False):
+                self.r.reorder = on
+                copy = Mesh(mesh.surfaces, mesh.name)  # a new upload with this setting
+                self.measure("skip", bench_scene(*size, msaa), copy,
+                             note=f"triangles in spatial order, msaa {msaa}: "
+                                  f"{'on' if on else 'off'}")
+        self.r.reorder = True
 
     def _upload_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
         scene = bench_scene(*size)

@@ -89,7 +89,8 @@ def _render_positions(positions: np.ndarray, centre: np.ndarray, radius: float) 
     return out
 
 
-def _surface(ctx: Any, surface: Surface, centre: np.ndarray, radius: float) -> GpuSurface:
+def _surface(ctx: Any, surface: Surface, centre: np.ndarray, radius: float,
+             reorder: bool) -> GpuSurface:
     arrays = {
         "a_position": _render_positions(surface.positions, centre, radius),
         "a_normal": surface.normals,
@@ -99,15 +100,16 @@ def _surface(ctx: Any, surface: Surface, centre: np.ndarray, radius: float) -> G
     # Arrays go to the GL as buffers (no bytes copies): the peak memory of a big mesh counts.
     buffers = {name: ctx.buffer(np.ascontiguousarray(a, dtype=np.float32))
                for name, a in arrays.items() if a is not None}
-    ordered = spatial_order(surface.positions, surface.indices)  # vertex reuse: see locality
+    # Neighbouring triangles drawn together, so shared vertices are shaded once (see locality).
+    ordered = spatial_order(surface.positions, surface.indices) if reorder else surface.indices
     index_buffer = ctx.buffer(np.ascontiguousarray(ordered, dtype=np.uint32))
     texture = _texture(ctx, surface.texture) if surface.texture is not None else None
     return GpuSurface(buffers, index_buffer, texture)
 
 
-def upload(ctx: Any, mesh: Mesh) -> GpuMesh:
+def upload(ctx: Any, mesh: Mesh, reorder: bool = True) -> GpuMesh:
     centre, radius = render_space(mesh)
-    surfaces = [_surface(ctx, s, centre, radius) for s in mesh.surfaces]
+    surfaces = [_surface(ctx, s, centre, radius, reorder) for s in mesh.surfaces]
     return GpuMesh(surfaces, centre, radius, mesh.triangle_count)
 
 

@@ -69,6 +69,7 @@ class Renderer:
         #: The skips, each switchable so that ``phongview bench`` can measure it off.
         self.specialise = True  # compile out zero terms and zero-colour lights
         self.cull = True        # cull back faces of closed meshes seen from outside
+        self.reorder = True     # draw triangles in spatial order (applies to new uploads)
         # moderngl rebinds its "current" framebuffer after creating one: keep a live one bound
         # whenever a target is released, or the next creation raises GL_INVALID_OPERATION.
         self._idle_color = self.ctx.renderbuffer((1, 1), 4)
@@ -149,7 +150,7 @@ class Renderer:
         if key in self._uploads and self._uploads[key][0] is mesh:
             self._uploads.move_to_end(key)
             return self._uploads[key][1]
-        uploaded = gpu.upload(self.ctx, mesh)
+        uploaded = gpu.upload(self.ctx, mesh, self.reorder)
         self._uploads[key] = (mesh, uploaded)
         while len(self._uploads) > MESH_CACHE_SIZE:
             old_key, (_, old) = self._uploads.popitem(last=False)
