@@ -30,12 +30,12 @@ def _coordinates(positions: np.ndarray, origin: np.ndarray | None = None) -> np.
 
 
 def _face_chunks(positions: np.ndarray, indices: np.ndarray,  # type: ignore[no-untyped-def]
-                 origin: np.ndarray | None = None):
+                 origin: np.ndarray | None = None, chunk: int = FACE_CHUNK):
     """(start, part, a, b, c) per chunk of faces: ``part`` its (K, 3) intp indices, corners as
     (3, K) coordinate arrays relative to ``origin``. Chunks keep every temporary small."""
     coords = _coordinates(positions, origin)
-    for start in range(0, len(indices), FACE_CHUNK):
-        part = np.asarray(indices[start:start + FACE_CHUNK], dtype=np.intp)
+    for start in range(0, len(indices), chunk):
+        part = np.asarray(indices[start:start + chunk], dtype=np.intp)
         yield (start, part, *(np.take(coords, part[:, k], axis=1) for k in range(3)))
 
 
@@ -91,14 +91,14 @@ def _accumulate(index: np.ndarray, values: np.ndarray, count: int) -> np.ndarray
 def _summed_face_normals(positions: np.ndarray, indices: np.ndarray, group: np.ndarray | None,
                          count: int) -> np.ndarray:
     """(count, 3): every face's area-weighted normal added to the groups of its corners
-    (``group`` None: each vertex its own group). No (M, 3) temporaries: chunk by chunk."""
+    (``group`` None: each vertex its own group). No (M, 3) temporaries: chunk by chunk, in
+    chunks large enough that the (count,) bincount outputs are few."""
     summed = np.zeros((3, count), dtype=np.float64)
-    for _, part, a, b, c in _face_chunks(positions, indices):
+    for _, part, a, b, c in _face_chunks(positions, indices, chunk=4 * FACE_CHUNK):
         normal = _cross(b - a, c - a)
-        corners = np.ascontiguousarray((part if group is None else np.take(group, part)).T)
+        corners = (part if group is None else np.take(group, part)).T.ravel()  # 3 corners
         for k in range(3):
-            for corner in corners:
-                summed[k] += np.bincount(corner, normal[k], minlength=count)
+            summed[k] += np.bincount(corners, np.tile(normal[k], 3), minlength=count)
     return summed.T
 
 
