@@ -26,6 +26,8 @@ def spatial_order(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
     if len(indices) < 2:
         return indices
     lo, hi = extent(positions)
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        return indices  # NaN or infinite vertices (only an API caller can give them): as is
     scale = ((1 << GRID_BITS) - 1) / np.where(hi > lo, hi - lo, 1.0)
     vertex_key = np.zeros(len(positions), dtype=np.uint16)
     for axis in range(3):  # a column at a time: small temporaries on big meshes

@@ -82,3 +82,11 @@ def test_extent_is_the_columns_min_and_max():
     points = np.random.default_rng(1).normal(size=(1000, 3))
     lo, hi = extent(points)
     assert np.array_equal(lo, points.min(axis=0)) and np.array_equal(hi, points.max(axis=0))
+
+
+def test_spatial_order_leaves_non_finite_meshes_as_they_are():
+    positions = SPHERE.positions.copy()
+    positions[3] = np.nan
+    with np.errstate(all="raise"):
+        assert spatial_order(positions, SPHERE.indices) is SPHERE.indices
+    assert not is_closed(dataclasses.replace(SPHERE, positions=positions))
