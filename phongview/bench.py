@@ -211,6 +211,14 @@ class Bench:
                              note=f"triangles in spatial order, msaa {msaa}: "
                                   f"{'on' if on else 'off'}")
         self.r.reorder = True
+        batch = self.r.batch_triangles
+        if batch:  # a software rasteriser: what bounding its binned memory costs
+            for size_of_batch in (batch, 0):
+                self.r.batch_triangles = size_of_batch
+                self.measure("skip", bench_scene(*size, 4), mesh,
+                             note=f"draws batched by {batch} (bounded software scene memory), "
+                                  f"msaa 4: {'on' if size_of_batch else 'off'}")
+            self.r.batch_triangles = batch
 
     def _upload_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
         scene = bench_scene(*size)

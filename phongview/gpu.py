@@ -47,6 +47,10 @@ class GpuSurface:
     texture: Any | None
     vaos: dict[int, Any] = field(default_factory=dict)
 
+    @property
+    def triangles(self) -> int:
+        return int(self.index_buffer.size) // 12  # uint32 indices, three a triangle
+
     def vao(self, ctx: Any, program: Any) -> Any:
         """The vertex array binding this surface to ``program`` (cached per program)."""
         key = program.glo

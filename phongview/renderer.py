@@ -28,6 +28,10 @@ from .variant import Variant, active_lights, generic_variant, variant_for
 log = logging.getLogger("phongview")
 
 MESH_CACHE_SIZE = 4
+# llvmpipe bins a whole frame's triangles before rasterising and double-buffers those scenes:
+# a 1.31M-face 4x MSAA frame held two at once (58 MiB). Finishing each batch of this many
+# triangles before binning the next keeps one (peak 411 -> 353 MiB) for 5% of the frame time.
+SOFTWARE_BATCH = 1 << 19
 GL_FRAMEBUFFER_SRGB = 0x8DB9
 LIGHT_BYTES = 48  # std140: three vec4 per light
 
@@ -76,6 +80,8 @@ class Renderer:
         self._idle_fbo = self.ctx.framebuffer(color_attachments=[self._idle_color])
         limit = self.ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384)
         self.max_lights = (int(limit) - 16) // LIGHT_BYTES
+        software = "llvmpipe" in str(self.ctx.info.get("GL_RENDERER", ""))
+        self.batch_triangles = SOFTWARE_BATCH if software else 0  # 0: one draw per surface
 
     # -- lifetime ---------------------------------------------------------------------------
     def __enter__(self) -> Renderer:
@@ -309,7 +315,19 @@ class Renderer:
             if gpu_surface.texture is not None and "u_diffuse_map" in program:
                 gpu_surface.texture.use(0)
                 program["u_diffuse_map"].value = 0
-            gpu_surface.vao(ctx, program).render()
+            self._draw_triangles(gpu_surface.vao(ctx, program), gpu_surface.triangles)
+
+    def _draw_triangles(self, vao: Any, triangles: int) -> None:
+        """One draw, or on a software rasteriser batches finished one by one (see
+        SOFTWARE_BATCH); the image is the same."""
+        batch = self.batch_triangles
+        if not batch or triangles <= batch:
+            vao.render()
+            return
+        for first in range(0, triangles, batch):
+            if first:
+                self.ctx.finish()
+            vao.render(first=3 * first, vertices=3 * min(batch, triangles - first))
 
     def _set_culling(self, on: bool) -> None:
         import moderngl

@@ -167,3 +167,18 @@ def test_srgb_encoding_rounds_like_the_reference(gl):
     off = np.abs(got - exact)
     assert off.max() <= 1
     assert np.count_nonzero(off) <= len(values) // 100, np.flatnonzero(off)
+
+
+def test_batched_draws_give_the_same_image(gl):
+    """On a software rasteriser big surfaces are drawn in finished batches (bounded memory):
+    the same pixels as one draw, with and without MSAA."""
+    before = gl.batch_triangles
+    try:
+        for msaa in (0, 4):
+            s = scene("srgb", size=(120, 90), msaa=msaa)
+            gl.batch_triangles = 0
+            whole = gl.render(s, SPHERE)
+            gl.batch_triangles = 7_001  # SPHERE has 81,920 triangles: 12 batches, one partial
+            assert np.array_equal(gl.render(s, SPHERE), whole)
+    finally:
+        gl.batch_triangles = before
