@@ -17,6 +17,12 @@ def create_headless_context() -> Any:
     except ImportError as exc:  # pragma: no cover - a broken install
         raise ContextError(f"moderngl is not importable ({exc}); pip install moderngl") from None
     try:
+        # The usual library names first: left unnamed, glcontext runs ldconfig to find them.
+        return moderngl.create_standalone_context(require=330, backend="egl",  # type: ignore[arg-type]
+                                                  libgl="libGL.so.1", libegl="libEGL.so.1")
+    except Exception:
+        pass
+    try:
         return moderngl.create_standalone_context(require=330, backend="egl")  # type: ignore[arg-type]
     except Exception as exc:
         detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
