@@ -18,8 +18,9 @@ def create_headless_context() -> Any:
         raise ContextError(f"moderngl is not importable ({exc}); pip install moderngl") from None
     try:
         # The usual library names first: left unnamed, glcontext runs ldconfig to find them.
+        names = {"libgl": "libGL.so.1", "libegl": "libEGL.so.1"}
         return moderngl.create_standalone_context(require=330, backend="egl",  # type: ignore[arg-type]
-                                                  libgl="libGL.so.1", libegl="libEGL.so.1")
+                                                  **names)  # type: ignore[arg-type]
     except Exception:
         pass
     try:
