@@ -22,7 +22,7 @@ import numpy as np
 from . import shapes
 from .mesh import Mesh
 from .reference import render_exact_sphere
-from .renderer import Renderer
+from .renderer import SOFTWARE_BATCH, Renderer
 from .scene import (
     AmbientLight,
     Camera,
@@ -211,14 +211,13 @@ class Bench:
                              note=f"triangles in spatial order, msaa {msaa}: "
                                   f"{'on' if on else 'off'}")
         self.r.reorder = True
-        batch = self.r.batch_triangles
-        if batch:  # a software rasteriser: what bounding its binned memory costs
-            for size_of_batch in (batch, 0):
-                self.r.batch_triangles = size_of_batch
+        if self.r.software:  # what bounding llvmpipe's binned memory costs (the CLI does)
+            for batch in (SOFTWARE_BATCH, 0):
+                self.r.batch_triangles = batch
                 self.measure("skip", bench_scene(*size, 4), mesh,
-                             note=f"draws batched by {batch} (bounded software scene memory), "
-                                  f"msaa 4: {'on' if size_of_batch else 'off'}")
-            self.r.batch_triangles = batch
+                             note=f"draws batched by {SOFTWARE_BATCH} (bounded software scene "
+                                  f"memory), msaa 4: {'on' if batch else 'off'}")
+            self.r.batch_triangles = 0
 
     def _upload_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
         scene = bench_scene(*size)

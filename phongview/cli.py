@@ -142,7 +142,7 @@ def write_png(path: Path, rgba: np.ndarray) -> None:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from .renderer import Renderer
+    from .renderer import SOFTWARE_BATCH, Renderer
 
     scene = resolve_scene(args)
     assert scene.mesh is not None
@@ -152,6 +152,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     if not output.parent.is_dir():
         raise PhongviewError(f"output directory does not exist: {output.parent}")
     with Renderer() as renderer:
+        if renderer.software:  # one frame: bound llvmpipe's binned memory (SOFTWARE_BATCH)
+            renderer.batch_triangles = SOFTWARE_BATCH
         mesh = renderer.load(scene.mesh)
         for note in mesh.warnings:
             logging.getLogger("phongview").warning("%s", note)

@@ -28,9 +28,10 @@ from .variant import Variant, active_lights, generic_variant, variant_for
 log = logging.getLogger("phongview")
 
 MESH_CACHE_SIZE = 4
-# llvmpipe bins a whole frame's triangles before rasterising and double-buffers those scenes:
-# a 1.31M-face 4x MSAA frame held two at once (58 MiB). Finishing each batch of this many
-# triangles before binning the next keeps one (peak 411 -> 353 MiB) for 5% of the frame time.
+# llvmpipe bins triangles into scenes and double-buffers them, binning one while rasterising
+# the other: a 1.31M-face 4x MSAA frame held two at once (58 MiB more). Finishing each batch of
+# this many triangles before binning the next keeps one (peak 411 -> 353 MiB) but gives up the
+# overlap (5-17% of that frame): what a one-shot render wants, not a viewer or a batch.
 SOFTWARE_BATCH = 1 << 19
 GL_FRAMEBUFFER_SRGB = 0x8DB9
 LIGHT_BYTES = 48  # std140: three vec4 per light
@@ -80,8 +81,10 @@ class Renderer:
         self._idle_fbo = self.ctx.framebuffer(color_attachments=[self._idle_color])
         limit = self.ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384)
         self.max_lights = (int(limit) - 16) // LIGHT_BYTES
-        software = "llvmpipe" in str(self.ctx.info.get("GL_RENDERER", ""))
-        self.batch_triangles = SOFTWARE_BATCH if software else 0  # 0: one draw per surface
+        self.software = "llvmpipe" in str(self.ctx.info.get("GL_RENDERER", ""))
+        #: > 0: surfaces over this many triangles drawn in batches finished one by one, which
+        #: bounds a software rasteriser's memory at some cost in speed (see SOFTWARE_BATCH).
+        self.batch_triangles = 0
 
     # -- lifetime ---------------------------------------------------------------------------
     def __enter__(self) -> Renderer:

@@ -42,6 +42,26 @@ def test_output_defaults_to_mesh_name_in_cwd(tmp_path, capsys, monkeypatch, rend
     assert (tmp_path / "featuretype.png").is_file()
 
 
+def test_one_shot_render_bounds_software_memory(tmp_path, capsys, monkeypatch, renderer):
+    """The CLI renders one frame: on llvmpipe it draws in finished batches (less memory for
+    a little speed); a Renderer of the API keeps one draw per surface."""
+    from phongview.renderer import SOFTWARE_BATCH, Renderer
+
+    seen = []
+    original = Renderer.render
+
+    def spy(self, scene, mesh=None):
+        seen.append(self.batch_triangles)
+        return original(self, scene, mesh)
+
+    monkeypatch.setattr(Renderer, "render", spy)
+    code, err = run(["render", str(MODELS / "featuretype.STL"), "--size", "64x48", "-o",
+                     str(tmp_path / "out.png")], capsys)
+    assert code == 0, err
+    assert seen == [SOFTWARE_BATCH if renderer.software else 0]
+    assert renderer.batch_triangles == 0
+
+
 def test_scene_file_matches_reference(tmp_path, capsys, renderer):
     """What an independent check does: a scene in the contract, rendered by the CLI."""
     from phongview.mesh import Mesh

@@ -170,8 +170,8 @@ def test_srgb_encoding_rounds_like_the_reference(gl):
 
 
 def test_batched_draws_give_the_same_image(gl):
-    """On a software rasteriser big surfaces are drawn in finished batches (bounded memory):
-    the same pixels as one draw, with and without MSAA."""
+    """Big surfaces drawn in batches finished one by one (what the CLI does on a software
+    rasteriser, to bound its memory) give the same pixels as one draw, with and without MSAA."""
     before = gl.batch_triangles
     try:
         for msaa in (0, 4):
