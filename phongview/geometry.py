@@ -12,11 +12,14 @@ from .errors import MeshError
 from .materials import Look
 from .mesh import Mesh, Surface
 from .normals import (
+    Remap,
     face_normals,
     flat_normals,
     gather,
     is_identity,
     normalize,
+    position_groups,
+    shared_smooth_normals,
     smooth_normals,
     unique_positions,
 )
@@ -147,7 +150,8 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
     if uvs is None and colors is None and file_normals is None and source.normals != "flat":
         positions, faces = _merged(positions, faces)
         group = np.arange(len(positions))  # every position now distinct
-    source_vertex, normals, indices = _normals(positions, faces, file_normals, source, group)
+    (source_vertex, normals, indices), volume = _normals(positions, faces, file_normals, source,
+                                                         group)
 
     identity = is_identity(source_vertex, len(positions))
 
@@ -157,7 +161,7 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
     return Surface(positions=remap(positions), normals=normals, indices=indices,
                    material=look.material, uvs=None if uvs is None else remap(uvs),
                    colors=None if colors is None else remap(colors), texture=look.texture,
-                   distinct_positions=group is not None and identity)
+                   distinct_positions=group is not None and identity, enclosed_volume=volume)
 
 
 def _merged(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -186,16 +190,22 @@ def _world_normals(normals: np.ndarray | None, vertices: np.ndarray,
 
 def _normals(positions: np.ndarray, faces: np.ndarray, file_normals: np.ndarray | None,
              source: MeshSource,
-             group: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+             group: np.ndarray | None = None) -> tuple[Remap, float | None]:
+    """The vertex normals (as a Remap), and the enclosed signed volume where computing the
+    normals gave it for free (None elsewhere)."""
     if source.normals == "flat":
-        return flat_normals(positions, faces)
+        return flat_normals(positions, faces), None
     if source.normals == "auto" and file_normals is not None:
         length = np.linalg.norm(file_normals, axis=1)
         good = np.isfinite(length) & (length > 1e-20)
         if good[faces].all():
-            return np.arange(len(positions)), normalize(file_normals), faces.astype(np.uint32)
+            stored = (np.arange(len(positions)), normalize(file_normals), faces.astype(np.uint32))
+            return stored, None
         # Some stored normals are zero or NaN: recompute those, keep the rest.
         _, smooth, _ = smooth_normals(positions, faces)
         mixed = np.where(good[:, None], normalize(file_normals), smooth)
-        return np.arange(len(positions)), mixed, faces.astype(np.uint32)
-    return smooth_normals(positions, faces, source.crease_angle, group)
+        return (np.arange(len(positions)), mixed, faces.astype(np.uint32)), None
+    if source.crease_angle is None:
+        return shared_smooth_normals(positions, faces,
+                                     position_groups(positions) if group is None else group)
+    return smooth_normals(positions, faces, source.crease_angle, group), None

@@ -34,6 +34,7 @@ class Surface:
     colors: np.ndarray | None = None
     texture: Texture | None = None
     distinct_positions: bool = False  # no two vertices share a position (known at load)
+    enclosed_volume: float | None = None  # signed, where the normals pass gave it (see is_closed)
 
     @property
     def triangle_count(self) -> int:
@@ -133,4 +134,7 @@ def is_closed(surface: Surface) -> bool:
         rising_sum += int(edge_hash[rising].sum(dtype=np.uint64))
         falling_sum += int(edge_hash[~rising].sum(dtype=np.uint64))
     balanced = (rising_sum - falling_sum) % (1 << 64) == 0
-    return balanced and signed_volume(surface.positions, corners) > 0.0
+    if not balanced:
+        return False
+    volume = surface.enclosed_volume
+    return (signed_volume(surface.positions, corners) if volume is None else volume) > 0.0

@@ -159,13 +159,31 @@ def smooth_normals(positions: np.ndarray, indices: np.ndarray,
     """
     group = position_groups(positions) if group is None else group
     if crease_angle is None:
-        count = int(group.max()) + 1 if len(group) else 0
-        identity = is_identity(group, count)
-        summed = _summed_face_normals(positions, indices, None if identity else group, count)
-        shared = summed if identity else gather(summed, group)
-        return np.arange(len(positions)), normalize(shared), indices.astype(np.uint32)
+        return shared_smooth_normals(positions, indices, group)[0]
     corner_group = gather(group, np.asarray(indices, dtype=np.intp).ravel())
     return _creased(indices, face_normals(positions, indices), corner_group, crease_angle)
+
+
+def shared_smooth_normals(positions: np.ndarray, indices: np.ndarray,
+                          group: np.ndarray) -> tuple[Remap, float]:
+    """``smooth_normals`` without a crease angle, and the signed volume the triangles enclose
+    (meaningful where they are closed) as a by-product: with S_g the summed face normals
+    (b - a) x (c - a) at position g, sum_g S_g . p_g = sum_f 3 a . (b x c) = 18 V, in linear
+    time on the vertices instead of a second pass over the faces."""
+    count = int(group.max()) + 1 if len(group) else 0
+    identity = is_identity(group, count)
+    summed = _summed_face_normals(positions, indices, None if identity else group, count)
+    if identity:
+        at_group = positions
+    else:
+        at_group = np.zeros((count, 3))
+        at_group[group] = positions
+    lo, hi = extent(at_group) if count else (np.zeros(3), np.zeros(3))
+    centre = (lo + hi) / 2.0  # about the centre, for precision (closed: the origin is free)
+    volume = sum(float(np.dot(summed[:, k], at_group[:, k] - centre[k])) for k in range(3))
+    shared = summed if identity else gather(summed, group)
+    remap = (np.arange(len(positions)), normalize(shared), indices.astype(np.uint32))
+    return remap, volume / 18.0
 
 
 def _corner_pairs(corner_group: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -90,3 +90,19 @@ def test_spatial_order_leaves_non_finite_meshes_as_they_are():
     with np.errstate(all="raise"):
         assert spatial_order(positions, SPHERE.indices) is SPHERE.indices
     assert not is_closed(dataclasses.replace(SPHERE, positions=positions))
+
+
+@pytest.mark.parametrize("shift", [0.0, 1e7])
+def test_volume_from_the_normals_pass_equals_the_direct_one(shift):
+    """Loading computes the enclosed volume from the summed vertex normals (linear time):
+    the same as summing over the faces, with UV-style seams and far from the origin."""
+    from phongview.normals import position_groups, shared_smooth_normals
+
+    copies = len(SPHERE.positions)
+    faces = SPHERE.indices.astype(np.int64)
+    faces[SPHERE.positions[faces].mean(axis=1)[:, 0] > 0] += copies
+    positions = np.vstack([SPHERE.positions] * 2) + shift
+    (_, normals, _), volume = shared_smooth_normals(positions, faces, position_groups(positions))
+    assert volume == pytest.approx(signed_volume(positions, faces), rel=1e-9)
+    assert volume == pytest.approx(signed_volume(SPHERE.positions, SPHERE.indices), rel=1e-6)
+    assert np.allclose(np.linalg.norm(normals, axis=1), 1.0)
