@@ -122,7 +122,7 @@ class Target:
     """Offscreen render target: the 8-bit image that is read back, and an MSAA buffer when on.
 
     The shader always encodes, exactly as the reference does. With MSAA and sRGB output the
-    samples are stored as sRGB8, so that the resolve (with GL_FRAMEBUFFER_SRGB on) averages in
+    samples are stored as sRGB8, so that the resolve (texelFetch decodes them) averages in
     linear light, as it should.
     """
 
@@ -131,6 +131,7 @@ class Target:
     srgb_storage: bool              # the MSAA and output buffers are sRGB8
     output: Any                     # framebuffer that is read back (encoded 8-bit RGBA)
     multisample: Any | None = None  # drawn into when samples > 1, then resolved into output
+    samples_texture: Any | None = None  # the multisample colour texture, read by the resolve
     owned: list[Any] = field(default_factory=list)
 
     @property
@@ -156,5 +157,5 @@ def create_target(ctx: Any, size: tuple[int, int], samples: int, srgb: bool,
     multisample = ctx.framebuffer(color_attachments=[ms_color], depth_attachment=ms_depth)
     color = ctx.texture(size, 4, internal_format=fmt)
     output = ctx.framebuffer(color_attachments=[color])
-    return Target(size, samples, srgb, output, multisample,
+    return Target(size, samples, srgb, output, multisample, ms_color,
                   owned=[multisample, ms_color, ms_depth, output, color])

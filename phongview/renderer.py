@@ -33,7 +33,6 @@ MESH_CACHE_SIZE = 4
 # this many triangles before binning the next keeps one (peak 411 -> 353 MiB) but gives up the
 # overlap (5-17% of that frame): what a one-shot render wants, not a viewer or a batch.
 SOFTWARE_BATCH = 1 << 19
-GL_FRAMEBUFFER_SRGB = 0x8DB9
 LIGHT_BYTES = 48  # std140: three vec4 per light
 
 
@@ -71,6 +70,7 @@ class Renderer:
         self._uploads: OrderedDict[int, tuple[Mesh, gpu.GpuMesh]] = OrderedDict()
         self._targets: dict[tuple[Any, ...], gpu.Target] = {}
         self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
+        self._resolve_vaos: dict[int, Any] = {}
         #: The skips, each switchable so that ``phongview bench`` can measure it off.
         self.specialise = True  # compile out zero terms and zero-colour lights
         self.cull = True        # cull back faces of closed meshes seen from outside
@@ -109,6 +109,9 @@ class Renderer:
         self._idle_fbo.use()
         for target in self._targets.values():
             target.release()
+        for vao in self._resolve_vaos.values():
+            vao.release()
+        self._resolve_vaos.clear()
         for program in self._programs.values():
             program.release()
         self._uploads.clear()
@@ -123,6 +126,7 @@ class Renderer:
         key = (kind, tuple(sorted(defines.items())))
         if key not in self._programs:
             vert, frag = {"phong": ("phong.vert", "phong.frag"),
+                          "resolve": ("resolve.vert", "resolve.frag"),
                           "flat_color": ("flat_color.vert", "flat_color.frag")}[kind]
             self._programs[key] = self.ctx.program(vertex_shader=shader_source(vert, defines),
                                                    fragment_shader=shader_source(frag, defines))
@@ -261,16 +265,23 @@ class Renderer:
             self._resolve(target)
 
     def _resolve(self, target: gpu.Target) -> None:
-        """MSAA resolve. sRGB8 samples hold the shader's encoded values; with
-        GL_FRAMEBUFFER_SRGB on for the blit alone, the GL decodes them, averages in linear
-        light and encodes the result (cheaper than encoding every sample on write)."""
-        if target.srgb_storage:
-            self.ctx.enable_direct(GL_FRAMEBUFFER_SRGB)
-        try:
-            self.ctx.copy_framebuffer(target.output, target.multisample)
-        finally:
-            if target.srgb_storage:
-                self.ctx.disable_direct(GL_FRAMEBUFFER_SRGB)
+        """MSAA resolve by a shader pass (resolve.frag): sRGB8 samples hold the shader's
+        encoded values, decoded by texelFetch, averaged in linear light and encoded again.
+        The GL's own resolve blit does the same, but its first use in a process costs
+        llvmpipe about 30 ms more (it builds its blit shaders) and this pass is disk-cached."""
+        import moderngl
+
+        assert target.samples_texture is not None  # only multisample targets are resolved
+        program = self._program_for("resolve", {"SAMPLES": target.samples,
+                                                "OUTPUT_SRGB": int(target.srgb_storage)})
+        if program.glo not in self._resolve_vaos:
+            self._resolve_vaos[program.glo] = self.ctx.vertex_array(program, [])
+        target.output.use()
+        self.ctx.viewport = (0, 0, *target.size)
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        target.samples_texture.use(0)
+        program["u_samples"].value = 0
+        self._resolve_vaos[program.glo].render(moderngl.TRIANGLES, vertices=3)
 
     @staticmethod
     def _clear_color(scene: Scene, shader_encodes: bool) -> tuple[float, float, float]:
