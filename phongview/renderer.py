@@ -332,7 +332,7 @@ class Renderer:
             self._draw_triangles(gpu_surface.vao(ctx, program), gpu_surface.triangles)
 
     def _draw_triangles(self, vao: Any, triangles: int) -> None:
-        """One draw, or on a software rasteriser batches finished one by one (see
+        """One draw, or with ``batch_triangles`` set, batches finished one by one (see
         SOFTWARE_BATCH); the image is the same."""
         batch = self.batch_triangles
         if not batch or triangles <= batch:
