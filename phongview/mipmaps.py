@@ -2,13 +2,14 @@
 
 glGenerateMipmap would do the same, but on llvmpipe its first call in a process costs 80-100 ms
 (it builds the blitter's shaders) whatever the texture's size, about a fifth of a one-shot
-render of the default scene; the box filter below takes a few milliseconds for 1024x1024.
+render of the default scene; the box filter below takes about 25 ms for 1024x1024.
 Levels are averaged in linear light, as the GL does for sRGB textures.
 """
 
 from __future__ import annotations
 
 import ctypes
+import functools
 from typing import Any
 
 import numpy as np
@@ -22,21 +23,22 @@ GL_UNSIGNED_BYTE = 0x1401
 
 _DECODE = srgb_to_linear(np.arange(256) / 255.0).astype(np.float32)  # 8-bit sRGB -> linear
 _ENCODE_STEPS = 1 << 16  # linear quantised to 16 bits: at most 0.025 of a level off the curve
-_encode_table: np.ndarray | None = None
-
-
-def _encode(linear: np.ndarray) -> np.ndarray:
-    """Linear [0, 1] float32 -> 8-bit sRGB through a table (a tenth of the cost of pow)."""
-    global _encode_table
-    if _encode_table is None:
-        steps = np.arange(_ENCODE_STEPS) / (_ENCODE_STEPS - 1)
-        _encode_table = np.round(linear_to_srgb(steps) * 255.0).astype(np.uint8)
-    index = (np.clip(linear, 0.0, 1.0) * (_ENCODE_STEPS - 1) + 0.5).astype(np.uint16)
-    return _encode_table[index]
 
 _TexImage2D = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_int, ctypes.c_int, ctypes.c_int,
                                ctypes.c_int, ctypes.c_int, ctypes.c_uint, ctypes.c_uint,
                                ctypes.c_void_p)
+
+
+@functools.cache
+def _encode_table() -> np.ndarray:
+    steps = np.arange(_ENCODE_STEPS) / (_ENCODE_STEPS - 1)
+    return np.round(linear_to_srgb(steps) * 255.0).astype(np.uint8)
+
+
+def _encode(linear: np.ndarray) -> np.ndarray:
+    """Linear [0, 1] float32 -> 8-bit sRGB through a table (a tenth of the cost of pow)."""
+    index = (np.clip(linear, 0.0, 1.0) * (_ENCODE_STEPS - 1) + 0.5).astype(np.uint16)
+    return _encode_table()[index]
 
 
 def _halve(linear: np.ndarray) -> np.ndarray:
