@@ -129,10 +129,9 @@ def is_closed(surface: Surface) -> bool:
         part = part if group is None else np.take(group, part)
         start = part.ravel().astype(np.uint64)
         end = np.roll(part, -1, axis=1).ravel().astype(np.uint64)
-        rising = start < end
         edge_hash = mix64(np.minimum(start, end) * count + np.maximum(start, end))
-        rising_sum += int(edge_hash[rising].sum(dtype=np.uint64))
-        falling_sum += int(edge_hash[~rising].sum(dtype=np.uint64))
+        rising_sum += int(edge_hash[start < end].sum(dtype=np.uint64))
+        falling_sum += int(edge_hash[start > end].sum(dtype=np.uint64))  # a -> a: no edge
     balanced = (rising_sum - falling_sum) % (1 << 64) == 0
     if not balanced:
         return False

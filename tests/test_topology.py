@@ -54,6 +54,12 @@ def test_what_is_not_closed(change):
     assert not is_closed(with_indices(changed))
 
 
+def test_degenerate_faces_do_not_open_a_closed_mesh():
+    """A face repeating a vertex has no area and no boundary of its own (scans have them)."""
+    a, b = (int(v) for v in SPHERE.indices[0, :2])
+    assert is_closed(with_indices(np.vstack([SPHERE.indices, [[a, a, b], [b, b, b]]])))
+
+
 def test_two_nested_outward_shells_are_closed():
     """Back faces still cannot show: the inner shell is hidden, whatever its faces."""
     inner = SPHERE.positions * 0.5
