@@ -240,6 +240,37 @@ class Bench:
                      lambda: self.r.render(scene, mesh), fresh)
 
 
+_SCALING = {  # case: (what grows, its value in a record, the unit of the fitted slope)
+    "scale_faces": ("faces", lambda r: r.faces, 1e6, "per million faces"),
+    "scale_pixels": ("pixels", lambda r: r.width * r.height, 1e6, "per megapixel"),
+    "scale_lights": ("lights", lambda r: r.lights, 1.0, "per light"),
+}
+
+
+def curve_shapes(records: list[Record]) -> list[str]:
+    """Each scaling curve's shape: the least-squares line (fixed cost + cost per unit, with its
+    R^2) and the local exponent d log t / d log x between the two largest points (1: linear
+    there; below 1: fixed costs still show)."""
+    lines = []
+    for case, (what, value, unit, label) in _SCALING.items():
+        points = sorted((value(r), r.frame_ms_median) for r in records if r.case == case)
+        if len(points) < 2:
+            continue
+        x = np.array([p[0] for p in points], dtype=np.float64) / unit
+        t = np.array([p[1] for p in points])
+        slope, intercept = np.polyfit(x, t, 1)
+        fitted = intercept + slope * x
+        spread = float(np.sum((t - t.mean()) ** 2))
+        r2 = 1.0 - float(np.sum((t - fitted) ** 2)) / spread if spread > 0 else 1.0
+        text = (f"{what}: {intercept:.1f} ms + {slope:.2f} ms {label} (R^2 {r2:.3f})")
+        (x1, t1), (x2, t2) = points[-2], points[-1]
+        if x1 > 0 and t1 > 0:
+            exponent = math.log(t2 / t1) / math.log(x2 / x1)
+            text += f"; local exponent {exponent:.2f} from {x1:,.0f} to {x2:,.0f} {what}"
+        lines.append(text)
+    return lines
+
+
 def render_table(records: list[Record]) -> str:
     head = (f"{'case':<13}{'mode':<11}{'msaa':>4}{'faces':>10}{'size':>11}{'lights':>7}"
             f"{'ms median':>10}{'(min-max)':>16}{'err max':>8}{'mean':>7}{'p99.9':>7}"
@@ -269,6 +300,9 @@ def run_bench(quick: bool = False, json_path: str | None = None,
         info = renderer.ctx.info.get("GL_RENDERER", "?")
     print(f"GL renderer: {info}; frames per configuration: {bench.frames} after two warm-up frames")
     print(render_table(bench.records))
+    print("curve shapes:")
+    for line in curve_shapes(bench.records):
+        print(f"  {line}")
     if json_path:
         data = [dataclasses.asdict(r) for r in bench.records]
         write_atomic(Path(json_path), json.dumps(data, indent=1).encode())

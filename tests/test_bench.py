@@ -34,3 +34,15 @@ def test_quick_bench_writes_finite_records(tmp_path):
     assert phong[-1][1] < phong[0][1]
     assert plot.stat().st_size > 1000
     assert "floor" in proc.stdout and "ms median" in proc.stdout
+    shapes = proc.stdout.split("curve shapes:")[1].strip().splitlines()
+    assert [line.split(":")[0].strip() for line in shapes] == ["faces", "pixels", "lights"]
+
+
+def test_curve_shape_of_a_linear_series_is_linear():
+    from phongview.bench import Record, curve_shapes
+
+    records = [Record("scale_lights", "phong", 0, 100, 64, 64, n, 10.0 + 2.0 * n, 0, 0)
+               for n in (0, 1, 4, 16, 64)]
+    (line,) = curve_shapes(records)
+    assert line.startswith("lights: 10.0 ms + 2.00 ms per light (R^2 1.000)")
+    assert "local exponent 0.86 from 16 to 64" in line  # log(138 / 42) / log(64 / 16)
