@@ -93,10 +93,12 @@ def upload_mipmaps(ctx: Any, texture: Any, image: np.ndarray) -> bool:
     levels 1.. . moderngl can only write levels that exist, so glTexImage2D is called through
     moderngl's own GL loader. False (nothing changed) where that loader is not there."""
     try:
-        load = ctx.mglo._context.load
-        tex_image = _TexImage2D(load("glTexImage2D"))
+        address = ctx.mglo._context.load("glTexImage2D")
     except (AttributeError, TypeError, ValueError):
         return False
+    if not address:  # a null pointer would crash the process when called
+        return False
+    tex_image = _TexImage2D(address)
     texture.use(0)  # binds it to unit 0; the renderer binds before every draw anyway
     for level, data in enumerate(mip_levels(image), start=1):
         data = np.ascontiguousarray(data)

@@ -55,3 +55,21 @@ def test_uploaded_levels_match_the_gl_generated_ones(gl, size):
                 assert np.abs(a.astype(int) - b).max() <= 1, level
         ours.release()
         theirs.release()
+
+
+def test_without_the_loader_nothing_is_uploaded(gl):
+    """No GL loader, or one without glTexImage2D: False (the caller generates mipmaps)."""
+
+    class NoLoader:
+        mglo = object()
+
+    class NullLoader:
+        class mglo:  # noqa: N801 - stands in for moderngl's object
+            class _context:  # noqa: N801
+                @staticmethod
+                def load(name: str) -> int:
+                    return 0
+
+    image = np.zeros((4, 4, 4), np.uint8)
+    assert not upload_mipmaps(NoLoader(), None, image)
+    assert not upload_mipmaps(NullLoader(), None, image)
