@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .errors import ContextError
+from .errors import ContextError, first_line
 
 _HINT = ("install Mesa's EGL and OpenGL drivers (Debian/Ubuntu: apt-get install libegl1 "
          "libgl1-mesa-dri) or a GPU driver with EGL")
@@ -26,8 +26,8 @@ def create_headless_context() -> Any:
     try:
         return moderngl.create_standalone_context(require=330, backend="egl")  # type: ignore[arg-type]
     except Exception as exc:
-        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ContextError(f"no OpenGL 3.3 context through EGL ({detail}); {_HINT}") from None
+        raise ContextError(f"no OpenGL 3.3 context through EGL ({first_line(exc)}); "
+                           f"{_HINT}") from None
 
 
 def attach_to_current_context() -> Any:
@@ -37,5 +37,4 @@ def attach_to_current_context() -> Any:
     try:
         return moderngl.create_context(require=330)
     except Exception as exc:
-        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ContextError(f"the window has no OpenGL 3.3 context ({detail})") from None
+        raise ContextError(f"the window has no OpenGL 3.3 context ({first_line(exc)})") from None

@@ -17,3 +17,10 @@ class MeshError(PhongviewError):
 
 class ContextError(PhongviewError):
     """No OpenGL 3.3 context could be made."""
+
+
+def first_line(exc: BaseException) -> str:
+    """An exception's message cut to its first line (its type's name if it has none), for
+    one-line reports of errors raised by libraries."""
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import first_line
 from .mesh import Texture
 from .scene import DEFAULT_MATERIAL, Material
 
@@ -103,7 +104,8 @@ def missing_texture_note(model: Path, name: str) -> str:
         with Image.open(path) as image:  # reads the header only
             width, height = image.size
     except Exception as exc:
-        return f"{model.name}: texture {name!r} unreadable ({exc}); using plain diffuse"
+        return (f"{model.name}: texture {name!r} unreadable ({first_line(exc)}); "
+                "using plain diffuse")
     limit = Image.MAX_IMAGE_PIXELS or 0
     if max(width, height) > MAX_TEXTURE_SIDE or (limit and width * height > limit):
         return (f"{model.name}: texture {name!r} is {width}x{height}, over the size limit "
@@ -213,8 +215,7 @@ def _texture(image: Any, name: str, notes: list[str], wrap: str = "repeat") -> T
             return None
         rgba = np.asarray(image.convert("RGBA"), dtype=np.uint8)
     except Exception as exc:  # an unreadable texture file is a warning, not a failure
-        notes.append(f"{name}: texture unreadable ({str(exc).splitlines()[0]}); "
-                     "using plain diffuse")
+        notes.append(f"{name}: texture unreadable ({first_line(exc)}); using plain diffuse")
         return None
     return Texture(np.ascontiguousarray(rgba), wrap)
 
@@ -262,8 +263,7 @@ def _texture_mean(image: Any, channel: int) -> float:
 
 
 def _pbr(material: Any) -> Material:
-    base = _rgb(getattr(material, "baseColorFactor", None))
-    base = base or (1.0, 1.0, 1.0)
+    base = _rgb(getattr(material, "baseColorFactor", None)) or (1.0, 1.0, 1.0)
     metallic = getattr(material, "metallicFactor", None)
     roughness = getattr(material, "roughnessFactor", None)
     metallic = 1.0 if metallic is None else float(metallic)  # glTF's defaults

@@ -271,3 +271,10 @@ def test_far_outlier_vertices_do_not_blank_the_image(gl, tmp_path):
     image = gl.render(scene)
     background = image[0, 0, :3]
     assert (image[..., :3] != background).any(axis=-1).mean() > 0.1
+
+
+def test_library_errors_are_cut_to_one_line():
+    from phongview.errors import first_line
+
+    assert first_line(ValueError("bad header\n  at byte 12")) == "bad header"
+    assert first_line(OSError()) == "OSError"  # no message: its type, never an IndexError
