@@ -44,19 +44,14 @@ def _cross(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
 
 
-def face_normal_columns(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
-    """(3, M) cross products, one row per coordinate: length is twice the area, so sums
-    are area-weighted."""
+def face_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """(M, 3) cross products: length is twice the area, so sums are area-weighted (a view of
+    a (3, M) array, filled a coordinate at a time)."""
     out = np.empty((3, len(indices)), dtype=np.float64)
     for start, _, a, b, c in _face_chunks(positions, indices):
         for k, column in enumerate(_cross(b - a, c - a)):
             out[k, start:start + a.shape[1]] = column
-    return out
-
-
-def face_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
-    """(M, 3) cross products (a view of ``face_normal_columns``)."""
-    return face_normal_columns(positions, indices).T
+    return out.T
 
 
 def signed_volume(positions: np.ndarray, indices: np.ndarray) -> float:

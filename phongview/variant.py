@@ -66,9 +66,10 @@ def variant_for(scene: Scene, surface: Surface, material: Material, lights: tupl
     """The variant that draws ``surface`` with the resolved ``material`` in ``scene``;
     ``lights`` is ``active_lights(scene.lights, material)``, which the caller binds too."""
     kd, ks = material.diffuse or (0, 0, 0), material.specular or (0, 0, 0)
+    directional, point = _light_counts(lights)
     return Variant(
-        directional_lights=sum(isinstance(li, DirectionalLight) for li in lights),
-        point_lights=sum(isinstance(li, PointLight) for li in lights),
+        directional_lights=directional,
+        point_lights=point,
         ambient=_nonzero(material.ambient or (0, 0, 0)) and _nonzero(scene.ambient.color),
         diffuse=_nonzero(kd) and any(_nonzero(li.diffuse) for li in lights),
         specular=_nonzero(ks) and any(_nonzero(li.specular) for li in lights),
@@ -84,6 +85,12 @@ def variant_for(scene: Scene, surface: Surface, material: Material, lights: tupl
 def generic_variant(variant: Variant, lights: tuple[Light, ...]) -> Variant:
     """The same features with every term on and every enabled light evaluated: what a
     renderer without compile-time skips runs (``phongview bench`` measures the difference)."""
+    directional, point = _light_counts(lights)
     return replace(variant, ambient=True, diffuse=True, specular=True,
-                   directional_lights=sum(isinstance(li, DirectionalLight) for li in lights),
-                   point_lights=sum(isinstance(li, PointLight) for li in lights))
+                   directional_lights=directional, point_lights=point)
+
+
+def _light_counts(lights: tuple[Light, ...]) -> tuple[int, int]:
+    """(directional, point) lights: the shader's array sizes."""
+    return (sum(isinstance(li, DirectionalLight) for li in lights),
+            sum(isinstance(li, PointLight) for li in lights))
