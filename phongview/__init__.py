@@ -26,8 +26,7 @@ from .scenefile import load_scene, save_scene
 
 __all__ = [
     "AmbientLight", "Camera", "ContextError", "DirectionalLight", "Framing", "Material",
-    "MeshError",
-    "MeshSource", "PhongviewError", "PointLight", "RenderSettings", "Renderer", "Scene",
-    "SceneError", "load_scene", "render", "save_scene",
+    "MeshError", "MeshSource", "PhongviewError", "PointLight", "RenderSettings", "Renderer",
+    "Scene", "SceneError", "load_scene", "render", "save_scene",
 ]
 __version__ = "0.1.0"

@@ -175,18 +175,11 @@ class Bench:
             "15 zero-colour lights compiled out": bench_scene(*size, lights=(KEY_LIGHT, *dark)),
         }
         for name, scene in cases.items():
-            for on in (True, False):
-                self.r.specialise = on
-                self.measure("skip", scene, mesh, note=f"{name}: {'on' if on else 'off'}")
-        self.r.specialise = True
+            self._switched("specialise", name, scene, mesh)
         for lights in ((), (KEY_LIGHT,)):  # what no lights save against one
             self.measure("skip", bench_scene(*size, lights=lights), mesh,
                          note=f"no lights (ambient only) against one: {len(lights)} lights")
-        for on in (True, False):
-            self.r.cull = on
-            self.measure("skip", bench_scene(*size), mesh,
-                         note=f"back-face culling (closed mesh): {'on' if on else 'off'}")
-        self.r.cull = True
+        self._switched("cull", "back-face culling (closed mesh)", bench_scene(*size), mesh)
         self._order_skip(size, mesh)
         self._upload_skip(size, mesh)
         self._context_skip(size, mesh)
@@ -201,23 +194,28 @@ class Bench:
             self.records.append(Record("skip", "phong", 0, mesh.triangle_count, *size, 1,
                                        median, low, high, note=f"{note}: {name}"))
 
+    def _switched(self, switch: str, name: str, scene: Scene, mesh: Mesh,
+                  on: Any = True, off: Any = False, fresh_upload: bool = False) -> None:
+        """The renderer's ``switch`` set to ``on`` then ``off`` on the same scene, then put
+        back; ``fresh_upload``: each setting on its own upload of the mesh."""
+        kept = getattr(self.r, switch)
+        try:
+            for label, value in (("on", on), ("off", off)):
+                setattr(self.r, switch, value)
+                drawn = Mesh(mesh.surfaces, mesh.name) if fresh_upload else mesh
+                self.measure("skip", scene, drawn, note=f"{name}: {label}")
+        finally:
+            setattr(self.r, switch, kept)
+
     def _order_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
-        """Triangles in spatial order against the mesh's own, each uploaded once."""
+        """Triangles in spatial order against the mesh's own; batched draws on llvmpipe."""
         for msaa in (0, 4):
-            for on in (True, False):
-                self.r.reorder = on
-                copy = Mesh(mesh.surfaces, mesh.name)  # a new upload with this setting
-                self.measure("skip", bench_scene(*size, msaa), copy,
-                             note=f"triangles in spatial order, msaa {msaa}: "
-                                  f"{'on' if on else 'off'}")
-        self.r.reorder = True
+            self._switched("reorder", f"triangles in spatial order, msaa {msaa}",
+                           bench_scene(*size, msaa), mesh, fresh_upload=True)
         if self.r.software:  # what bounding llvmpipe's binned memory costs (the CLI does)
-            for batch in (SOFTWARE_BATCH, 0):
-                self.r.batch_triangles = batch
-                self.measure("skip", bench_scene(*size, 4), mesh,
-                             note=f"draws batched by {SOFTWARE_BATCH} (bounded software scene "
-                                  f"memory), msaa 4: {'on' if batch else 'off'}")
-            self.r.batch_triangles = 0
+            self._switched("batch_triangles", f"draws batched by {SOFTWARE_BATCH} (bounded "
+                           "software scene memory), msaa 4", bench_scene(*size, 4), mesh,
+                           on=SOFTWARE_BATCH, off=0)
 
     def _upload_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
         scene = bench_scene(*size)

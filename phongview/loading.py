@@ -124,5 +124,3 @@ def load_mesh(source: MeshSource) -> Mesh:
 def _stored_normals(geometry: Any) -> np.ndarray | None:
     """The vertex normals trimesh read from the file (not ones it would compute)."""
     return geometry._cache.cache.get("vertex_normals")
-
-

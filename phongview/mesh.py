@@ -81,6 +81,7 @@ class Mesh:
         watertight and wound outward (what makes back-face culling change no pixel)."""
         return all(is_closed(s) for s in self.surfaces)
 
+
 def _central_box(points: np.ndarray) -> np.ndarray:
     """(2, 3): the 1st and 99th percentile per axis, as order statistics (np.percentile
     would import numpy.ma, 10 ms of a one-shot render)."""

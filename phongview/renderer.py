@@ -166,7 +166,7 @@ class Renderer:
         uploaded = gpu.upload(self.ctx, mesh, self.reorder)
         self._uploads[key] = (mesh, uploaded)
         while len(self._uploads) > MESH_CACHE_SIZE:
-            old_key, (_, old) = self._uploads.popitem(last=False)
+            _, (_, old) = self._uploads.popitem(last=False)
             old.release()
         return uploaded
 
