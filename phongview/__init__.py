@@ -8,10 +8,11 @@
 
 from __future__ import annotations
 
-from .api import render
-from .errors import ContextError, MeshError, PhongviewError, SceneError
-from .renderer import Renderer
-from .scene import (
+from phongview.app.api import render
+from phongview.errors import ContextError, MeshError, PhongviewError, SceneError
+from phongview.gl.renderer import Renderer
+from phongview.io.output import save_scene
+from phongview.scene.data import (
     AmbientLight,
     Camera,
     DirectionalLight,
@@ -22,7 +23,7 @@ from .scene import (
     RenderSettings,
     Scene,
 )
-from .scenefile import load_scene, save_scene
+from phongview.scene.file import load_scene
 
 __all__ = [
     "AmbientLight", "Camera", "ContextError", "DirectionalLight", "Framing", "Material",

@@ -14,11 +14,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import phongview
-from phongview.cli import main
+from phongview.app.cli import main
 from phongview.errors import MeshError, PhongviewError, SceneError
-from phongview.loading import load_mesh
+from phongview.io.loading import load_mesh
 from phongview.scene import MeshSource
-from phongview.scenefile import parse_scene
+from phongview.scene.file import parse_scene
 
 MODELS = Path(__file__).parent / "models"
 FORMATS = ["featuretype.STL", "fuze.obj", "Duck.glb", "test_pos_color_ascii.ply",
@@ -213,7 +213,7 @@ def _rss_mib() -> float:
 
 
 def test_frames_and_meshes_keep_memory_flat(gl):
-    from phongview import shapes
+    from phongview.geometry import shapes
 
     s = phongview.Scene(lights=(phongview.DirectionalLight(),),
                         render=phongview.RenderSettings(width=64, height=48, msaa=0))
@@ -240,7 +240,7 @@ def test_failed_render_leaves_the_renderer_usable(gl, tmp_path):
 
 
 def test_mesh_too_big_for_memory_is_refused(monkeypatch):
-    import phongview.geometry as geometry
+    import phongview.io.surfaces as geometry
 
     monkeypatch.setattr(geometry, "_available_memory", lambda: 2**20)  # 1 MiB free
     with pytest.raises(MeshError, match="GiB of memory is free"):
@@ -256,7 +256,7 @@ def test_unwritable_output_is_one_line(tmp_path, capsys):
 
 def test_far_outlier_vertices_do_not_blank_the_image(gl, tmp_path):
     """A corrupt vertex at 1e30 must not frame the mesh down to nothing."""
-    from phongview import shapes
+    from phongview.geometry import shapes
 
     s = shapes.icosphere(3).surfaces[0]
     lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in s.positions] + ["v 1e30 0 0"]

@@ -12,9 +12,10 @@ import pytest
 from helpers import BOUND_LSB, max_error
 from PIL import Image
 
-from phongview import load_scene, shapes
-from phongview.cli import main
-from phongview.reference import render_reference
+from phongview import load_scene
+from phongview.app.cli import main
+from phongview.geometry import shapes
+from phongview.model.reference import render_reference
 
 ROOT = Path(__file__).resolve().parent.parent
 MODELS = Path(__file__).parent / "models"
@@ -45,7 +46,7 @@ def test_output_defaults_to_mesh_name_in_cwd(tmp_path, capsys, monkeypatch, rend
 def test_one_shot_render_bounds_software_memory(tmp_path, capsys, monkeypatch, renderer):
     """The CLI renders one frame: on llvmpipe it draws in finished batches (less memory for
     a little speed); a Renderer of the API keeps one draw per surface."""
-    from phongview.renderer import SOFTWARE_BATCH, Renderer
+    from phongview.gl.renderer import SOFTWARE_BATCH, Renderer
 
     seen = []
     original = Renderer.render
@@ -64,7 +65,7 @@ def test_one_shot_render_bounds_software_memory(tmp_path, capsys, monkeypatch, r
 
 def test_scene_file_matches_reference(tmp_path, capsys, renderer):
     """What an independent check does: a scene in the contract, rendered by the CLI."""
-    from phongview.mesh import Mesh
+    from phongview.geometry.mesh import Mesh
 
     mesh_path = tmp_path / "plane.obj"
     plane: Mesh = shapes.plane(size=20.0, divisions=4)
@@ -102,7 +103,7 @@ msaa = 0
     assert code == 0, err
     image = np.asarray(Image.open(out))
     scene = load_scene(scene_path)
-    ref = render_reference(scene, renderer.load(scene.mesh))
+    ref = render_reference(scene, renderer.meshes.get(scene.mesh))
     assert ref.covered.all()
     assert max_error(image, ref.rgba) <= BOUND_LSB
 
@@ -169,7 +170,7 @@ def test_console_script_and_module_entry(tmp_path):
 
 def test_default_scene_render_skips_trimesh_and_scipy(tmp_path):
     """The lean one-shot path: the bundled OBJ takes the fast reader, no trimesh import."""
-    code = ("import sys; from phongview.cli import main; "
+    code = ("import sys; from phongview.app.cli import main; "
             f"rc = main(['render', '--size', '32x24', '-o', {str(tmp_path / 'c.png')!r}]); "
             "bad = [m for m in ('trimesh', 'scipy', 'glfw', 'imgui_bundle') if m in sys.modules]; "
             "print(bad); sys.exit(rc or (1 if bad else 0))")
@@ -177,7 +178,7 @@ def test_default_scene_render_skips_trimesh_and_scipy(tmp_path):
 
 
 def test_render_imports_no_window_toolkit(tmp_path):
-    code = ("import sys; from phongview.cli import main; "
+    code = ("import sys; from phongview.app.cli import main; "
             f"rc = main(['render', {str(MODELS / 'featuretype.STL')!r}, '--size', '32x24', "
             f"'-o', {str(tmp_path / 'a.png')!r}]); "
             "bad = [m for m in ('glfw', 'imgui_bundle') if m in sys.modules]; "

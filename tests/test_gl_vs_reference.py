@@ -10,9 +10,10 @@ from conftest import save_failure
 from helpers import BOUND_LSB, MATERIAL, interior, max_error, scene
 
 import phongview
-from phongview import shapes
-from phongview.mesh import Mesh
-from phongview.reference import render_reference
+from phongview.bench.renderer import BenchRenderer
+from phongview.geometry import shapes
+from phongview.geometry.mesh import Mesh
+from phongview.model.reference import render_reference
 
 PLANE = shapes.plane(size=20.0, divisions=16, material=MATERIAL)  # fills the whole view
 SPHERE = shapes.icosphere(6, material=MATERIAL)                   # 81,920 faces
@@ -121,11 +122,13 @@ def test_back_face_culling_changes_no_pixel(gl, camera):
     mesh = shapes.icosphere(4, material=MATERIAL)
     s = scene("srgb", size=(160, 120), camera=phongview.Camera(position=camera,
                                                                target=(0.0, 0.0, -1.0)))
-    gl.cull = False
+    with gl.ctx:  # the bench's switch, in the fixture's context
+        unculled = BenchRenderer(gl.ctx)
+    unculled.cull = False
     try:
-        first = gl.render(s, mesh)
+        first = unculled.render(s, mesh)
     finally:
-        gl.cull = True
+        unculled.release()
     second = gl.render(s, mesh)  # culls when the camera is outside
     assert mesh.closed
     ref = render_reference(s, mesh)
@@ -150,7 +153,7 @@ def test_inward_wound_closed_mesh_is_not_culled(gl):
 def test_srgb_encoding_rounds_like_the_reference(gl):
     """The shader's sRGB encoding (a polynomial above the linear toe) against the exact curve
     on 2,049 linear values: never a level off by more than 1, and rarely off at all."""
-    from phongview.materials import linear_to_srgb
+    from phongview.model.color import linear_to_srgb
 
     flat = phongview.Material(ambient=(1.0, 1.0, 1.0), diffuse=(0, 0, 0), specular=(0, 0, 0),
                               shininess=1.0)

@@ -12,7 +12,7 @@ from PIL import Image
 
 import phongview
 from phongview.resources import default_scene_path
-from phongview.scenefile import default_scene
+from phongview.scene.file import default_scene
 
 GOLDEN = Path(__file__).parent / "golden"
 MODELS = Path(__file__).parent / "models"

@@ -10,8 +10,8 @@ import pytest
 
 import phongview
 from phongview.errors import MeshError
-from phongview.loading import load_mesh
-from phongview.materials import parse_mtl
+from phongview.io.loading import load_mesh
+from phongview.io.materials import parse_mtl
 from phongview.scene import MeshSource
 
 MODELS = Path(__file__).parent / "models"
@@ -244,8 +244,8 @@ FAST_FILES = ["featuretype.STL", "fuze.obj", "sphere.obj"]
 @pytest.mark.parametrize("name", FAST_FILES + ["cow"])
 def test_fast_path_equals_trimesh_path(gl, monkeypatch, name, tmp_path):
     """The trimesh-free readers give the image trimesh's path gives."""
-    import phongview.loading as loading
-    from phongview.fastload import read_fast
+    import phongview.io.loading as loading
+    from phongview.io.fastload import read_fast
 
     path = (Path(phongview.__file__).parent.parent / "assets" / "cow.obj" if name == "cow"
             else MODELS / name)
@@ -268,8 +268,8 @@ def test_fast_path_equals_trimesh_path(gl, monkeypatch, name, tmp_path):
 def test_fast_ply_with_colours_and_stl(tmp_path, monkeypatch):
     import trimesh
 
-    import phongview.loading as loading
-    from phongview.fastload import read_fast
+    import phongview.io.loading as loading
+    from phongview.io.fastload import read_fast
 
     sphere = trimesh.creation.icosphere(2)
     rng = np.random.default_rng(0)
@@ -290,7 +290,7 @@ def test_fast_ply_with_colours_and_stl(tmp_path, monkeypatch):
 
 
 def test_pbr_to_phong_rule():
-    from phongview.materials import pbr_to_phong
+    from phongview.io.materials import pbr_to_phong
 
     dielectric = pbr_to_phong((0.8, 0.4, 0.2), metallic=0.0, roughness=0.5)
     assert dielectric.diffuse == pytest.approx((0.8, 0.4, 0.2))

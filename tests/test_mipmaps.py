@@ -7,8 +7,8 @@ import ctypes
 import numpy as np
 import pytest
 
-from phongview.gpu import GL_SRGB8_ALPHA8
-from phongview.mipmaps import mip_levels, upload_mipmaps
+from phongview.gl.gpu import GL_SRGB8_ALPHA8
+from phongview.gl.mipmaps import mip_levels, upload_mipmaps
 
 
 def test_level_sizes_halve_down_to_one_texel():

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import phongview
-from phongview.orbit import MAX_PITCH, Orbit
+from phongview.app.orbit import MAX_PITCH, Orbit
 
 
 def _forward(camera):

@@ -51,7 +51,7 @@ def test_no_opengl_is_one_clear_line(monkeypatch, capsys):
         phongview.Renderer()
     message = str(info.value)
     assert "\n" not in message and "EGL" in message and "apt-get install" in message
-    from phongview.cli import main
+    from phongview.app.cli import main
 
     assert main(["render", "--size", "8x8", "-o", os.devnull + ".png"]) != 0
     err = capsys.readouterr().err.strip().splitlines()

@@ -10,11 +10,11 @@ import pytest
 from helpers import BOUND_LSB, interior, max_error
 
 import phongview
-from phongview import shapes
-from phongview.reference import render_reference
+from phongview.geometry import shapes
+from phongview.model.reference import render_reference
 
-panel = pytest.importorskip("phongview.panel", reason="imgui-bundle is not installed")
-from imgui_bundle import imgui  # noqa: E402  (after phongview.panel, which fixes the import order)
+panel = pytest.importorskip("phongview.app.panel", reason="imgui-bundle is not installed")
+from imgui_bundle import imgui  # noqa: E402  (after phongview.app.panel, which fixes the import order)
 
 W, H = 480, 600
 

@@ -9,8 +9,8 @@ import pytest
 from helpers import interior, scene
 
 import phongview
-from phongview import shapes
-from phongview.reference import light_sums, render_reference
+from phongview.geometry import shapes
+from phongview.model.reference import light_sums, render_reference
 
 HEAD_ON = phongview.Camera(position=(0.0, 0.0, 3.0))
 PLANE = shapes.plane(size=20.0, divisions=4)

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 import phongview
-from phongview.scenefile import load_scene, save_scene
+from phongview.io.output import save_scene
+from phongview.scene.file import load_scene
 
 CONTRACT = '''
 [mesh]
@@ -120,7 +121,7 @@ def test_missing_scene_file():
 
 
 def test_scene_import_pulls_in_no_gl_or_trimesh():
-    code = ("import sys, phongview.scene, phongview.scenefile; "
+    code = ("import sys, phongview.scene, phongview.scene.file; "
             "bad = [m for m in ('moderngl', 'trimesh', 'glfw', 'imgui_bundle') "
             "if m in sys.modules]; "
             "print(bad); sys.exit(1 if bad else 0)")

@@ -11,9 +11,9 @@ from conftest import save_failure
 from helpers import BOUND_LSB, MATERIAL, interior, max_error, scene
 
 import phongview
-from phongview import shapes
-from phongview.mesh import Mesh, Surface
-from phongview.reference import render_reference
+from phongview.geometry import shapes
+from phongview.geometry.mesh import Mesh, Surface
+from phongview.model.reference import render_reference
 
 PLANE = shapes.plane(size=20.0, divisions=16, material=MATERIAL)
 SPHERE = shapes.icosphere(5, material=MATERIAL)
@@ -178,7 +178,7 @@ def test_node_transforms_use_the_inverse_transpose(tmp_path, scale):
     normals are normalize(p / s^2) and its winding stays outward."""
     import trimesh
 
-    from phongview.loading import load_mesh
+    from phongview.io.loading import load_mesh
 
     sphere = trimesh.creation.icosphere(3)
     assert sphere.vertex_normals.shape == sphere.vertices.shape  # exported: the loader reads them

@@ -7,10 +7,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from phongview import shapes
-from phongview.locality import spatial_order
-from phongview.mesh import extent, is_closed
-from phongview.normals import signed_volume
+from phongview.geometry import shapes
+from phongview.geometry.locality import spatial_order
+from phongview.geometry.topology import extent, signed_volume
 
 SPHERE = shapes.icosphere(3).surfaces[0]
 
@@ -20,8 +19,8 @@ def with_indices(indices: np.ndarray):
 
 
 def test_a_closed_outward_sphere_is_closed():
-    assert is_closed(SPHERE)
-    assert is_closed(dataclasses.replace(SPHERE, distinct_positions=True))
+    assert SPHERE.closed
+    assert dataclasses.replace(SPHERE, distinct_positions=True).closed
     assert signed_volume(SPHERE.positions, SPHERE.indices) == pytest.approx(
         4 / 3 * np.pi, rel=0.02)
 
@@ -36,8 +35,8 @@ def test_seams_do_not_open_a_closed_mesh():
     seamed = dataclasses.replace(SPHERE, positions=np.vstack([SPHERE.positions] * 2),
                                  normals=np.vstack([SPHERE.normals] * 2),
                                  indices=faces.astype(np.uint32))
-    assert is_closed(seamed)
-    assert not is_closed(dataclasses.replace(seamed, distinct_positions=True))
+    assert seamed.closed
+    assert not dataclasses.replace(seamed, distinct_positions=True).closed
 
 
 @pytest.mark.parametrize("change", ["hole", "one face flipped", "inside out", "face repeated",
@@ -51,13 +50,13 @@ def test_what_is_not_closed(change):
         "face repeated": np.vstack([faces, faces[:1]]),
         "empty": faces[:0],
     }[change]
-    assert not is_closed(with_indices(changed))
+    assert not with_indices(changed).closed
 
 
 def test_degenerate_faces_do_not_open_a_closed_mesh():
     """A face repeating a vertex has no area and no boundary of its own (scans have them)."""
     a, b = (int(v) for v in SPHERE.indices[0, :2])
-    assert is_closed(with_indices(np.vstack([SPHERE.indices, [[a, a, b], [b, b, b]]])))
+    assert with_indices(np.vstack([SPHERE.indices, [[a, a, b], [b, b, b]]])).closed
 
 
 def test_two_nested_outward_shells_are_closed():
@@ -67,7 +66,7 @@ def test_two_nested_outward_shells_are_closed():
     faces = np.vstack([SPHERE.indices, SPHERE.indices + len(SPHERE.positions)])
     surface = dataclasses.replace(SPHERE, positions=positions, indices=faces.astype(np.uint32),
                                   normals=np.vstack([SPHERE.normals, SPHERE.normals]))
-    assert is_closed(surface)
+    assert surface.closed
 
 
 def test_spatial_order_keeps_every_triangle_and_draws_neighbours_together():
@@ -95,14 +94,15 @@ def test_spatial_order_leaves_non_finite_meshes_as_they_are():
     positions[3] = np.nan
     with np.errstate(all="raise"):
         assert spatial_order(positions, SPHERE.indices) is SPHERE.indices
-    assert not is_closed(dataclasses.replace(SPHERE, positions=positions))
+    assert not dataclasses.replace(SPHERE, positions=positions).closed
 
 
 @pytest.mark.parametrize("shift", [0.0, 1e7])
 def test_volume_from_the_normals_pass_equals_the_direct_one(shift):
     """Loading computes the enclosed volume from the summed vertex normals (linear time):
     the same as summing over the faces, with UV-style seams and far from the origin."""
-    from phongview.normals import position_groups, shared_smooth_normals
+    from phongview.geometry.normals import shared_smooth_normals
+    from phongview.geometry.topology import position_groups
 
     copies = len(SPHERE.positions)
     faces = SPHERE.indices.astype(np.int64)

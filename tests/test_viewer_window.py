@@ -155,7 +155,7 @@ def test_dropped_files_load_or_show_their_error(display, scene_file, tmp_path, m
     """A dropped scene or mesh replaces the current one; a bad file shows its error in the
     panel and the session goes on (in-process, on the Xvfb display)."""
     monkeypatch.setenv("DISPLAY", display)
-    from phongview.viewer import Viewer
+    from phongview.app.viewer import Viewer
 
     viewer = Viewer(phongview.load_scene(scene_file), scene_file, None, size=SIZE)
     try:

@@ -1,0 +1,88 @@
+"""Options shared by ``phongview render`` and ``phongview view``: the flags, their parsing,
+and the scene they describe (``resolve_scene``)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+from phongview.errors import PhongviewError
+from phongview.scene.data import (
+    COLOR_SPACES,
+    NORMALS_MODES,
+    UP_AXIS_NAMES,
+    VIEW_NAMES,
+    Framing,
+    MeshSource,
+    Scene,
+)
+from phongview.scene.file import default_scene, load_scene
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected WIDTHxHEIGHT such as 800x600, got {text!r}") from None
+    if not (1 <= w <= 16384 and 1 <= h <= 16384):
+        raise argparse.ArgumentTypeError(f"width and height must be 1..16384, got {text!r}")
+    return w, h
+
+
+def _samples(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a sample count (0, 1, 2, 4, 8), got {text!r}") from None
+    if not 0 <= n <= 64:
+        raise argparse.ArgumentTypeError(f"expected 0..64 samples, got {text!r}")
+    return n
+
+
+def add_scene_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("mesh", nargs="?", help="mesh file (overrides the scene's mesh)")
+    p.add_argument("--scene", help="scene file (TOML); default: the bundled default scene")
+    p.add_argument("--size", type=_size, help="WIDTHxHEIGHT in pixels")
+    p.add_argument("--msaa", type=_samples, help="MSAA samples (0 or 1 = off)")
+    p.add_argument("--color-space", choices=COLOR_SPACES)
+    p.add_argument("--normals", choices=NORMALS_MODES, help="normals mode for the mesh")
+    p.add_argument("--view", choices=VIEW_NAMES, help="framing direction when there is no camera")
+    p.add_argument("--up", choices=UP_AXIS_NAMES, help="up axis for the automatic framing")
+
+
+def resolve_scene(args: argparse.Namespace) -> Scene:
+    """The scene the flags describe: a scene file, or the default scene, with overrides."""
+    if args.scene:
+        scene = load_scene(args.scene)
+    else:  # a user's mesh alone: its own material and an automatic camera
+        scene = default_scene(args.mesh)
+    if args.mesh:
+        normals = scene.mesh.normals if scene.mesh else "auto"
+        crease = scene.mesh.crease_angle if scene.mesh else None
+        scene = dataclasses.replace(scene, mesh=MeshSource(Path(args.mesh), normals, crease))
+    if scene.mesh is None:
+        raise PhongviewError("no mesh: give a MESH argument or a [mesh] table in the scene")
+    return _apply_flags(scene, args)
+
+
+def _apply_flags(scene: Scene, args: argparse.Namespace) -> Scene:
+    render: dict[str, Any] = {}
+    if args.size:
+        render["width"], render["height"] = args.size
+    if args.msaa is not None:
+        render["msaa"] = args.msaa
+    if args.color_space:
+        render["color_space"] = args.color_space
+    if render:
+        scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render, **render))
+    if args.normals and scene.mesh is not None:
+        scene = dataclasses.replace(scene, mesh=dataclasses.replace(scene.mesh,
+                                                                    normals=args.normals))
+    if args.view or args.up:
+        framing = Framing(view=args.view or scene.framing.view, up=args.up or scene.framing.up)
+        scene = dataclasses.replace(scene, framing=framing)
+    return scene

@@ -1,0 +1,188 @@
+"""The Dear ImGui side panel: material, ambient, lights and render settings as sliders.
+
+``draw_panel`` is called between ``imgui.new_frame()`` and ``imgui.render()``; it edits an
+immutable ``Scene`` by returning a new one, so the renderer sees a change as a new value and
+sliders change uniforms only (a term switched on or off picks another cached program).
+Import this module only through ``phongview.viewer`` (imgui_bundle sets pyGLFW's library).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from imgui_bundle import imgui
+
+from phongview.scene.data import (
+    COLOR_SPACES,
+    DEFAULT_MATERIAL,
+    NORMALS_MODES,
+    DirectionalLight,
+    Light,
+    Material,
+    PointLight,
+    Scene,
+)
+
+MSAA_CHOICES = (0, 2, 4, 8)
+MAX_SHININESS = 10000.0
+PANEL_WIDTH = 330
+
+
+@dataclass
+class PanelState:
+    """What the panel shows beside the scene: stats, the last message, the effective material."""
+
+    frame_ms: float = 0.0
+    triangles: int = 0
+    message: str = ""
+    file_material: Material = field(default_factory=lambda: DEFAULT_MATERIAL)
+    #: Screen rectangles (x0, y0, x1, y1) of the last frame's widgets, by label: for tests
+    #: that drive the panel with mouse events, and for nothing else.
+    rects: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
+
+
+def _remember(state: PanelState, label: str) -> None:
+    lo, hi = imgui.get_item_rect_min(), imgui.get_item_rect_max()
+    state.rects[label] = (lo.x, lo.y, hi.x, hi.y)
+
+
+def _color(label: str, value: tuple[float, ...],
+           state: PanelState | None = None) -> tuple[bool, tuple[float, float, float]]:
+    flags = imgui.ColorEditFlags_.float | imgui.ColorEditFlags_.hdr
+    changed, out = imgui.color_edit3(label, list(value), flags)
+    if state is not None:
+        _remember(state, label)
+    # ImGui edits in float32: keep the components it did not change exactly as they were.
+    kept = [v if np.float32(o) == np.float32(v) else max(float(o), 0.0)
+            for o, v in zip(out, value, strict=True)]
+    return changed, (kept[0], kept[1], kept[2])
+
+
+def _material(scene: Scene, state: PanelState) -> Scene:
+    if not imgui.collapsing_header("Material", imgui.TreeNodeFlags_.default_open):
+        return scene
+    shown = scene.material.over(state.file_material)
+    changes: dict[str, Any] = {}
+    for name, label in (("ambient", "k_a ambient"), ("diffuse", "k_d diffuse"),
+                        ("specular", "k_s specular")):
+        changed, value = _color(label, getattr(shown, name), state)
+        if changed:
+            changes[name] = value
+    changed, alpha = imgui.slider_float("shininess", float(shown.shininess or 0.0), 0.0,
+                                        MAX_SHININESS,
+                                        "%.2f", imgui.SliderFlags_.logarithmic)
+    _remember(state, "shininess")
+    if changed:
+        changes["shininess"] = max(alpha, 0.0)
+    if changes:
+        scene = dataclasses.replace(scene, material=dataclasses.replace(scene.material, **changes))
+    return scene
+
+
+def _ambient(scene: Scene) -> Scene:
+    if imgui.collapsing_header("Ambient light", imgui.TreeNodeFlags_.default_open):
+        changed, color = _color("i_a", scene.ambient.color)
+        if changed:
+            scene = dataclasses.replace(scene, ambient=dataclasses.replace(scene.ambient,
+                                                                           color=color))
+    return scene
+
+
+def _light(index: int, light: Light) -> Light | None:
+    """One light's widgets; None when its Remove button was pressed."""
+    imgui.push_id(index)
+    changes: dict[str, Any] = {}
+    changed, enabled = imgui.checkbox(f"light {index}", light.enabled)
+    if changed:
+        changes["enabled"] = enabled
+    imgui.same_line()
+    kinds = ["directional", "point"]
+    changed, kind = imgui.combo("##type", kinds.index(light.type), kinds)
+    if changed and kinds[kind] != light.type:
+        light = _converted(light, kinds[kind])
+    where = "direction" if isinstance(light, DirectionalLight) else "position"
+    changed, value = imgui.drag_float3(where, list(getattr(light, where)), 0.01)
+    if changed and (where == "position" or any(abs(v) > 0 for v in value)):
+        changes[where] = tuple(value)
+    for name, label in (("diffuse", "i_d diffuse"), ("specular", "i_s specular")):
+        changed, color = _color(label, getattr(light, name))
+        if changed:
+            changes[name] = color
+    removed = imgui.small_button("Remove")
+    imgui.separator()
+    imgui.pop_id()
+    return None if removed else dataclasses.replace(light, **changes)
+
+
+def _converted(light: Light, kind: str) -> Light:
+    if kind == "point":
+        return PointLight(position=(2.0, 2.0, 2.0), diffuse=light.diffuse,
+                          specular=light.specular, enabled=light.enabled)
+    return DirectionalLight(direction=(-1.0, -1.0, -1.0), diffuse=light.diffuse,
+                            specular=light.specular, enabled=light.enabled)
+
+
+def _lights(scene: Scene) -> Scene:
+    if not imgui.collapsing_header("Lights", imgui.TreeNodeFlags_.default_open):
+        return scene
+    lights = [kept for i, light in enumerate(scene.lights)
+              if (kept := _light(i, light)) is not None]
+    if imgui.button("Add light"):
+        lights.append(DirectionalLight(direction=(-1.0, -1.0, -1.0)))
+    if tuple(lights) != scene.lights:
+        scene = dataclasses.replace(scene, lights=tuple(lights))
+    return scene
+
+
+def _render(scene: Scene) -> Scene:
+    if not imgui.collapsing_header("Render", imgui.TreeNodeFlags_.default_open):
+        return scene
+    r = scene.render
+    changes: dict[str, Any] = {}
+    labels = [str(n) if n > 1 else "off" for n in MSAA_CHOICES]
+    current = MSAA_CHOICES.index(r.msaa) if r.msaa in MSAA_CHOICES else 0
+    changed, choice = imgui.combo("MSAA", current, labels)
+    if changed:
+        changes["msaa"] = MSAA_CHOICES[choice]
+    changed, space = imgui.combo("colour space", COLOR_SPACES.index(r.color_space),
+                                 list(COLOR_SPACES))
+    if changed:
+        changes["color_space"] = COLOR_SPACES[space]
+    changed, two_sided = imgui.checkbox("two-sided", r.two_sided)
+    if changed:
+        changes["two_sided"] = two_sided
+    changed, background = _color("background", r.background)
+    if changed:
+        changes["background"] = background
+    if changes:
+        scene = dataclasses.replace(scene, render=dataclasses.replace(r, **changes))
+    if scene.mesh is not None:
+        changed, mode = imgui.combo("normals", NORMALS_MODES.index(scene.mesh.normals),
+                                    list(NORMALS_MODES))
+        if changed:
+            mesh = dataclasses.replace(scene.mesh, normals=NORMALS_MODES[mode])
+            scene = dataclasses.replace(scene, mesh=mesh)
+    return scene
+
+
+def draw_panel(scene: Scene, state: PanelState, height: float) -> Scene:
+    """Draw the panel at the window's left edge; returns the edited scene."""
+    imgui.set_next_window_pos((0, 0))
+    imgui.set_next_window_size((PANEL_WIDTH, height))
+    imgui.begin("phongview", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize
+                | imgui.WindowFlags_.no_collapse)
+    lights_on = sum(light.enabled for light in scene.lights)
+    imgui.text(f"{state.frame_ms:.1f} ms  {state.triangles:,} triangles  {lights_on} lights")
+    if state.message:
+        imgui.text_wrapped(state.message)
+    imgui.push_text_wrap_pos(0.0)
+    imgui.text_disabled("Tab: panel  Ctrl+S: save  F12: screenshot  F: frame  R: reset  "
+                        "U: up axis  drag: orbit  right/shift-drag: pan  wheel: zoom")
+    imgui.pop_text_wrap_pos()
+    for section in (lambda s: _material(s, state), _ambient, _lights, _render):
+        scene = section(scene)
+    imgui.end()
+    return scene

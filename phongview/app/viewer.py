@@ -1,0 +1,300 @@
+"""``phongview view``: a glfw window that draws the scene with the core renderer and edits it
+with Dear ImGui sliders. Writes no shading or camera maths of its own.
+
+The loop is driven by events: an idle window blocks in ``glfw.wait_events`` and draws nothing;
+input draws a few frames (ImGui settles hover and active states over a frame or two).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import dataclasses
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import glfw  # noqa: I001
+import imgui_bundle  # noqa: F401  -- first: it points pyGLFW at its bundled GLFW library
+from imgui_bundle import imgui
+
+from phongview.app.options import resolve_scene
+from phongview.app.orbit import Orbit
+from phongview.app.panel import PanelState, draw_panel
+from phongview.errors import PhongviewError
+from phongview.geometry.mesh import Mesh
+from phongview.gl.context import attach_to_current_context
+from phongview.gl.renderer import Renderer
+from phongview.io.loading import load_mesh
+from phongview.io.output import save_scene, write_png
+from phongview.scene.data import UP_AXIS_NAMES, Scene
+from phongview.scene.file import load_scene
+
+FRAMES_AFTER_INPUT = 3
+NO_DISPLAY = ("no display to open a window on: use 'phongview render' to write images "
+              "headless, or run the viewer under Xvfb (xvfb-run phongview view) for testing")
+
+
+class Viewer:
+    """One window, one scene. Keys and mouse gestures go through tables, not if-chains."""
+
+    def __init__(self, scene: Scene, scene_path: Path | None, save_path: Path | None,
+                 show_panel: bool = True, size: tuple[int, int] = (1024, 768)) -> None:
+        self.scene, self.scene_path, self.save_path = scene, scene_path, save_path
+        self.show_panel = show_panel
+        self.state = PanelState()
+        self.pending = FRAMES_AFTER_INPUT
+        self.drag: str | None = None  # "orbit" or "pan" while a button is held
+        self.cursor = (0.0, 0.0)      # the last position the cursor events reported
+        assert scene.mesh is not None
+        mesh = load_mesh(scene.mesh)  # before the window: a bad file fails in one line
+        self.window = _create_window(_title(scene), size)
+        self.renderer = Renderer(attach_to_current_context())
+        self.mesh = self._load(scene, mesh)
+        self.home = self._initial_orbit()
+        self.orbit = self.home
+        self._install_callbacks()
+        imgui.create_context()
+        imgui.get_io().set_ini_filename("")
+        window_address = ctypes.cast(self.window, ctypes.c_void_p).value or 0
+        imgui.backends.glfw_init_for_opengl(window_address, True)  # chains to ours
+        imgui.backends.opengl3_init("#version 330")
+
+    # -- scene and camera ------------------------------------------------------------------
+    def _load(self, scene: Scene, mesh: Mesh | None = None) -> Mesh:
+        assert scene.mesh is not None
+        mesh = mesh or self.renderer.meshes.get(scene.mesh)
+        self.state.triangles = mesh.triangle_count
+        self.state.file_material = mesh.surfaces[0].material
+        return mesh
+
+    def _aspect(self) -> float:
+        w, h = glfw.get_framebuffer_size(self.window)
+        return max(w, 1) / max(h, 1)
+
+    def _initial_orbit(self) -> Orbit:
+        up = self.scene.framing.up
+        if self.scene.camera is not None:
+            return Orbit.from_camera(self.scene.camera, up)
+        return Orbit.framing(self.mesh.view_bounds, self._aspect(), up)
+
+    def frame_scene(self) -> Scene:
+        """The scene as the window shows it: the orbit's camera, the framebuffer's size."""
+        w, h = glfw.get_framebuffer_size(self.window)
+        render = dataclasses.replace(self.scene.render, width=max(w, 1), height=max(h, 1))
+        return dataclasses.replace(self.scene, camera=self.orbit.camera(), render=render)
+
+    def open_file(self, path: Path) -> None:
+        """Load a dropped file: a scene file replaces the scene, anything else the mesh."""
+        try:
+            if path.suffix.lower() == ".toml":
+                scene = load_scene(path)
+                self.scene_path = path
+            else:
+                assert self.scene.mesh is not None
+                scene = dataclasses.replace(self.scene, camera=None,
+                                            mesh=dataclasses.replace(self.scene.mesh, path=path))
+            self.mesh = self._load(scene)
+        except PhongviewError as exc:  # shown in the window; the session goes on
+            self.state.message = f"error: {exc}"
+            return
+        self.scene = scene
+        self.home = self.orbit = self._initial_orbit()
+        glfw.set_window_title(self.window, _title(scene))
+        self.state.message = f"loaded {path.name}"
+
+    # -- actions (the key map) -------------------------------------------------------------
+    def save(self) -> None:
+        path = self.save_path or self.scene_path or _beside_mesh(self.scene, ".toml")
+        try:
+            save_scene(self.frame_scene(), path)
+            self.state.message = f"saved {path}"
+        except PhongviewError as exc:
+            self.state.message = f"error: {exc}"
+
+    def screenshot(self) -> None:
+        stem = _beside_mesh(self.scene, "").name
+        path = Path.cwd() / f"{stem}-screenshot.png"
+        try:
+            write_png(path, self.renderer.render(self.frame_scene(), self.mesh))
+            self.state.message = f"screenshot {path}"
+        except PhongviewError as exc:
+            self.state.message = f"error: {exc}"
+
+    def cycle_up(self) -> None:
+        up = UP_AXIS_NAMES[(UP_AXIS_NAMES.index(self.orbit.up) + 2) % len(UP_AXIS_NAMES)]
+        self.orbit = self.orbit.with_up(up)
+        self.state.message = f"up axis {up}"
+
+    def _keys(self) -> dict[tuple[int, bool], Callable[[], None]]:
+        return {
+            (glfw.KEY_F, False): lambda: setattr(self, "orbit",
+                                                 self.orbit.fit(self.mesh.view_bounds,
+                                                                self._aspect())),
+            (glfw.KEY_R, False): lambda: setattr(self, "orbit", self.home),
+            (glfw.KEY_U, False): self.cycle_up,
+            (glfw.KEY_TAB, False): lambda: setattr(self, "show_panel", not self.show_panel),
+            (glfw.KEY_F12, False): self.screenshot,
+            (glfw.KEY_S, True): self.save,
+            (glfw.KEY_ESCAPE, False): lambda: glfw.set_window_should_close(self.window, True),
+        }
+
+    # -- input -----------------------------------------------------------------------------
+    def _install_callbacks(self) -> None:
+        w = self.window
+        glfw.set_key_callback(w, self._on_key)
+        glfw.set_mouse_button_callback(w, self._on_button)
+        glfw.set_cursor_pos_callback(w, self._on_cursor)
+        glfw.set_scroll_callback(w, self._on_scroll)
+        glfw.set_drop_callback(w, self._on_drop)  # type: ignore[arg-type]
+        glfw.set_framebuffer_size_callback(w, lambda *_: self._wake())
+        glfw.set_window_refresh_callback(w, lambda *_: self._wake())
+
+    def _on_drop(self, window: Any, paths: list[str]) -> None:
+        self._wake()
+        self.open_file(Path(paths[0]))
+
+    def _wake(self) -> None:
+        self.pending = FRAMES_AFTER_INPUT
+
+    def _panel_has(self, what: str) -> bool:
+        return self.show_panel and bool(getattr(imgui.get_io(), what))
+
+    def _on_key(self, window: Any, key: int, scancode: int, action: int, mods: int) -> None:
+        self._wake()
+        tab = key == glfw.KEY_TAB  # Tab always toggles, even with a widget focused
+        if action != glfw.PRESS or (self._panel_has("want_capture_keyboard") and not tab):
+            return
+        action_for = self._keys().get((key, bool(mods & glfw.MOD_CONTROL)))
+        if action_for is not None:
+            action_for()
+
+    def _on_button(self, window: Any, button: int, action: int, mods: int) -> None:
+        self._wake()
+        if action == glfw.RELEASE:
+            self.drag = None
+            return
+        if self._panel_has("want_capture_mouse"):
+            return  # the mouse over the panel never moves the camera
+        pan = button in (glfw.MOUSE_BUTTON_RIGHT, glfw.MOUSE_BUTTON_MIDDLE) or bool(
+            mods & glfw.MOD_SHIFT)
+        self.drag = "pan" if pan else "orbit"
+
+    def _on_cursor(self, window: Any, x: float, y: float) -> None:
+        # Deltas between reported events: glfw.get_cursor_pos would read the pointer *now*,
+        # ahead of the queued events.
+        self._wake()
+        x0, y0 = self.cursor
+        self.cursor = (x, y)
+        if self.drag == "orbit":
+            self.orbit = self.orbit.rotate(x - x0, y - y0)
+        elif self.drag == "pan":
+            _, height = glfw.get_window_size(window)
+            self.orbit = self.orbit.pan(x - x0, y - y0, max(height, 1))
+
+    def _on_scroll(self, window: Any, dx: float, dy: float) -> None:
+        self._wake()
+        if not self._panel_has("want_capture_mouse"):
+            self.orbit = self.orbit.zoom(dy)
+
+    # -- drawing ---------------------------------------------------------------------------
+    def draw(self) -> None:
+        start = time.perf_counter()
+        scene = self.frame_scene()
+        ctx = self.renderer.ctx
+        try:
+            target = self.renderer.target(scene.render.width, scene.render.height,
+                                          scene.render.msaa, scene.render.color_space == "srgb")
+            self.renderer.draw(scene, self.mesh, target)
+            ctx.copy_framebuffer(ctx.screen, target.output)
+        except PhongviewError as exc:
+            self.state.message = f"error: {exc}"
+        ctx.screen.use()
+        self._draw_panel(scene.render.height)
+        glfw.swap_buffers(self.window)
+        self.state.frame_ms = (time.perf_counter() - start) * 1000.0
+
+    def _draw_panel(self, height: int) -> None:
+        imgui.backends.opengl3_new_frame()
+        imgui.backends.glfw_new_frame()
+        imgui.new_frame()
+        if self.show_panel:
+            _, win_h = glfw.get_window_size(self.window)
+            edited = draw_panel(self.scene, self.state, win_h)
+            if edited != self.scene:
+                self._apply(edited)
+        imgui.render()
+        imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
+
+    def _apply(self, edited: Scene) -> None:
+        if edited.mesh != self.scene.mesh:  # a new normals mode: the mesh is rebuilt once
+            try:
+                self.mesh = self._load(edited)
+            except PhongviewError as exc:
+                self.state.message = f"error: {exc}"
+                return
+        self.scene = edited
+
+    def run(self) -> int:
+        while not glfw.window_should_close(self.window):
+            if self.pending > 0:
+                glfw.poll_events()
+            else:
+                glfw.wait_events()  # idle: block until input, draw nothing
+            if self.pending > 0:
+                self.draw()
+                self.pending -= 1
+        return 0
+
+    def close(self) -> None:
+        imgui.backends.opengl3_shutdown()
+        imgui.backends.glfw_shutdown()
+        imgui.destroy_context()
+        self.renderer.release()
+        glfw.destroy_window(self.window)
+        glfw.terminate()
+
+
+def _title(scene: Scene) -> str:
+    name = Path(scene.mesh.path).name if scene.mesh else "no mesh"
+    return f"phongview - {name}"
+
+
+def _beside_mesh(scene: Scene, suffix: str) -> Path:
+    assert scene.mesh is not None
+    mesh = Path(scene.mesh.path)
+    return mesh.with_name(mesh.name.split(".")[0] + suffix)
+
+
+def _create_window(title: str, size: tuple[int, int] = (1024, 768)) -> Any:
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise PhongviewError(NO_DISPLAY)
+    glfw.set_error_callback(lambda code, text: None)  # failures are reported below, once
+    if not glfw.init():
+        raise PhongviewError(NO_DISPLAY)
+    glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
+    glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+    glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+    glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+    glfw.window_hint(glfw.SCALE_TO_MONITOR, True)  # HiDPI: framebuffer size != window size
+    window = glfw.create_window(*size, title, None, None)
+    if not window:
+        glfw.terminate()
+        raise PhongviewError("could not open an OpenGL 3.3 window (is the display's GL too old?)")
+    glfw.make_context_current(window)
+    glfw.swap_interval(1)
+    return window
+
+
+def run_viewer(args: argparse.Namespace) -> int:
+    scene = resolve_scene(args)
+    size = args.size or (1024, 768)  # window size; the framebuffer may be larger (HiDPI)
+    viewer = Viewer(scene, Path(args.scene) if args.scene else None,
+                    Path(args.save) if args.save else None,
+                    show_panel=not args.hide_panel, size=size)
+    try:
+        return viewer.run()
+    finally:
+        viewer.close()

@@ -1,0 +1,7 @@
+"""``phongview bench``: run time against error, scaling curves and the skips, measured."""
+
+from __future__ import annotations
+
+from phongview.bench.run import Record, bench_scene, curve_shapes, run_bench, time_frames
+
+__all__ = ["Record", "bench_scene", "curve_shapes", "run_bench", "time_frames"]

@@ -1,0 +1,312 @@
+"""``phongview bench``: frame time against error, scaling, the flat-colour floor, and each skip.
+
+Every time is a steady-state frame: draw plus read-back to numpy, median (min-max) of several
+frames after a warm-up, in one process and one context. Error is in 8-bit levels against the
+float64 reference of the *exact* sphere (ray-cast, with MSAA's 4 sample positions where MSAA
+is on), so it shows what tessellation, interpolation and anti-aliasing each cost and buy.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from phongview.bench.renderer import BenchRenderer
+from phongview.geometry import shapes
+from phongview.geometry.mesh import Mesh
+from phongview.gl.renderer import SOFTWARE_BATCH, Renderer
+from phongview.model.reference import render_exact_sphere
+from phongview.scene.data import (
+    AmbientLight,
+    Camera,
+    DirectionalLight,
+    Material,
+    PointLight,
+    RenderSettings,
+    Scene,
+)
+
+MATERIAL = Material(ambient=(0.1, 0.1, 0.1), diffuse=(0.6, 0.45, 0.3), specular=(0.6, 0.6, 0.6),
+                    shininess=40.0)
+KEY_LIGHT = DirectionalLight(direction=(-0.4, -0.5, -1.0))
+CAMERA = Camera(position=(0.0, 0.0, 3.0), fov_y=45.0)
+
+
+@dataclasses.dataclass
+class Record:
+    case: str
+    mode: str
+    msaa: int
+    faces: int
+    width: int
+    height: int
+    lights: int
+    frame_ms_median: float
+    frame_ms_min: float
+    frame_ms_max: float
+    error_max_lsb: float = float("nan")
+    error_mean_lsb: float = float("nan")
+    error_p999_lsb: float = float("nan")
+    note: str = ""
+    ratio_to_floor: float = float("nan")
+
+
+def bench_scene(width: int, height: int, msaa: int = 0, mode: str = "phong", lights=(KEY_LIGHT,),
+           material: Material = MATERIAL) -> Scene:
+    return Scene(material=material, ambient=AmbientLight((0.2, 0.2, 0.2)), lights=tuple(lights),
+                 camera=CAMERA, render=RenderSettings(width=width, height=height, msaa=msaa,
+                                                      shading=mode, background=(0, 0, 0)))
+
+
+def time_frames(draw: Callable[[], Any], frames: int) -> tuple[float, float, float]:
+    """(median, min, max) milliseconds of ``frames`` calls after two warm-up calls (shader
+    compilation, uploads and first-touch memory stay out of the steady state)."""
+    draw()
+    draw()
+    times = []
+    for _ in range(frames):
+        start = time.perf_counter()
+        draw()
+        times.append((time.perf_counter() - start) * 1000.0)
+    return float(np.median(times)), float(min(times)), float(max(times))
+
+
+def _errors(image: np.ndarray, exact: np.ndarray) -> dict[str, float]:
+    diff = np.abs(image[..., :3].astype(np.int16) - exact[..., :3].astype(np.int16)).max(-1)
+    return {"error_max_lsb": float(diff.max()), "error_mean_lsb": float(diff.mean()),
+            "error_p999_lsb": float(np.percentile(diff, 99.9))}
+
+
+class Bench:
+    def __init__(self, renderer: BenchRenderer, quick: bool) -> None:
+        self.r = renderer
+        self.quick = quick
+        self.frames = 3 if quick else 5
+        self.records: list[Record] = []
+        self._spheres: dict[int, Mesh] = {}
+
+    def sphere(self, subdivisions: int) -> Mesh:
+        if subdivisions not in self._spheres:
+            self._spheres[subdivisions] = shapes.icosphere(subdivisions, material=MATERIAL)
+        return self._spheres[subdivisions]
+
+    def measure(self, case: str, scene: Scene, mesh: Mesh, exact: np.ndarray | None = None,
+                note: str = "") -> Record:
+        median, low, high = time_frames(lambda: self.r.render(scene, mesh), self.frames)
+        errors = _errors(self.r.render(scene, mesh), exact) if exact is not None else {}
+        rec = Record(case, scene.render.shading, scene.render.msaa, mesh.triangle_count,
+                     scene.render.width, scene.render.height, len(scene.lights),
+                     median, low, high, note=note, **errors)
+        self.records.append(rec)
+        return rec
+
+    def floor(self, scene: Scene, mesh: Mesh, cull: bool = False) -> Record:
+        """The same geometry with a flat-colour shader: rasterise and read back, no shading.
+        The floor is the minimal program (no culling); ``cull`` measures it culled as well."""
+        median, low, high = time_frames(lambda: self.r.render_flat_color(scene, mesh, cull),
+                                        self.frames)
+        rec = Record("floor", "flat_color", scene.render.msaa, mesh.triangle_count,
+                     scene.render.width, scene.render.height, 0, median, low, high,
+                     note="culled like the Phong frame" if cull else "minimal: no culling")
+        self.records.append(rec)
+        return rec
+
+    # -- the cases --------------------------------------------------------------------------
+    def accuracy(self) -> None:
+        """Run time against error: tessellation x shading mode x MSAA on the exact sphere."""
+        width, height = (320, 240) if self.quick else (1920, 1080)
+        levels = (1, 3, 5) if self.quick else (1, 2, 3, 4, 5, 6, 7, 8)  # 80 .. 1.31M faces
+        for msaa in (0, 4):
+            exact = render_exact_sphere(bench_scene(width, height, msaa), samples=msaa or 1)
+            for level in levels:
+                mesh = self.sphere(level)
+                floor = self.floor(bench_scene(width, height, msaa), mesh)
+                for mode in ("phong", "gouraud", "flat"):
+                    scene = bench_scene(width, height, msaa, mode)
+                    rec = self.measure("accuracy", scene, mesh, exact)
+                    rec.ratio_to_floor = rec.frame_ms_median / floor.frame_ms_median
+
+    def scaling(self) -> None:
+        faces = (10_000, 100_000) if self.quick else (10_000, 100_000, 1_000_000, 4_000_000)
+        for count in faces:  # a UV sphere of about ``count`` faces (4 n^2 for n rings)
+            mesh = shapes.uv_sphere(int(math.sqrt(count / 4)), material=MATERIAL)
+            self.measure("scale_faces", bench_scene(*((320, 240) if self.quick else (1920, 1080))),
+                         mesh)
+        pixels = ((320, 240), (640, 480)) if self.quick else (
+            (640, 400), (1280, 800), (1920, 1080), (2560, 1600), (3840, 2160))
+        mesh = self.sphere(4 if self.quick else 6)
+        for width, height in pixels:
+            self.measure("scale_pixels", bench_scene(width, height), mesh)
+        rng = np.random.default_rng(0)
+        for count in (0, 1, 4, 16, 64):
+            lights = tuple(PointLight(position=tuple(rng.uniform(-3, 3, 3) + (0, 0, 2)),
+                                      diffuse=(0.05,) * 3, specular=(0.05,) * 3)
+                           for _ in range(count))
+            self.measure("scale_lights", bench_scene(*((320, 240) if self.quick else (1920, 1080)),
+                                                lights=lights), mesh)
+
+    def goal(self) -> None:
+        """The issue's reference scene: 1.31M faces at 1080p, one light, against the floor."""
+        mesh = self.sphere(5 if self.quick else 8)
+        size = (640, 360) if self.quick else (1920, 1080)
+        for msaa in (0, 4):
+            floor = self.floor(bench_scene(*size, msaa), mesh)
+            culled = self.floor(bench_scene(*size, msaa), mesh, cull=True)
+            rec = self.measure("goal", bench_scene(*size, msaa), mesh)
+            rec.ratio_to_floor = rec.frame_ms_median / floor.frame_ms_median
+            culled.ratio_to_floor = rec.frame_ms_median / culled.frame_ms_median
+
+    def skips(self) -> None:
+        """Each skip on against off on the same scene."""
+        size = (640, 360) if self.quick else (1920, 1080)
+        mesh = self.sphere(5 if self.quick else 8)
+        no_spec = dataclasses.replace(MATERIAL, specular=(0.0, 0.0, 0.0))
+        dark = tuple(DirectionalLight(direction=(0.1 * i, -1.0, -1.0), diffuse=(0, 0, 0),
+                                      specular=(0, 0, 0)) for i in range(15))
+        cases = {
+            "zero specular compiled out": bench_scene(*size, material=no_spec),
+            "15 zero-colour lights compiled out": bench_scene(*size, lights=(KEY_LIGHT, *dark)),
+        }
+        for name, scene in cases.items():
+            self._switched("specialise", name, scene, mesh)
+        for lights in ((), (KEY_LIGHT,)):  # what no lights save against one
+            self.measure("skip", bench_scene(*size, lights=lights), mesh,
+                         note=f"no lights (ambient only) against one: {len(lights)} lights")
+        self._switched("cull", "back-face culling (closed mesh)", bench_scene(*size), mesh)
+        self._order_skip(size, mesh)
+        self._upload_skip(size, mesh)
+        self._context_skip(size, mesh)
+        for msaa in (0, 4):
+            self.measure("skip", bench_scene(*size, msaa), mesh,
+                         note=f"MSAA resolve only when on: msaa {msaa}")
+
+    def _on_off(self, note: str, size: tuple[int, int], mesh: Mesh,
+                on: Callable[[], Any], off: Callable[[], Any]) -> None:
+        for name, draw in (("on", on), ("off", off)):
+            median, low, high = time_frames(draw, self.frames)
+            self.records.append(Record("skip", "phong", 0, mesh.triangle_count, *size, 1,
+                                       median, low, high, note=f"{note}: {name}"))
+
+    def _switched(self, switch: str, name: str, scene: Scene, mesh: Mesh,
+                  on: Any = True, off: Any = False, fresh_upload: bool = False) -> None:
+        """The renderer's ``switch`` set to ``on`` then ``off`` on the same scene, then put
+        back; ``fresh_upload``: each setting on its own upload of the mesh."""
+        kept = getattr(self.r, switch)
+        try:
+            for label, value in (("on", on), ("off", off)):
+                setattr(self.r, switch, value)
+                drawn = Mesh(mesh.surfaces, mesh.name) if fresh_upload else mesh
+                self.measure("skip", scene, drawn, note=f"{name}: {label}")
+        finally:
+            setattr(self.r, switch, kept)
+
+    def _order_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
+        """Triangles in spatial order against the mesh's own; batched draws on llvmpipe."""
+        for msaa in (0, 4):
+            self._switched("reorder", f"triangles in spatial order, msaa {msaa}",
+                           bench_scene(*size, msaa), mesh, fresh_upload=True)
+        if self.r.software:  # what bounding llvmpipe's binned memory costs (the CLI does)
+            self._switched("batch_triangles", f"draws batched by {SOFTWARE_BATCH} (bounded "
+                           "software scene memory), msaa 4", bench_scene(*size, 4), mesh,
+                           on=SOFTWARE_BATCH, off=0)
+
+    def _upload_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
+        scene = bench_scene(*size)
+
+        def reupload() -> None:  # what a renderer without a mesh cache does each frame
+            self.r.render(scene, Mesh(mesh.surfaces, mesh.name))
+
+        self._on_off("geometry uploaded once", size, mesh,
+                     lambda: self.r.render(scene, mesh), reupload)
+
+    def _context_skip(self, size: tuple[int, int], mesh: Mesh) -> None:
+        """A batch (turntable) render: one Renderer for every frame, or a fresh one each."""
+        scene = bench_scene(*size)
+
+        def fresh() -> None:
+            with Renderer() as renderer:
+                renderer.render(scene, mesh)
+
+        self._on_off("context, programs, buffers reused", size, mesh,
+                     lambda: self.r.render(scene, mesh), fresh)
+
+
+_SCALING = {  # case: (what grows, its value in a record, the unit of the fitted slope)
+    "scale_faces": ("faces", lambda r: r.faces, 1e6, "per million faces"),
+    "scale_pixels": ("pixels", lambda r: r.width * r.height, 1e6, "per megapixel"),
+    "scale_lights": ("lights", lambda r: r.lights, 1.0, "per light"),
+}
+
+
+def curve_shapes(records: list[Record]) -> list[str]:
+    """Each scaling curve's shape: the least-squares line (fixed cost + cost per unit, with its
+    R^2) and the local exponent d log t / d log x between the two largest points (1: linear
+    there; below 1: fixed costs still show)."""
+    lines = []
+    for case, (what, value, unit, label) in _SCALING.items():
+        points = sorted((value(r), r.frame_ms_median) for r in records if r.case == case)
+        if len(points) < 2:
+            continue
+        x = np.array([p[0] for p in points], dtype=np.float64) / unit
+        t = np.array([p[1] for p in points])
+        slope, intercept = np.polyfit(x, t, 1)
+        fitted = intercept + slope * x
+        spread = float(np.sum((t - t.mean()) ** 2))
+        r2 = 1.0 - float(np.sum((t - fitted) ** 2)) / spread if spread > 0 else 1.0
+        text = (f"{what}: {intercept:.1f} ms + {slope:.2f} ms {label} (R^2 {r2:.3f})")
+        (x1, t1), (x2, t2) = points[-2], points[-1]
+        if x1 > 0 and t1 > 0:
+            exponent = math.log(t2 / t1) / math.log(x2 / x1)
+            text += f"; local exponent {exponent:.2f} from {x1:,.0f} to {x2:,.0f} {what}"
+        lines.append(text)
+    return lines
+
+
+def render_table(records: list[Record]) -> str:
+    head = (f"{'case':<13}{'mode':<11}{'msaa':>4}{'faces':>10}{'size':>11}{'lights':>7}"
+            f"{'ms median':>10}{'(min-max)':>16}{'err max':>8}{'mean':>7}{'p99.9':>7}"
+            f"{'x floor':>8}  note")
+    lines = [head, "-" * len(head)]
+    for r in records:
+        err = (f"{r.error_max_lsb:>8.0f}{r.error_mean_lsb:>7.2f}{r.error_p999_lsb:>7.1f}"
+               if math.isfinite(r.error_max_lsb) else " " * 22)
+        ratio = f"{r.ratio_to_floor:>8.2f}" if math.isfinite(r.ratio_to_floor) else " " * 8
+        lines.append(f"{r.case:<13}{r.mode:<11}{r.msaa:>4}{r.faces:>10}"
+                     f"{f'{r.width}x{r.height}':>11}{r.lights:>7}{r.frame_ms_median:>10.1f}"
+                     f"{f'({r.frame_ms_min:.1f}-{r.frame_ms_max:.1f})':>16}{err}{ratio}  {r.note}")
+    return "\n".join(lines)
+
+
+def run_bench(quick: bool = False, json_path: str | None = None,
+              plot_path: str | None = None) -> int:
+    from phongview.io.atomic import write_atomic
+
+    start = time.perf_counter()
+    with BenchRenderer() as renderer:
+        bench = Bench(renderer, quick)
+        for step in (bench.goal, bench.accuracy, bench.scaling, bench.skips):
+            step()
+            print(f"phongview bench: {step.__name__} done ({time.perf_counter() - start:.0f} s)",
+                  file=sys.stderr)
+        info = renderer.ctx.info.get("GL_RENDERER", "?")
+    print(f"GL renderer: {info}; frames per configuration: {bench.frames} after two warm-up frames")
+    print(render_table(bench.records))
+    print("curve shapes:")
+    for line in curve_shapes(bench.records):
+        print(f"  {line}")
+    if json_path:
+        data = [dataclasses.asdict(r) for r in bench.records]
+        write_atomic(Path(json_path), json.dumps(data, indent=1).encode())
+    if plot_path:
+        from phongview.bench.plot import plot_time_against_error
+
+        plot_time_against_error(bench.records, Path(plot_path))
+    return 0

@@ -1,0 +1,105 @@
+"""Triangle geometry ready to draw: plain numpy arrays in world coordinates, no GL, no trimesh.
+
+A ``Mesh`` is a tuple of ``Surface``s, one per material. Arrays:
+positions (N, 3) float64 world; normals (N, 3) float64 unit; indices (M, 3) uint32 into the
+surface's own vertices, counter-clockwise seen from the front; uvs (N, 2) float32 or None;
+colors (N, 3) float64 linear RGB (multiplies k_d) or None.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from phongview.geometry.topology import extent, is_closed
+from phongview.scene.data import Material
+
+
+@dataclass(frozen=True, eq=False)
+class Texture:
+    """A diffuse map: (H, W, 4) uint8, sRGB-encoded, row 0 at the top of the image."""
+
+    image: np.ndarray
+    wrap: str = "repeat"  # repeat | clamp | mirror
+
+
+@dataclass(frozen=True, eq=False)
+class Surface:
+    positions: np.ndarray
+    normals: np.ndarray
+    indices: np.ndarray
+    material: Material  # fully resolved: no None fields
+    uvs: np.ndarray | None = None
+    colors: np.ndarray | None = None
+    texture: Texture | None = None
+    distinct_positions: bool = False  # no two vertices share a position (known at load)
+    enclosed_volume: float | None = None  # signed, where the normals pass gave it (see is_closed)
+
+    @property
+    def triangle_count(self) -> int:
+        return int(self.indices.shape[0])
+
+    @functools.cached_property
+    def closed(self) -> bool:
+        """Watertight, consistently wound and wound outward (``topology.is_closed``)."""
+        return is_closed(self.positions, self.indices, distinct_positions=self.distinct_positions,
+                         enclosed_volume=self.enclosed_volume)
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    surfaces: tuple[Surface, ...]
+    name: str = "mesh"
+    warnings: tuple[str, ...] = field(default=())
+
+    @property
+    def triangle_count(self) -> int:
+        return sum(s.triangle_count for s in self.surfaces)
+
+    @functools.cached_property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) float64: the min and max corner over every drawn vertex."""
+        corners = [_drawn_bounds(s) for s in self.surfaces]
+        return np.array([np.min([c[0] for c in corners], axis=0),
+                         np.max([c[1] for c in corners], axis=0)])
+
+    @functools.cached_property
+    def view_bounds(self) -> np.ndarray:
+        """(2, 3) float64: what the camera frames and the depth range covers.
+
+        ``bounds``, unless a few far-flung vertices dominate it (a corrupt file, a stray
+        point): when the central 98% of the vertices, per axis, span under 1/1000 of the full
+        box, that central box is used, so the bulk of the mesh is what shows.
+        """
+        full = self.bounds
+        extent = float(np.linalg.norm(full[1] - full[0]))
+        step = max(1, sum(len(s.positions) for s in self.surfaces) // 100_000)
+        sample = np.concatenate([s.positions[::step] for s in self.surfaces])  # no full copy
+        core = _central_box(sample)
+        if float(np.linalg.norm(core[1] - core[0])) < 1e-3 * extent:
+            return core
+        return full
+
+    @functools.cached_property
+    def closed(self) -> bool:
+        """Seen from outside its bounds, only front faces can show: every surface is
+        watertight and wound outward (what makes back-face culling change no pixel)."""
+        return all(s.closed for s in self.surfaces)
+
+
+def _central_box(points: np.ndarray) -> np.ndarray:
+    """(2, 3): the 1st and 99th percentile per axis, as order statistics (np.percentile
+    would import numpy.ma, 10 ms of a one-shot render)."""
+    low, high = int(0.01 * (len(points) - 1)), int(0.99 * (len(points) - 1))
+    ranked = [np.partition(points[:, k], (low, high)) for k in range(points.shape[1])]
+    return np.array([[r[low] for r in ranked], [r[high] for r in ranked]])
+
+
+def _drawn_bounds(surface: Surface) -> tuple[np.ndarray, np.ndarray]:
+    """Min and max over the vertices the triangles use (a mask, not a 3x gather)."""
+    used = np.zeros(len(surface.positions), dtype=bool)
+    used[surface.indices.ravel()] = True
+    drawn = surface.positions if used.all() else surface.positions[used]
+    return extent(drawn)

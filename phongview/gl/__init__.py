@@ -1,0 +1,2 @@
+"""OpenGL: the context, shader sources, GPU objects, the mip chain and the ``Renderer``,
+which owns every GL object."""

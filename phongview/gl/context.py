@@ -1,0 +1,40 @@
+"""The only place a GL context is made for headless rendering (EGL, no display needed)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from phongview.errors import ContextError, first_line
+
+_HINT = ("install Mesa's EGL and OpenGL drivers (Debian/Ubuntu: apt-get install libegl1 "
+         "libgl1-mesa-dri) or a GPU driver with EGL")
+
+
+def create_headless_context() -> Any:
+    """A standalone OpenGL 3.3 core context through EGL, or ContextError with what to install."""
+    try:
+        import moderngl
+    except ImportError as exc:  # pragma: no cover - a broken install
+        raise ContextError(f"moderngl is not importable ({exc}); pip install moderngl") from None
+    try:
+        # The usual library names first: left unnamed, glcontext runs ldconfig to find them.
+        names = {"libgl": "libGL.so.1", "libegl": "libEGL.so.1"}
+        return moderngl.create_standalone_context(require=330, backend="egl",  # type: ignore[arg-type]
+                                                  **names)  # type: ignore[arg-type]
+    except Exception:
+        pass
+    try:
+        return moderngl.create_standalone_context(require=330, backend="egl")  # type: ignore[arg-type]
+    except Exception as exc:
+        raise ContextError(f"no OpenGL 3.3 context through EGL ({first_line(exc)}); "
+                           f"{_HINT}") from None
+
+
+def attach_to_current_context() -> Any:
+    """A moderngl context for the GL context current on this thread (a window's)."""
+    import moderngl
+
+    try:
+        return moderngl.create_context(require=330)
+    except Exception as exc:
+        raise ContextError(f"the window has no OpenGL 3.3 context ({first_line(exc)})") from None

@@ -1,0 +1,161 @@
+"""GL objects for one mesh and for one render target; created and released by the Renderer."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from phongview.geometry.locality import spatial_order
+from phongview.geometry.mesh import Mesh, Surface, Texture
+from phongview.gl.mipmaps import upload_mipmaps
+
+GL_SRGB8_ALPHA8 = 0x8C43
+GL_LINEAR_MIPMAP_LINEAR = 0x2703
+GL_LINEAR = 0x2601
+
+
+def render_space(mesh: Mesh) -> tuple[np.ndarray, float]:
+    """(centre (3,), radius): the GPU sees (world - centre) / radius, all of order 1.
+
+    Recentring in float64 keeps float32 exact for meshes far from the origin (1e7) and at any
+    scale (1e-6 .. 1e6); the scale is uniform, so normals and every angle are unchanged.
+    """
+    lo, hi = mesh.view_bounds
+    centre = (lo + hi) / 2.0
+    radius = float(np.linalg.norm(hi - lo)) / 2.0
+    return centre, radius if radius > 0 else 1.0
+
+
+def _texture(ctx: Any, texture: Texture) -> Any:
+    image = np.ascontiguousarray(texture.image[::-1])  # GL's row 0 is v = 0, the image bottom
+    height, width = image.shape[:2]
+    tex = ctx.texture((width, height), 4, image, internal_format=GL_SRGB8_ALPHA8)
+    if not upload_mipmaps(ctx, tex, image):
+        tex.build_mipmaps()
+    tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
+    tex.repeat_x = tex.repeat_y = texture.wrap != "clamp"
+    tex.anisotropy = 8.0
+    return tex
+
+
+@dataclass(eq=False)
+class GpuSurface:
+    buffers: dict[str, Any]
+    index_buffer: Any
+    texture: Any | None
+    vaos: dict[int, Any] = field(default_factory=dict)
+
+    @property
+    def triangles(self) -> int:
+        return int(self.index_buffer.size) // 12  # uint32 indices, three a triangle
+
+    def vao(self, ctx: Any, program: Any) -> Any:
+        """The vertex array binding this surface to ``program`` (cached per program)."""
+        key = program.glo
+        if key not in self.vaos:
+            layouts = {"a_position": "3f", "a_normal": "3f", "a_uv": "2f", "a_color": "3f"}
+            content = [(self.buffers[name], layouts[name], name) for name in layouts
+                       if name in program and name in self.buffers]
+            self.vaos[key] = ctx.vertex_array(program, content, self.index_buffer,
+                                              index_element_size=4)
+        return self.vaos[key]
+
+    def release(self) -> None:
+        for vao in self.vaos.values():
+            vao.release()
+        for buffer in self.buffers.values():
+            buffer.release()
+        self.index_buffer.release()
+        if self.texture is not None:
+            self.texture.release()
+
+
+@dataclass(eq=False)
+class GpuMesh:
+    surfaces: list[GpuSurface]
+    centre: np.ndarray
+    radius: float
+    triangles: int
+
+    def release(self) -> None:
+        for surface in self.surfaces:
+            surface.release()
+
+
+def _render_positions(positions: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """(world - centre) / radius in float64, stored as float32, a column at a time (no full
+    float64 temporaries on big meshes)."""
+    out = np.empty(positions.shape, dtype=np.float32)
+    for axis in range(positions.shape[1]):
+        out[:, axis] = (positions[:, axis] - centre[axis]) / radius
+    return out
+
+
+def _surface(ctx: Any, surface: Surface, centre: np.ndarray, radius: float,
+             reorder: bool) -> GpuSurface:
+    arrays = {
+        "a_position": _render_positions(surface.positions, centre, radius),
+        "a_normal": surface.normals,
+        "a_uv": surface.uvs,
+        "a_color": surface.colors,
+    }
+    # Arrays go to the GL as buffers (no bytes copies): the peak memory of a big mesh counts.
+    buffers = {name: ctx.buffer(np.ascontiguousarray(a, dtype=np.float32))
+               for name, a in arrays.items() if a is not None}
+    # Neighbouring triangles drawn together, so shared vertices are shaded once (see locality).
+    ordered = spatial_order(surface.positions, surface.indices) if reorder else surface.indices
+    index_buffer = ctx.buffer(np.ascontiguousarray(ordered, dtype=np.uint32))
+    texture = _texture(ctx, surface.texture) if surface.texture is not None else None
+    return GpuSurface(buffers, index_buffer, texture)
+
+
+def upload(ctx: Any, mesh: Mesh, reorder: bool = True) -> GpuMesh:
+    centre, radius = render_space(mesh)
+    surfaces = [_surface(ctx, s, centre, radius, reorder) for s in mesh.surfaces]
+    return GpuMesh(surfaces, centre, radius, mesh.triangle_count)
+
+
+@dataclass(eq=False)
+class Target:
+    """Offscreen render target: the 8-bit image that is read back, and an MSAA buffer when on.
+
+    The shader always encodes, exactly as the reference does. With MSAA and sRGB output the
+    samples are stored as sRGB8, so that the resolve (texelFetch decodes them) averages in
+    linear light, as it should.
+    """
+
+    size: tuple[int, int]
+    samples: int
+    srgb_storage: bool              # the MSAA and output buffers are sRGB8
+    output: Any                     # framebuffer that is read back (encoded 8-bit RGBA)
+    multisample: Any | None = None  # drawn into when samples > 1, then resolved into output
+    samples_texture: Any | None = None  # the multisample colour texture, read by the resolve
+    owned: list[Any] = field(default_factory=list)
+
+    @property
+    def draw_framebuffer(self) -> Any:
+        return self.multisample if self.multisample is not None else self.output
+
+    def release(self) -> None:
+        for obj in self.owned:
+            obj.release()
+
+
+def create_target(ctx: Any, size: tuple[int, int], samples: int, srgb: bool,
+                  dtype: str = "f1") -> Target:
+    """``dtype`` "f4" makes a float32 target (no MSAA) for unclamped linear read-back."""
+    if samples <= 1 or dtype != "f1":
+        color = ctx.renderbuffer(size, 4, dtype=dtype)
+        depth = ctx.depth_renderbuffer(size)
+        output = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
+        return Target(size, 1, False, output, owned=[output, color, depth])
+    fmt = GL_SRGB8_ALPHA8 if srgb else None
+    ms_color = ctx.texture(size, 4, samples=samples, internal_format=fmt)
+    ms_depth = ctx.depth_renderbuffer(size, samples=samples)
+    multisample = ctx.framebuffer(color_attachments=[ms_color], depth_attachment=ms_depth)
+    color = ctx.texture(size, 4, internal_format=fmt)
+    output = ctx.framebuffer(color_attachments=[color])
+    return Target(size, samples, srgb, output, multisample, ms_color,
+                  owned=[multisample, ms_color, ms_depth, output, color])

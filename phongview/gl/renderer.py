@@ -1,0 +1,354 @@
+"""The GL renderer: owns every GL object, draws a ``Scene`` and reads it back.
+
+Programs are cached by shader variant, meshes are uploaded once (an LRU of a few), render
+targets are cached by size and sample count, and uniforms carry every value that changes
+without changing the variant. It reads no files: a scene without a given ``Mesh`` has its
+mesh from ``phongview.io.loading.LoadedMeshes``.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import OrderedDict
+from typing import Any, Self
+
+import numpy as np
+
+from phongview.errors import PhongviewError
+from phongview.geometry.mesh import Mesh, Surface
+from phongview.gl import gpu
+from phongview.gl.context import create_headless_context
+from phongview.gl.shaders import shader_source
+from phongview.io.loading import LoadedMeshes
+from phongview.model.color import linear_to_srgb
+from phongview.model.framing import scene_camera
+from phongview.model.transforms import clip_from_world
+from phongview.model.variant import Variant, active_lights, variant_for
+from phongview.scene.data import DirectionalLight, Light, Material, Scene
+
+log = logging.getLogger("phongview")
+
+MESH_CACHE_SIZE = 4
+# llvmpipe bins triangles into scenes and double-buffers them, binning one while rasterising
+# the other: a 1.31M-face 4x MSAA frame held two at once (58 MiB more). Finishing each batch of
+# this many triangles before binning the next keeps one (peak 411 -> 353 MiB) but gives up the
+# overlap (5-17% of that frame): what a one-shot render wants, not a viewer or a batch.
+SOFTWARE_BATCH = 1 << 19
+LIGHT_BYTES = 48  # std140: three vec4 per light
+
+
+def _light_block(lights: tuple[Light, ...], centre: np.ndarray, radius: float) -> bytes:
+    """The ``Lights`` uniform block: directional lights, then point lights, then one vec4."""
+    rows = []
+    for light in sorted(lights, key=lambda li: not isinstance(li, DirectionalLight)):
+        if isinstance(light, DirectionalLight):
+            d = np.asarray(light.direction, dtype=np.float64)
+            where = -d / np.linalg.norm(d)
+        else:
+            where = (np.asarray(light.position, dtype=np.float64) - centre) / radius
+        rows += [(*where, 0.0), (*light.diffuse, 0.0), (*light.specular, 0.0)]
+    rows.append((0.0, 0.0, 0.0, 0.0))
+    return np.asarray(rows, dtype=np.float32).tobytes()
+
+
+def read_back(target: gpu.Target) -> np.ndarray:
+    """The target's 8-bit image as (H, W, 4) uint8, row 0 at the top (GL's is the bottom)."""
+    width, height = target.size
+    image = np.empty((height, width, 4), dtype=np.uint8)
+    target.output.read_into(image, components=4, alignment=1)  # no intermediate bytes
+    return image[::-1].copy()
+
+
+class Renderer:
+    """Renders scenes headlessly (or into a given context). Use as a context manager."""
+
+    def __init__(self, ctx: Any | None = None) -> None:
+        self._owns_context = ctx is None
+        self.ctx = ctx if ctx is not None else create_headless_context()
+        self._released = False
+        self._programs: dict[Any, Any] = {}
+        self.meshes = LoadedMeshes()
+        self._uploads: OrderedDict[int, tuple[Mesh, gpu.GpuMesh]] = OrderedDict()
+        self._targets: dict[tuple[Any, ...], gpu.Target] = {}
+        self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
+        self._resolve_vaos: dict[int, Any] = {}
+        # moderngl rebinds its "current" framebuffer after creating one: keep a live one bound
+        # whenever a target is released, or the next creation raises GL_INVALID_OPERATION.
+        self._idle_color = self.ctx.renderbuffer((1, 1), 4)
+        self._idle_fbo = self.ctx.framebuffer(color_attachments=[self._idle_color])
+        limit = self.ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384)
+        self.max_lights = (int(limit) - 16) // LIGHT_BYTES
+        self.software = "llvmpipe" in str(self.ctx.info.get("GL_RENDERER", ""))
+        #: > 0: surfaces over this many triangles drawn in batches finished one by one, which
+        #: bounds a software rasteriser's memory at some cost in speed (see SOFTWARE_BATCH).
+        self.batch_triangles = 0
+
+    # -- lifetime ---------------------------------------------------------------------------
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+    def release(self) -> None:
+        """Free every GL object this renderer made (and the context, if it made it)."""
+        if self._released:
+            return
+        self._released = True
+        with self.ctx:
+            self._release_objects()
+        if self._owns_context:
+            self.ctx.release()
+
+    def _release_objects(self) -> None:
+        for _, uploaded in self._uploads.values():
+            uploaded.release()
+        self._idle_fbo.use()
+        for target in self._targets.values():
+            target.release()
+        for vao in self._resolve_vaos.values():
+            vao.release()
+        self._resolve_vaos.clear()
+        for program in self._programs.values():
+            program.release()
+        self._uploads.clear()
+        self._targets.clear()
+        self._programs.clear()
+        self._light_buffer.release()
+        self._idle_fbo.release()
+        self._idle_color.release()
+
+    # -- caches -----------------------------------------------------------------------------
+    #: Program kinds: (vertex shader, fragment shader) in shaders/.
+    PROGRAMS: dict[str, tuple[str, str]] = {"phong": ("phong.vert", "phong.frag"),
+                                            "resolve": ("resolve.vert", "resolve.frag")}
+
+    def _program_for(self, kind: str, defines: dict[str, int]) -> Any:
+        key = (kind, tuple(sorted(defines.items())))
+        if key not in self._programs:
+            vert, frag = self.PROGRAMS[kind]
+            self._programs[key] = self.ctx.program(vertex_shader=shader_source(vert, defines),
+                                                   fragment_shader=shader_source(frag, defines))
+        return self._programs[key]
+
+    def program(self, variant: Variant) -> Any:
+        return self._program_for("phong", variant.defines())
+
+    @property
+    def program_count(self) -> int:
+        return len(self._programs)
+
+    def upload(self, mesh: Mesh) -> gpu.GpuMesh:
+        """GL buffers for ``mesh``, uploaded on first use and kept for the next frames."""
+        key = id(mesh)
+        if key in self._uploads and self._uploads[key][0] is mesh:
+            self._uploads.move_to_end(key)
+            return self._uploads[key][1]
+        uploaded = self._upload_new(mesh)
+        self._uploads[key] = (mesh, uploaded)
+        while len(self._uploads) > MESH_CACHE_SIZE:
+            _, (_, old) = self._uploads.popitem(last=False)
+            old.release()
+        return uploaded
+
+    def _upload_new(self, mesh: Mesh) -> gpu.GpuMesh:
+        return gpu.upload(self.ctx, mesh)
+
+    @property
+    def upload_count(self) -> int:
+        return len(self._uploads)
+
+    def target(self, width: int, height: int, samples: int, srgb: bool) -> gpu.Target:
+        samples = self.supported_samples(samples)
+        key = (width, height, samples, srgb and samples > 1)
+        if key not in self._targets:
+            for old in [k for k in self._targets if k[:2] != (width, height)]:
+                self._idle_fbo.use()
+                self._targets.pop(old).release()  # keep one size: a resized viewer frees
+            self._targets[key] = gpu.create_target(self.ctx, (width, height), samples, srgb)
+        return self._targets[key]
+
+    def supported_samples(self, samples: int) -> int:
+        if samples <= 1:
+            return 1
+        limit = int(self.ctx.max_samples)
+        if samples > limit:
+            log.warning("msaa %d is more than this OpenGL allows; using %d", samples, limit)
+        return min(samples, limit)
+
+    # -- drawing ----------------------------------------------------------------------------
+    def render(self, scene: Scene, mesh: Mesh | None = None) -> np.ndarray:
+        """Draw ``scene`` and read it back: (H, W, 4) uint8, row 0 at the top."""
+        with self.ctx:  # make this context current: another Renderer may have been used
+            return self._render(scene, mesh)
+
+    def render_linear(self, scene: Scene, mesh: Mesh | None = None) -> np.ndarray:
+        """The unclamped linear sum in a float32 target, no MSAA: (H, W, 3) float32, top row
+        first. For checking that nothing non-finite reaches the framebuffer."""
+        with self.ctx:
+            w, h = scene.render.width, scene.render.height
+            key = (w, h, 1, "f4")
+            if key not in self._targets:
+                self._targets[key] = gpu.create_target(self.ctx, (w, h), 1, False, "f4")
+            target = self._targets[key]
+            self.draw(scene, mesh, target, linear=True)
+            data = target.output.read(components=4, dtype="f4")
+            image = np.frombuffer(data, dtype=np.float32).reshape(h, w, 4)[::-1, :, :3]
+            return np.ascontiguousarray(image)
+
+    def _render(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
+        settings = scene.render
+        target = self.target(settings.width, settings.height, settings.msaa,
+                             settings.color_space == "srgb")
+        self.draw(scene, mesh, target)
+        return read_back(target)
+
+    def draw(self, scene: Scene, mesh: Mesh | None, target: gpu.Target,
+             linear: bool = False) -> None:
+        """Draw into ``target``; ends with the encoded image in ``target.output``
+        (or, with ``linear``, the unclamped linear sum)."""
+        if mesh is None:
+            if scene.mesh is None:
+                raise PhongviewError("the scene has no mesh")
+            mesh = self.meshes.get(scene.mesh)
+        uploaded = self.upload(mesh)
+        srgb = scene.render.color_space == "srgb"
+        fbo = target.draw_framebuffer
+        fbo.use()
+        self.ctx.viewport = (0, 0, *target.size)
+        encodes = not linear  # the shader encodes (exactly as the reference rounds)
+        fbo.clear(*self._clear_color(scene, shader_encodes=encodes), 1.0, depth=1.0)
+        self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and encodes, clamp=not linear)
+        if target.multisample is not None:
+            self._resolve(target)
+
+    def _resolve(self, target: gpu.Target) -> None:
+        """MSAA resolve by a shader pass (resolve.frag): sRGB8 samples hold the shader's
+        encoded values, decoded by texelFetch, averaged in linear light and encoded again.
+        The GL's own resolve blit does the same, but its first use in a process costs
+        llvmpipe about 30 ms more (it builds its blit shaders) and this pass is disk-cached."""
+        import moderngl
+
+        assert target.samples_texture is not None  # only multisample targets are resolved
+        program = self._program_for("resolve", {"SAMPLES": target.samples,
+                                                "OUTPUT_SRGB": int(target.srgb_storage)})
+        if program.glo not in self._resolve_vaos:
+            self._resolve_vaos[program.glo] = self.ctx.vertex_array(program, [])
+        target.output.use()
+        self.ctx.viewport = (0, 0, *target.size)
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        target.samples_texture.use(0)
+        program["u_samples"].value = 0
+        self._resolve_vaos[program.glo].render(moderngl.TRIANGLES, vertices=3)
+
+    @staticmethod
+    def _clear_color(scene: Scene, shader_encodes: bool) -> tuple[float, float, float]:
+        """The background as the target stores it: encoded and quantised like the shader's."""
+        background = np.clip(np.asarray(scene.render.background, dtype=np.float64), 0, 1)
+        if not shader_encodes:
+            return tuple(background)
+        if scene.render.color_space == "srgb":
+            background = linear_to_srgb(background)
+        return tuple(np.round(background * 255.0) / 255.0)
+
+    def _frame(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh) -> tuple[np.ndarray, ...]:
+        """(clip_from_render (4, 4) float64, the eye in render space (3,) float64)."""
+        w, h = scene.render.width, scene.render.height
+        bounds = mesh.view_bounds
+        camera = scene_camera(scene, bounds)
+        world_from_render = np.eye(4)
+        world_from_render[:3, :3] *= uploaded.radius
+        world_from_render[:3, 3] = uploaded.centre
+        clip_from_render = clip_from_world(camera, bounds, w, h) @ world_from_render
+        eye = (np.asarray(camera.position) - uploaded.centre) / uploaded.radius
+        return clip_from_render, eye
+
+    def _draw_mesh(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh,
+                   output_srgb: bool, clamp: bool = True) -> None:
+        ctx = self.ctx
+        import moderngl
+
+        ctx.enable(moderngl.DEPTH_TEST)
+        clip_from_render, eye = self._frame(scene, mesh, uploaded)
+        self._set_culling(self._can_cull(mesh, eye, uploaded))
+        for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
+            material = scene.material.over(surface.material)
+            variant, lights = self._variant(scene, surface, material, output_srgb, clamp)
+            if len(lights) > self.max_lights:
+                raise PhongviewError(f"{len(lights)} lights are more than this OpenGL's "
+                                     f"limit of {self.max_lights}")
+            program = self.program(variant)
+            self._set_uniforms(program, material, scene, clip_from_render, eye)
+            self._bind_lights(program, lights, uploaded)
+            if gpu_surface.texture is not None and "u_diffuse_map" in program:
+                gpu_surface.texture.use(0)
+                program["u_diffuse_map"].value = 0
+            self._draw_triangles(gpu_surface.vao(ctx, program), gpu_surface.triangles)
+
+    def _variant(self, scene: Scene, surface: Surface, material: Material, output_srgb: bool,
+                 clamp: bool) -> tuple[Variant, tuple[Light, ...]]:
+        """The program variant for one surface and the lights it evaluates: zero terms and
+        lights that add nothing are compiled out."""
+        lights = active_lights(scene.lights, material)
+        return variant_for(scene, surface, material, lights, output_srgb, clamp), lights
+
+    def _draw_triangles(self, vao: Any, triangles: int) -> None:
+        """One draw, or with ``batch_triangles`` set, batches finished one by one (see
+        SOFTWARE_BATCH); the image is the same."""
+        batch = self.batch_triangles
+        if not batch or triangles <= batch:
+            vao.render()
+            return
+        for first in range(0, triangles, batch):
+            if first:
+                self.ctx.finish()
+            vao.render(first=3 * first, vertices=3 * min(batch, triangles - first))
+
+    def _set_culling(self, on: bool) -> None:
+        import moderngl
+
+        if on:
+            self.ctx.enable(moderngl.CULL_FACE)
+            self.ctx.front_face = "ccw"
+            self.ctx.cull_face = "back"
+        else:
+            self.ctx.disable(moderngl.CULL_FACE)
+
+    def _can_cull(self, mesh: Mesh, eye: np.ndarray, uploaded: gpu.GpuMesh) -> bool:
+        """Back faces cannot show on a closed, outward-wound mesh seen from outside its
+        bounds. Deciding costs a linear pass over the edges (cached per mesh): less than
+        what culling saves on the first frame, so one-shot renders cull too."""
+        lo, hi = (mesh.bounds - uploaded.centre) / uploaded.radius
+        outside = bool(np.any(eye < lo) or np.any(eye > hi))
+        return outside and mesh.closed
+
+    def _set_uniforms(self, program: Any, material: Any, scene: Scene,
+                      clip_from_render: np.ndarray, eye: np.ndarray) -> None:
+        ambient_term = np.asarray(material.ambient) * np.asarray(scene.ambient.color)
+        values = {
+            # GLSL matrices are column-major: write the transpose of the row-major numpy.
+            "u_clip_from_world": clip_from_render.T.astype(np.float32).tobytes(),
+            "u_eye": tuple(eye),
+            "u_ambient_term": tuple(ambient_term),
+            "u_diffuse": material.diffuse,
+            "u_specular": material.specular,
+            "u_shininess": material.shininess,
+        }
+        for name, value in values.items():
+            if name in program:
+                if isinstance(value, bytes):
+                    program[name].write(value)
+                else:
+                    program[name].value = value
+
+    def _bind_lights(self, program: Any, lights: tuple[Light, ...],
+                     uploaded: gpu.GpuMesh) -> None:
+        if "Lights" not in program:
+            return
+        block = _light_block(lights, uploaded.centre, uploaded.radius)
+        if self._light_buffer.size < len(block):
+            self._light_buffer.release()
+            self._light_buffer = self.ctx.buffer(reserve=len(block))
+        self._light_buffer.write(block)
+        program["Lights"].binding = 0
+        self._light_buffer.bind_to_uniform_block(0)

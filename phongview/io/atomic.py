@@ -1,0 +1,43 @@
+"""Atomic file output: a failure never leaves a partial or stale file behind."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import BinaryIO
+
+from phongview.errors import PhongviewError
+
+
+def write_atomic_with(path: Path, write: Callable[[BinaryIO], None]) -> None:
+    """Call ``write(file)`` on a temporary file beside ``path``, then rename it into place."""
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        raise PhongviewError(f"output directory does not exist: {directory}")
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    except OSError as exc:
+        raise PhongviewError(f"cannot write to {directory}: {exc.strerror}") from None
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException as exc:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        if isinstance(exc, OSError):
+            raise PhongviewError(f"cannot write {path}: {exc.strerror or exc}") from None
+        raise
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    def write(f: BinaryIO) -> None:
+        f.write(data)
+
+    write_atomic_with(path, write)

@@ -1,0 +1,226 @@
+"""Fast readers for the common simple files: binary STL, binary little-endian PLY, plain OBJ.
+
+They exist so that ``phongview render`` of such a file never imports trimesh (and with it
+scipy: about half a second). Each reader handles only the plain form of its format and
+returns None on anything else (an unusual property, a polygon PLY, an OBJ with vertex
+colours, a negative index, any parse doubt), and trimesh then reads the file as usual.
+The results equal trimesh's path: the same vertices, faces, normals and materials.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from phongview.io import materials
+from phongview.io.surfaces import RawGeometry
+
+
+@dataclass
+class FastRead:
+    geometries: list[RawGeometry]
+    notes: list[str] = field(default_factory=list)
+
+
+class _NotFast(Exception):
+    """This file is not of the plain form the fast reader handles."""
+
+
+def read_fast(path: Path) -> FastRead | None:
+    reader = _READERS.get(path.suffix.lower())
+    if reader is None:
+        return None
+    try:
+        return reader(path)
+    except (_NotFast, ValueError, IndexError, UnicodeDecodeError, OSError):
+        return None
+
+
+# ---- STL ------------------------------------------------------------------------------------
+
+_STL_FACE = np.dtype([("normal", "<f4", 3), ("corners", "<f4", (3, 3)), ("attribute", "<u2")])
+
+
+def _stl(path: Path) -> FastRead:
+    data = path.read_bytes()
+    if len(data) < 84:
+        raise _NotFast
+    count = int(np.frombuffer(data, "<u4", 1, 80)[0])
+    if len(data) != 84 + 50 * count or count == 0:  # ASCII, or not plain binary
+        raise _NotFast
+    faces = np.frombuffer(data, _STL_FACE, count, 84)
+    vertices = faces["corners"].reshape(-1, 3).astype(np.float64)
+    indices = np.arange(3 * count, dtype=np.int64).reshape(-1, 3)
+    return FastRead([RawGeometry(vertices, indices, None, materials.plain_look())])
+
+
+# ---- PLY ------------------------------------------------------------------------------------
+
+_PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "<i2",
+              "int16": "<i2", "ushort": "<u2", "uint16": "<u2", "int": "<i4", "int32": "<i4",
+              "uint": "<u4", "uint32": "<u4", "float": "<f4", "float32": "<f4",
+              "double": "<f8", "float64": "<f8"}
+
+
+def _ply_header(data: bytes) -> tuple[list[tuple[str, int, list[list[str]]]], int]:
+    end = data.find(b"end_header\n", 0, 1 << 16)
+    if not data.startswith(b"ply\n") or end < 0:
+        raise _NotFast
+    lines = data[:end].decode("ascii").splitlines()[1:]
+    if "format binary_little_endian 1.0" not in lines:
+        raise _NotFast
+    elements: list[tuple[str, int, list[list[str]]]] = []
+    for line in lines:
+        words = line.split()
+        if words[:1] == ["element"]:
+            elements.append((words[1], int(words[2]), []))
+        elif words[:1] == ["property"] and elements:
+            elements[-1][2].append(words[1:])
+        elif words[:1] == ["comment"] and "texture" in line.lower():
+            raise _NotFast  # a texture: trimesh's path finds and loads it
+    return elements, end + len(b"end_header\n")
+
+
+def _ply(path: Path) -> FastRead:
+    data = path.read_bytes()
+    elements, offset = _ply_header(data)
+    if [e[0] for e in elements] != ["vertex", "face"]:
+        raise _NotFast
+    (_, n_vertices, vprops), (_, n_faces, fprops) = elements
+    if any(p[0] == "list" for p in vprops) or len(fprops) != 1 or fprops[0][0] != "list":
+        raise _NotFast
+    vertex_dtype = np.dtype([(p[1], _PLY_TYPES[p[0]]) for p in vprops])
+    _, count_type, index_type, _name = fprops[0]
+    face_dtype = np.dtype([("n", _PLY_TYPES[count_type]), ("i", _PLY_TYPES[index_type], 3)])
+    if offset + n_vertices * vertex_dtype.itemsize + n_faces * face_dtype.itemsize != len(data):
+        raise _NotFast  # polygons, or trailing data: not the plain triangle form
+    vertex = np.frombuffer(data, vertex_dtype, n_vertices, offset)
+    face = np.frombuffer(data, face_dtype, n_faces, offset + n_vertices * vertex_dtype.itemsize)
+    if n_faces == 0 or np.any(face["n"] != 3):
+        raise _NotFast
+    names = vertex_dtype.names or ()
+    xyz = np.stack([vertex[k] for k in "xyz"], axis=1).astype(np.float64)
+    normals = (np.stack([vertex[k] for k in ("nx", "ny", "nz")], axis=1).astype(np.float64)
+               if {"nx", "ny", "nz"} <= set(names) else None)
+    look = materials.plain_look()
+    if {"red", "green", "blue"} <= set(names):
+        if vertex_dtype["red"] != np.uint8:
+            raise _NotFast
+        look = materials.vertex_color_look(np.stack([vertex[k] for k in ("red", "green", "blue")],
+                                                    axis=1))
+    return FastRead([RawGeometry(xyz, face["i"].astype(np.int64), normals, look)])
+
+
+# ---- OBJ ------------------------------------------------------------------------------------
+
+_OBJ_IGNORED = {"o", "g", "s"}
+
+
+@dataclass
+class _ObjText:
+    v: list[str] = field(default_factory=list)
+    vt: list[str] = field(default_factory=list)
+    vn: list[str] = field(default_factory=list)
+    faces: dict[str, list[list[str]]] = field(default_factory=dict)  # by material name
+    mtllibs: list[str] = field(default_factory=list)
+
+
+def _obj_lines(text: str) -> _ObjText:
+    out = _ObjText()
+    current = out.faces.setdefault("", [])
+    targets = {"v": out.v, "vt": out.vt, "vn": out.vn}
+    for raw in text.splitlines():
+        parts = raw.split("#", 1)[0].split(None, 1)
+        if not parts:
+            continue
+        key, rest = parts[0], (parts[1] if len(parts) > 1 else "")
+        if key in targets:
+            targets[key].append(rest)
+        elif key == "f":
+            current.append(rest.split())
+        elif key == "usemtl":
+            current = out.faces.setdefault(rest.strip(), [])
+        elif key == "mtllib":
+            out.mtllibs.append(rest.strip())
+        elif key not in _OBJ_IGNORED:
+            raise _NotFast  # lines, points, curves, free-form: trimesh's path
+    return out
+
+
+def _floats(lines: list[str], width: int) -> np.ndarray:
+    values = np.array(" ".join(lines).split(), dtype=np.float64) if lines else np.zeros(0)
+    if values.size != width * len(lines):
+        raise _NotFast  # e.g. "v x y z r g b" vertex colours, or "vt u v w"
+    return values.reshape(-1, width)
+
+
+def _uniform_triangles(faces: list[list[str]]) -> np.ndarray | None:
+    """The vectorised common case: every face a triangle written in one form (a, a/b, a//c
+    or a/b/c). None where the faces are mixed."""
+    if any(len(f) != 3 for f in faces):
+        return None
+    slashes = faces[0][0].count("/")
+    if {token.count("/") for face in faces for token in face} != {slashes}:
+        return None  # mixed forms: a total count could match while the tokens differ
+    text = " ".join(" ".join(f) for f in faces)
+    values = np.array(text.replace("//", "/0/").replace("/", " ").split(), dtype=np.int64)
+    table = values.reshape(len(faces) * 3, slashes + 1)
+    return np.pad(table, ((0, 0), (0, 2 - slashes)))
+
+
+def _corners(faces: list[list[str]]) -> np.ndarray:
+    """(K, 3) 1-based (v, vt, vn) per triangle corner, fan-triangulated; 0 where absent."""
+    fast = _uniform_triangles(faces)
+    if fast is not None:
+        if fast.size == 0 or fast.min() < 0:
+            raise _NotFast
+        return fast
+    rows: list[list[str]] = []
+    for face in faces:
+        if len(face) < 3:
+            raise _NotFast
+        ids = [(tok.split("/") + ["", ""])[:3] for tok in face]
+        for i in range(1, len(ids) - 1):
+            rows.extend((ids[0], ids[i], ids[i + 1]))
+    table = np.array([[int(x) if x else 0 for x in row] for row in rows], dtype=np.int64)
+    if table.size == 0 or table.min() < 0:
+        raise _NotFast  # negative (relative) indices: trimesh's path
+    return table.reshape(-1, 3)
+
+
+def _obj_geometry(corners: np.ndarray, v: np.ndarray, vt: np.ndarray, vn: np.ndarray,
+                  look_for: materials.LookFactory) -> RawGeometry:
+    """One vertex per distinct (v, vt, vn) corner, as trimesh splits them."""
+    has_vt, has_vn = bool(np.all(corners[:, 1] > 0)), bool(np.all(corners[:, 2] > 0))
+    key = corners * np.array([1, int(has_vt), int(has_vn)])
+    unique, inverse = np.unique(key, axis=0, return_inverse=True)
+    if unique[:, 0].max() > len(v) or (has_vt and unique[:, 1].max() > len(vt)) or (
+            has_vn and unique[:, 2].max() > len(vn)) or unique[:, 0].min() < 1:
+        raise _NotFast  # out of range: trimesh's path reports it
+    vertices = v[unique[:, 0] - 1]
+    uvs = vt[unique[:, 1] - 1, :2].astype(np.float32) if has_vt else None
+    normals = vn[unique[:, 2] - 1] if has_vn else None
+    faces = inverse.reshape(-1, 3).astype(np.int64)
+    return RawGeometry(vertices, faces, normals, look_for(uvs))
+
+
+def _obj(path: Path) -> FastRead:
+    text = path.read_bytes().decode("utf-8")
+    parsed = _obj_lines(text)
+    v = _floats(parsed.v, 3)
+    vt = _floats([" ".join(line.split()[:2]) for line in parsed.vt], 2)
+    vn = _floats(parsed.vn, 3)
+    mtl = materials.read_mtl_libraries(path, parsed.mtllibs)  # the OBJ is read once
+    read = FastRead([])
+    for name, faces in parsed.faces.items():
+        if faces:
+            look_for = materials.mtl_look_factory(path, mtl, name, read.notes)
+            read.geometries.append(_obj_geometry(_corners(faces), v, vt, vn, look_for))
+    if not read.geometries:
+        raise _NotFast
+    return read
+
+
+_READERS = {".stl": _stl, ".ply": _ply, ".obj": _obj}

@@ -1,0 +1,365 @@
+"""File materials -> Phong coefficients, textures and vertex colours.
+
+Mappings (also tabled in the README):
+- OBJ/MTL: Ka, Kd, Ks, Ns -> k_a, k_d, k_s, alpha, read by our own MTL parser (trimesh drops
+  Ka/Kd/Ks from lines with trailing comments and rounds to 8 bits). map_Kd multiplies k_d.
+  ``Ns 0`` means k_s = 0: exporters write it for "unset", and alpha = 0 would light every
+  pixel with the full k_s (0^0 = 1). A scene's [material] shininess = 0 keeps its meaning.
+- glTF PBR (metallic-roughness): k_d = baseColor * (1 - metallic), k_s = lerp(0.04, baseColor,
+  metallic), alpha = 2 / r^4 - 2 with r = roughness (the Blinn-Phong/Beckmann equivalence),
+  kept within [1, 10,000], and k_a = k_d. baseColorTexture multiplies k_d.
+- Vertex or face colours (PLY, OFF, ...): sRGB 8-bit, decoded to linear, multiply k_d.
+- Anything else: ``scene.DEFAULT_MATERIAL``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import struct
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from phongview.errors import first_line
+from phongview.geometry.mesh import Texture
+from phongview.model.color import srgb_to_linear
+from phongview.scene.data import DEFAULT_MATERIAL, Material
+
+#: Largest texture side we upload; bigger images are refused with a warning (plain k_d).
+MAX_TEXTURE_SIDE = 16384
+MAX_SHININESS = 10000.0
+MIN_SHININESS_FROM_ROUGHNESS = 1.0
+
+
+_MTL_KEYS = {"ka": "ambient", "kd": "diffuse", "ks": "specular", "ns": "shininess"}
+_FLOAT = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def parse_mtl(text: str) -> dict[str, dict[str, Any]]:
+    """{material name: {ambient, diffuse, specular, shininess}} as written, comments stripped."""
+    out: dict[str, dict[str, Any]] = {}
+    current: dict[str, Any] | None = None
+    for raw in text.splitlines():
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        parts = line.split(None, 1)  # MTL separates with spaces or tabs
+        head, rest = parts[0].lower(), (parts[1].strip() if len(parts) > 1 else "")
+        if head == "newmtl":
+            current = out.setdefault(rest.strip(), {})
+        elif current is not None and head in _MTL_KEYS:
+            values = [float(v) for v in _FLOAT.findall(rest)]
+            if head == "ns" and values:
+                current["shininess"] = max(values[0], 0.0)
+            elif len(values) >= 3:
+                current[_MTL_KEYS[head]] = tuple(max(v, 0.0) for v in values[:3])
+            elif len(values) == 1:  # "Kd 0.5" means grey
+                current[_MTL_KEYS[head]] = (max(values[0], 0.0),) * 3
+        elif current is not None and head == "map_kd":
+            current["wrap"] = "clamp" if re.search(r"-clamp\s+on", rest) else "repeat"
+            current["map"] = _map_file(rest)
+    for entry in out.values():
+        if entry.get("shininess") == 0.0:
+            # Exporters (MeshLab among them) write "Ns 0" with "Ks 1" for "no exponent set";
+            # taken literally, 0^0 = 1 paints k_s over every lit pixel. Read it as no highlight.
+            entry["specular"] = (0.0, 0.0, 0.0)
+    return out
+
+
+def _map_file(rest: str) -> str:
+    """The file name of a map statement, after its options (-clamp on, -s 1 1 1, ...)."""
+    tokens = rest.split()
+    takes = {"-blendu": 1, "-blendv": 1, "-clamp": 1, "-bm": 1, "-imfchan": 1, "-texres": 1,
+             "-mm": 2, "-o": 3, "-s": 3, "-t": 3, "-boost": 1, "-cc": 1, "-type": 1}
+    i = 0
+    while i < len(tokens) and tokens[i].lower() in takes:
+        i += 1 + takes[tokens[i].lower()]
+    return " ".join(tokens[i:])
+
+
+def missing_texture_note(model: Path, name: str) -> str:
+    """Why a texture the MTL names did not load: outside the folder, missing, or too big."""
+    from PIL import Image
+
+    path = (model.parent / name).resolve()
+    if not path.is_relative_to(model.parent.resolve()):
+        return f"{model.name}: texture {name!r} is outside the model's folder; not read"
+    if not path.is_file():
+        return f"{model.name}: texture {name!r} not found; using plain diffuse"
+    try:
+        with Image.open(path) as image:  # reads the header only
+            width, height = image.size
+    except Exception as exc:
+        return (f"{model.name}: texture {name!r} unreadable ({first_line(exc)}); "
+                "using plain diffuse")
+    limit = Image.MAX_IMAGE_PIXELS or 0
+    if max(width, height) > MAX_TEXTURE_SIDE or (limit and width * height > limit):
+        return (f"{model.name}: texture {name!r} is {width}x{height}, over the size limit "
+                f"({MAX_TEXTURE_SIDE} per side, {limit} pixels); using plain diffuse")
+    return f"{model.name}: texture {name!r} could not be loaded; using plain diffuse"
+
+
+def read_mtl_overrides(obj_path: Path) -> dict[str, dict[str, Any]]:
+    """The MTL values for an OBJ file, read from its mtllib lines (same directory only)."""
+    if obj_path.suffix.lower() != ".obj":
+        return {}
+    try:
+        with open(obj_path, "rb") as f:
+            head = f.read(1 << 20)  # mtllib lines come first in practice
+    except OSError:
+        return {}
+    names = [m.group(1).decode("utf-8", "replace").strip()
+             for m in re.finditer(rb"^mtllib[ \t]+(.+?)[ \t]*$", head, re.MULTILINE)]
+    return read_mtl_libraries(obj_path, names)
+
+
+def read_mtl_libraries(obj_path: Path, names: list[str]) -> dict[str, dict[str, Any]]:
+    """The MTL files ``names`` beside ``obj_path`` (never outside its folder), parsed."""
+    out: dict[str, dict[str, Any]] = {}
+    for name in names:
+        mtl = (obj_path.parent / name).resolve()
+        if not mtl.is_relative_to(obj_path.parent.resolve()) or not mtl.is_file():
+            continue  # never read outside the model's directory
+        try:
+            out.update(parse_mtl(mtl.read_text("utf-8", "replace")))
+        except OSError:
+            continue
+    return out
+
+
+#: trimesh's placeholder colour (0.4 grey) for a material a file did not give.
+_TRIMESH_DEFAULT = (102, 102, 102)
+
+
+_GL_WRAP = {33071: "clamp", 33648: "mirror", 10497: "repeat"}
+
+
+def _gltf_json(path: Path) -> dict[str, Any]:
+    """The JSON part of a .gltf or .glb file ({} if unreadable)."""
+    try:
+        data = path.read_bytes()
+        if data[:4] == b"glTF":  # GLB: 12-byte header, then the JSON chunk
+            length = struct.unpack_from("<I", data, 12)[0]
+            data = data[20:20 + length]
+        return json.loads(data.decode("utf-8"))
+    except (OSError, ValueError, struct.error, UnicodeDecodeError):
+        return {}
+
+
+def wrap_modes(path: Path, mtl: dict[str, dict[str, Any]]) -> dict[str, str]:
+    """{material name: repeat | clamp | mirror} for the diffuse map, as the file says.
+
+    trimesh drops glTF samplers and MTL map options, so they are read here.
+    """
+    if mtl:
+        return {name: entry.get("wrap", "repeat") for name, entry in mtl.items()}
+    if path.suffix.lower() not in (".gltf", ".glb"):
+        return {}
+    doc = _gltf_json(path)
+    textures, samplers = doc.get("textures", []), doc.get("samplers", [])
+    out = {}
+    for material in doc.get("materials", []):
+        try:
+            texture = textures[material["pbrMetallicRoughness"]["baseColorTexture"]["index"]]
+            sampler = samplers[texture["sampler"]]
+            out[material.get("name", "")] = _GL_WRAP.get(sampler.get("wrapS", 10497), "repeat")
+        except (KeyError, IndexError, TypeError):
+            continue
+    return out
+
+
+def _rgb(value: Any) -> tuple[float, float, float] | None:
+    """A colour from trimesh (uint8 0..255 or float 0..1); None for its placeholder grey."""
+    if value is None:
+        return None
+    arr = np.asarray(value).ravel()
+    if arr.size < 3:
+        return None
+    if arr.dtype.kind in "ui":
+        if tuple(int(v) for v in arr[:3]) == _TRIMESH_DEFAULT:
+            return None
+        arr = arr / 255.0
+    arr = arr.astype(np.float64)
+    if not np.all(np.isfinite(arr[:3])):
+        return None
+    return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+
+def _is_placeholder(image: Any) -> bool:
+    """trimesh's 2x2 single-colour image, attached whenever UVs exist without a texture."""
+    return getattr(image, "size", None) == (2, 2) and getattr(image, "format", None) is None
+
+
+def _texture(image: Any, name: str, notes: list[str], wrap: str = "repeat") -> Texture | None:
+    if image is None or _is_placeholder(image):
+        return None
+    try:
+        width, height = image.size
+        if max(width, height) > MAX_TEXTURE_SIDE:
+            notes.append(f"{name}: texture of {width}x{height} is over the {MAX_TEXTURE_SIDE} "
+                         "limit; using plain diffuse")
+            return None
+        rgba = np.asarray(image.convert("RGBA"), dtype=np.uint8)
+    except Exception as exc:  # an unreadable texture file is a warning, not a failure
+        notes.append(f"{name}: texture unreadable ({first_line(exc)}); using plain diffuse")
+        return None
+    return Texture(np.ascontiguousarray(rgba), wrap)
+
+
+def _simple(material: Any, mtl: dict[str, dict[str, Any]]) -> Material:
+    """A trimesh SimpleMaterial, with our own MTL reading where the file is an OBJ."""
+    if mtl:  # an OBJ with an MTL: what it wrote, or nothing
+        return mtl_material(mtl, getattr(material, "name", None) or "")
+    return Material(ambient=_rgb(getattr(material, "ambient", None)),
+                    diffuse=_rgb(getattr(material, "diffuse", None)),
+                    specular=_rgb(getattr(material, "specular", None)),
+                    # trimesh reports 1.0 for an unset glossiness; only a set one is the file's
+                    shininess=getattr(material, "_glossiness", None))
+
+
+_MATERIAL_KEYS = ("ambient", "diffuse", "specular", "shininess")
+
+
+def mtl_material(mtl: dict[str, dict[str, Any]], name: str) -> Material:
+    """The Phong values the MTL wrote for material ``name`` (unset ones stay None)."""
+    return Material(**{k: v for k, v in mtl.get(name, {}).items() if k in _MATERIAL_KEYS})
+
+
+def pbr_to_phong(base: tuple[float, float, float], metallic: float, roughness: float) -> Material:
+    """The documented glTF metallic-roughness -> Phong rule (see the module docstring)."""
+    b = np.asarray(base, dtype=np.float64)
+    m = float(np.clip(metallic, 0.0, 1.0))
+    r = float(np.clip(roughness, 0.0, 1.0))
+    diffuse = b * (1.0 - m)
+    specular = 0.04 * (1.0 - m) + b * m
+    shininess = MAX_SHININESS if r < 0.1 else min(2.0 / r**4 - 2.0, MAX_SHININESS)
+    # Fully rough gives 0 by the formula, and 0^0 = 1 would spread k_s evenly over every lit
+    # pixel; the broadest real lobe, alpha = 1, is what "rough" means.
+    return Material(ambient=tuple(diffuse), diffuse=tuple(diffuse), specular=tuple(specular),
+                    shininess=max(shininess, MIN_SHININESS_FROM_ROUGHNESS))
+
+
+def _texture_mean(image: Any, channel: int) -> float:
+    """The mean of one channel of a (small, reduced) image, in 0..1; 1.0 if unreadable."""
+    try:
+        small = image.convert("RGB").reduce(max(1, max(image.size) // 64))
+        return float(np.asarray(small, dtype=np.float64)[..., channel].mean() / 255.0)
+    except Exception:
+        return 1.0
+
+
+def _pbr(material: Any) -> Material:
+    base = _rgb(getattr(material, "baseColorFactor", None)) or (1.0, 1.0, 1.0)
+    metallic = getattr(material, "metallicFactor", None)
+    roughness = getattr(material, "roughnessFactor", None)
+    metallic = 1.0 if metallic is None else float(metallic)  # glTF's defaults
+    roughness = 1.0 if roughness is None else float(roughness)
+    mr = getattr(material, "metallicRoughnessTexture", None)
+    if mr is not None:  # glTF: roughness in G, metallic in B, multiplying the factors
+        roughness *= _texture_mean(mr, 1)
+        metallic *= _texture_mean(mr, 2)
+    return pbr_to_phong(base, metallic, roughness)
+
+
+@dataclass(frozen=True)
+class Look:
+    """What a geometry's visual gives the shader."""
+
+    material: Material               # the file's values; None fields fall back to defaults
+    texture: Texture | None = None
+    uvs: np.ndarray | None = None    # (N, 2) float32
+    colors: np.ndarray | None = None  # (N, 3) linear, per vertex
+    face_colors: np.ndarray | None = None  # (F, 3) linear, per face (the caller unshares)
+
+
+LookFactory = Callable[[np.ndarray | None], Look]
+
+
+def plain_look() -> Look:
+    """A file with no material: the defaults."""
+    return Look(_resolved(Material(), False))
+
+
+def vertex_color_look(rgb8: np.ndarray) -> Look:
+    """(N, 3) uint8 sRGB vertex colours: decoded to linear, multiplying k_d = 1."""
+    return Look(_resolved(Material(), True), colors=srgb_to_linear(np.asarray(rgb8) / 255.0))
+
+
+def _texture_file(model: Path, name: str, wrap: str, notes: list[str]) -> Texture | None:
+    """The texture ``name`` beside ``model`` (never outside its folder), or None with a note."""
+    from PIL import Image
+
+    path = (model.parent / name).resolve()
+    if path.is_relative_to(model.parent.resolve()) and path.is_file():
+        try:
+            with Image.open(path) as image:
+                image.load()
+                texture = _texture(image, model.name, [], wrap)
+            if texture is not None:
+                return texture
+        except Exception:
+            pass
+    notes.append(missing_texture_note(model, name))
+    return None
+
+
+def mtl_look_factory(model: Path, mtl: dict[str, dict[str, Any]], name: str,
+                     notes: list[str]) -> LookFactory:
+    """How an OBJ group using material ``name`` looks, given its UVs (or None)."""
+    entry = mtl.get(name, {})
+    written = mtl_material(mtl, name)
+
+    def look(uvs: np.ndarray | None) -> Look:
+        if uvs is None or not entry.get("map"):
+            return Look(_resolved(written, False))
+        texture = _texture_file(model, entry["map"], entry.get("wrap", "repeat"), notes)
+        if texture is None:
+            return Look(_resolved(written, False))
+        return Look(_resolved(written, True), texture, np.nan_to_num(uvs))
+
+    return look
+
+
+def _resolved(material: Material, textured: bool) -> Material:
+    """Fill unset values: a texture or colours stand for k_d = 1, else the defaults."""
+    if textured and material.diffuse is None:
+        material = Material(diffuse=(1.0, 1.0, 1.0)).over(material)
+    return material.over(DEFAULT_MATERIAL)
+
+
+def from_visual(geometry: Any, path: Path, mtl: dict[str, dict[str, Any]],
+                wraps: dict[str, str], notes: list[str]) -> Look:
+    visual = getattr(geometry, "visual", None)
+    kind = getattr(visual, "kind", None)
+    if kind == "texture":
+        return _textured(geometry, visual, path, mtl, wraps, notes)
+    if kind == "vertex":
+        return vertex_color_look(np.asarray(visual.vertex_colors)[:, :3])  # type: ignore[union-attr]
+    if kind == "face":
+        colors = srgb_to_linear(np.asarray(visual.face_colors)[:, :3] / 255.0)  # type: ignore[union-attr]
+        return Look(_resolved(_simple(None, mtl), True), face_colors=colors)
+    return Look(_resolved(_simple(getattr(visual, "material", None), mtl), False))
+
+
+def _textured(geometry: Any, visual: Any, path: Path, mtl: dict[str, dict[str, Any]],
+              wraps: dict[str, str], notes: list[str]) -> Look:
+    material = visual.material
+    is_pbr = type(material).__name__ == "PBRMaterial"
+    image = getattr(material, "baseColorTexture" if is_pbr else "image", None)
+    uv = getattr(visual, "uv", None)
+    name = getattr(material, "name", None) or ""
+    texture = None
+    if uv is not None and np.shape(uv) == (len(geometry.vertices), 2):
+        texture = _texture(image, path.name, notes, wraps.get(name, "repeat"))
+    phong = _pbr(material) if is_pbr else _simple(material, mtl)
+    if texture is None:
+        named = mtl.get(name, {}).get("map")
+        if named:
+            notes.append(missing_texture_note(path, named))
+        return Look(_resolved(phong, False))
+    uvs = np.nan_to_num(np.asarray(uv, dtype=np.float32))
+    return Look(_resolved(phong, True), texture, uvs)

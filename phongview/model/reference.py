@@ -1,0 +1,332 @@
+"""The float64 numpy reference renderer: the definition of phongview's image.
+
+Same triangles, same camera, same model as the GL renderer, shaped like the GPU pipeline:
+project (clip_from_world) -> rasterise at pixel centres -> interpolate perspective-correctly
+-> shade -> clamp -> encode -> round to 8 bits. Shading, per pixel:
+
+    I = k_a i_a + sum_lights k_d i_d max(N.L, 0) + k_s i_s max(R.V, 0)^alpha
+
+N (the interpolated normal, renormalised; flipped on back faces when two_sided), L (to the
+light: -normalize(direction), or normalize(position - P)), V = normalize(eye - P), and
+R = 2 (N.L) N - L are unit vectors pointing away from the surface. The specular term is zero
+where N.L <= 0, and 0^0 = 1. A point light exactly at P adds nothing. k_d is multiplied by the
+texture (sRGB-decoded, bilinear at the base level) and by vertex colours.
+
+Rasterisation is homogeneous (Olano & Greer 1997): barycentrics come from the inverse of each
+triangle's clip-space (x, y, w) matrix, so no clipping is needed and the camera may sit inside
+the mesh. Pixels are covered inclusively at edges; compare away from silhouettes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from phongview.geometry.mesh import Mesh, Surface
+from phongview.model.color import linear_to_srgb, srgb_to_linear
+from phongview.model.framing import scene_camera
+from phongview.model.transforms import clip_from_world
+from phongview.model.variant import active_lights
+from phongview.scene.data import DEFAULT_MATERIAL, DirectionalLight, Light, Material, Scene
+
+#: Candidate pixels evaluated per numpy batch (memory ~ 200 bytes each).
+BATCH_PIXELS = 1 << 21
+
+
+@dataclass(frozen=True)
+class ReferenceImage:
+    rgba: np.ndarray      # (H, W, 4) uint8, row 0 at the top
+    linear: np.ndarray    # (H, W, 3) float64, before the clamp
+    covered: np.ndarray   # (H, W) bool: a triangle covers the pixel centre
+    triangle: np.ndarray  # (H, W) int64: global triangle id, -1 for background
+
+
+@dataclass(frozen=True)
+class _Fragments:
+    pixel: np.ndarray   # (K,) flat index, GL row order (row 0 at the bottom)
+    depth: np.ndarray   # (K,) NDC z
+    tri: np.ndarray     # (K,) triangle index within the stacked geometry
+    alpha: np.ndarray   # (K, 3) perspective-correct barycentrics
+
+
+def _bbox_sizes(clip: np.ndarray, width: int, height: int) -> tuple[np.ndarray, ...]:
+    """Per triangle (T, 3, 4) clip coords: pixel bbox (x0, y0, x1, y1); whole screen if w <= 0."""
+    w = clip[..., 3]
+    safe = np.all(w > 0, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        px = (clip[..., 0] / w + 1.0) * 0.5 * width - 0.5
+        py = (clip[..., 1] / w + 1.0) * 0.5 * height - 0.5
+    x0 = np.where(safe, np.floor(np.nanmin(px, axis=1)), 0)
+    x1 = np.where(safe, np.ceil(np.nanmax(px, axis=1)), width - 1)
+    y0 = np.where(safe, np.floor(np.nanmin(py, axis=1)), 0)
+    y1 = np.where(safe, np.ceil(np.nanmax(py, axis=1)), height - 1)
+    x0, y0 = np.clip(x0, 0, width - 1), np.clip(y0, 0, height - 1)
+    x1, y1 = np.clip(x1, -1, width - 1), np.clip(y1, -1, height - 1)
+    return x0.astype(np.int64), y0.astype(np.int64), x1.astype(np.int64), y1.astype(np.int64)
+
+
+def _rasterise(clip: np.ndarray, width: int, height: int) -> _Fragments:
+    """Every (pixel, triangle) pair whose pixel centre the triangle covers, with depth."""
+    xyw = clip[..., [0, 1, 3]].transpose(0, 2, 1)  # (T, 3 rows x/y/w, 3 vertices)
+    det = np.linalg.det(xyw)
+    usable = np.isfinite(det) & (np.abs(det) > 1e-300)
+    inverse = np.zeros_like(xyw)
+    inverse[usable] = np.linalg.inv(xyw[usable])
+    x0, y0, x1, y1 = _bbox_sizes(clip, width, height)
+    bw, bh = x1 - x0 + 1, y1 - y0 + 1
+    usable &= (bw > 0) & (bh > 0) & np.any(clip[..., 3] > 0, axis=1)  # not wholly behind
+    side = np.maximum(bw, bh)
+    bucket = np.where(usable, np.ceil(np.log2(np.maximum(side, 1))).astype(np.int64), -1)
+    parts = []
+    for b in np.unique(bucket[bucket >= 0]):
+        tris = np.flatnonzero(bucket == b)
+        s = 1 << int(b)
+        step = max(1, BATCH_PIXELS // (s * s))
+        for start in range(0, len(tris), step):
+            chunk = tris[start:start + step]
+            parts.append(_cover(chunk, s, x0, y0, x1, y1, inverse, clip, width, height))
+    if not parts:
+        empty = np.zeros(0, dtype=np.int64)
+        return _Fragments(empty, np.zeros(0), empty, np.zeros((0, 3)))
+    return _Fragments(*(np.concatenate(p) for p in zip(*parts, strict=True)))
+
+
+def _cover(chunk: np.ndarray, s: int, x0: np.ndarray, y0: np.ndarray, x1: np.ndarray,
+           y1: np.ndarray, inverse: np.ndarray, clip: np.ndarray, width: int,
+           height: int) -> tuple[np.ndarray, ...]:
+    grid = np.arange(s)
+    gx = x0[chunk, None, None] + grid[None, None, :]
+    gy = y0[chunk, None, None] + grid[None, :, None]
+    inside_box = (gx <= x1[chunk, None, None]) & (gy <= y1[chunk, None, None])
+    gx, gy = np.broadcast_arrays(gx, gy)
+    ndc_x = (gx + 0.5) / width * 2.0 - 1.0
+    ndc_y = (gy + 0.5) / height * 2.0 - 1.0
+    m = inverse[chunk]  # (C, 3, 3)
+    beta = (m[:, None, None, :, 0] * ndc_x[..., None] + m[:, None, None, :, 1] * ndc_y[..., None]
+            + m[:, None, None, :, 2])  # (C, s, s, 3)
+    total = beta.sum(axis=-1)
+    covered = inside_box & (total > 0) & np.all(beta >= 0, axis=-1)
+    c, iy, ix = np.nonzero(covered)
+    alpha = beta[c, iy, ix] / total[c, iy, ix, None]
+    tri = chunk[c]
+    z = np.einsum("ki,ki->k", alpha, clip[tri, :, 2])
+    w = np.einsum("ki,ki->k", alpha, clip[tri, :, 3])
+    depth = z / w
+    keep = (depth >= -1.0) & (depth <= 1.0)
+    pixel = gy[c, iy, ix] * width + gx[c, iy, ix]
+    return pixel[keep], depth[keep], tri[keep], alpha[keep]
+
+
+def _nearest(frags: _Fragments) -> _Fragments:
+    """The fragment with the least depth at each pixel (the depth test, LESS)."""
+    order = np.lexsort((frags.depth, frags.pixel))
+    pixel = frags.pixel[order]
+    first = np.r_[True, pixel[1:] != pixel[:-1]]
+    pick = order[first]
+    return _Fragments(frags.pixel[pick], frags.depth[pick], frags.tri[pick], frags.alpha[pick])
+
+
+def _light_dirs(light: Light, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(L (K, 3) unit, valid (K,) bool) for each shaded point P."""
+    if isinstance(light, DirectionalLight):
+        d = np.asarray(light.direction, dtype=np.float64)
+        return np.broadcast_to(-d / np.linalg.norm(d), P.shape), np.ones(len(P), dtype=bool)
+    to_light = np.asarray(light.position, dtype=np.float64) - P
+    length = np.linalg.norm(to_light, axis=1)
+    valid = length > 0
+    return to_light / np.where(valid, length, 1.0)[:, None], valid
+
+
+def light_sums(P: np.ndarray, N: np.ndarray, V: np.ndarray, lights: tuple[Light, ...],
+               shininess: float) -> tuple[np.ndarray, np.ndarray]:
+    """(sum i_d max(N.L,0), sum i_s max(R.V,0)^alpha [N.L > 0]), each (K, 3) float64."""
+    diffuse = np.zeros_like(P)
+    specular = np.zeros_like(P)
+    for light in lights:
+        L, valid = _light_dirs(light, P)
+        n_dot_l = np.einsum("ij,ij->i", N, L)
+        lit = valid & (n_dot_l > 0)
+        R = 2.0 * n_dot_l[:, None] * N - L
+        r_dot_v = np.maximum(np.einsum("ij,ij->i", R, V), 0.0)
+        power = np.ones_like(r_dot_v) if shininess == 0 else r_dot_v ** shininess
+        diffuse += np.where(lit, n_dot_l, 0.0)[:, None] * np.asarray(light.diffuse)
+        specular += np.where(lit, power, 0.0)[:, None] * np.asarray(light.specular)
+    return diffuse, specular
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > 0, n, 1.0)
+
+
+def sample_texture(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Bilinear, repeat-wrapped, sRGB-decoded base-level lookup: (K, 2) uv -> (K, 3) linear."""
+    h, w = image.shape[:2]
+    linear = srgb_to_linear(image[::-1, :, :3] / 255.0)  # row 0 is v = 0
+    x = uv[:, 0] * w - 0.5
+    y = uv[:, 1] * h - 0.5
+    fx, fy = np.floor(x), np.floor(y)
+    tx, ty = (x - fx)[:, None], (y - fy)[:, None]
+    x0, y0 = fx.astype(np.int64) % w, fy.astype(np.int64) % h
+    x1, y1 = (x0 + 1) % w, (y0 + 1) % h
+    top = linear[y0, x0] * (1 - tx) + linear[y0, x1] * tx
+    bottom = linear[y1, x0] * (1 - tx) + linear[y1, x1] * tx
+    return top * (1 - ty) + bottom * ty
+
+
+@dataclass(frozen=True)
+class _Stacked:
+    """Every surface's triangles in one array set, with per-triangle surface ids."""
+
+    corners: np.ndarray  # (T, 3, 3) world positions
+    normals: np.ndarray  # (T, 3, 3)
+    surface: np.ndarray  # (T,) index into mesh.surfaces
+    local: np.ndarray    # (T,) triangle index within its surface
+
+
+def _stack(mesh: Mesh) -> _Stacked:
+    corners, normals, surface, local = [], [], [], []
+    for i, s in enumerate(mesh.surfaces):
+        corners.append(s.positions[s.indices])
+        normals.append(s.normals[s.indices])
+        surface.append(np.full(len(s.indices), i))
+        local.append(np.arange(len(s.indices)))
+    return _Stacked(*(np.concatenate(a) for a in (corners, normals, surface, local)))
+
+
+def _shade_surface(scene: Scene, surface: Surface, material: Material, tri: np.ndarray,
+                   alpha: np.ndarray, front: np.ndarray, eye: np.ndarray) -> np.ndarray:
+    """Linear colour (K, 3) of the fragments ``tri``/``alpha`` on one surface."""
+    corner_ids = surface.indices[tri]  # (K, 3)
+    P = np.einsum("ki,kij->kj", alpha, surface.positions[corner_ids])
+    V = _unit(eye - P)
+    lights = active_lights(scene.lights, material)
+    two_sided = scene.render.two_sided
+    shading = scene.render.shading
+    if shading == "flat":
+        c = surface.positions[corner_ids]
+        N = _unit(np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]))
+    else:
+        N = _unit(np.einsum("ki,kij->kj", alpha, surface.normals[corner_ids]))
+    flip = (~front & two_sided)[:, None]
+    if shading == "gouraud":
+        diffuse, specular = _gouraud(surface, corner_ids, alpha, flip, eye, lights, material)
+    else:
+        N = np.where(flip, -N, N)
+        diffuse, specular = light_sums(P, N, V, lights, material.shininess or 0.0)
+    kd = np.broadcast_to(np.asarray(material.diffuse), P.shape).copy()
+    if surface.texture is not None and surface.uvs is not None:
+        kd *= sample_texture(surface.texture.image,
+                             np.einsum("ki,kij->kj", alpha, surface.uvs[corner_ids]))
+    if surface.colors is not None:
+        kd *= np.einsum("ki,kij->kj", alpha, surface.colors[corner_ids])
+    return combine(scene, material, kd, diffuse, specular)
+
+
+def combine(scene: Scene, material: Material, kd: np.ndarray, diffuse: np.ndarray,
+            specular: np.ndarray) -> np.ndarray:
+    """k_a i_a + k_d (sum of i_d max(N.L, 0)) + k_s (sum of the specular terms): (K, 3)."""
+    ambient = np.asarray(material.ambient) * np.asarray(scene.ambient.color)
+    return ambient + kd * diffuse + np.asarray(material.specular) * specular
+
+
+def _gouraud(surface: Surface, corner_ids: np.ndarray, alpha: np.ndarray, flip: np.ndarray,
+             eye: np.ndarray, lights: tuple[Light, ...],
+             material: Material) -> tuple[np.ndarray, np.ndarray]:
+    """Per-vertex light sums, interpolated: the Gouraud mode."""
+    P = surface.positions[corner_ids].reshape(-1, 3)
+    N = _unit(surface.normals[corner_ids].reshape(-1, 3))
+    N = np.where(np.repeat(flip, 3, axis=0), -N, N)
+    d, s = light_sums(P, N, _unit(eye - P), lights, material.shininess or 0.0)
+    d, s = d.reshape(-1, 3, 3), s.reshape(-1, 3, 3)
+    return np.einsum("ki,kij->kj", alpha, d), np.einsum("ki,kij->kj", alpha, s)
+
+
+def encode(linear: np.ndarray, color_space: str) -> np.ndarray:
+    """Clamp to [0, 1], encode per ``color_space``, round to 8 bits."""
+    c = np.clip(linear, 0.0, 1.0)
+    if color_space == "srgb":
+        c = linear_to_srgb(c)
+    return np.round(c * 255.0).astype(np.uint8)
+
+
+def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
+    """Render ``scene`` with ``mesh`` in float64. Slow but exact; MSAA is not modelled."""
+    width, height = scene.render.width, scene.render.height
+    bounds = mesh.view_bounds
+    camera = scene_camera(scene, bounds)
+    clip_from = clip_from_world(camera, bounds, width, height)
+    stacked = _stack(mesh)
+    homogeneous = np.concatenate([stacked.corners, np.ones((*stacked.corners.shape[:2], 1))], 2)
+    clip = homogeneous @ clip_from.T  # (T, 3, 4)
+    frags = _nearest(_rasterise(clip, width, height))
+    xyw = clip[frags.tri][..., [0, 1, 3]]
+    front = np.linalg.det(xyw.transpose(0, 2, 1)) > 0  # counter-clockwise on screen
+    linear = np.empty((width * height, 3))
+    linear[:] = np.asarray(scene.render.background)
+    eye = np.asarray(camera.position, dtype=np.float64)
+    for i, surface in enumerate(mesh.surfaces):
+        on = stacked.surface[frags.tri] == i
+        material = scene.material.over(surface.material)
+        linear[frags.pixel[on]] = _shade_surface(scene, surface, material,
+                                                 stacked.local[frags.tri[on]],
+                                                 frags.alpha[on], front[on], eye)
+    covered = np.zeros(width * height, dtype=bool)
+    covered[frags.pixel] = True
+    triangle = np.full(width * height, -1, dtype=np.int64)
+    triangle[frags.pixel] = frags.tri
+    linear = linear.reshape(height, width, 3)[::-1]
+    rgb = encode(linear, scene.render.color_space)
+    rgba = np.concatenate([rgb, np.full((height, width, 1), 255, np.uint8)], axis=2)
+    return ReferenceImage(np.ascontiguousarray(rgba), np.ascontiguousarray(linear),
+                          covered.reshape(height, width)[::-1].copy(),
+                          triangle.reshape(height, width)[::-1].copy())
+
+
+#: OpenGL's standard 4x MSAA sample positions within a pixel (as Mesa uses them).
+MSAA4_SAMPLES = ((0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875))
+
+
+def render_exact_sphere(scene: Scene, centre=(0.0, 0.0, 0.0), radius: float = 1.0,
+                        samples: int = 1) -> np.ndarray:
+    """The analytic sphere, ray-cast per sample in float64 and shaded like the reference:
+    (H, W, 4) uint8. With 4 samples, averaged in linear light as the MSAA resolve does."""
+    width, height = scene.render.width, scene.render.height
+    c = np.asarray(centre, dtype=np.float64)
+    bounds = np.array([c - radius, c + radius])
+    camera = scene_camera(scene, bounds)
+    world_from_clip = np.linalg.inv(clip_from_world(camera, bounds, width, height))
+    offsets = MSAA4_SAMPLES if samples == 4 else ((0.5, 0.5),)
+    total = np.zeros((height * width, 3))
+    for ox, oy in offsets:
+        total += _exact_sphere_sample(scene, camera, world_from_clip, c, radius, ox, oy)
+    linear = (total / len(offsets)).reshape(height, width, 3)[::-1]
+    rgb = encode(linear, scene.render.color_space)
+    return np.concatenate([rgb, np.full((height, width, 1), 255, np.uint8)], axis=2)
+
+
+def _exact_sphere_sample(scene: Scene, camera, world_from_clip: np.ndarray, c: np.ndarray,
+                         radius: float, ox: float, oy: float) -> np.ndarray:
+    width, height = scene.render.width, scene.render.height
+    ys, xs = np.mgrid[0:height, 0:width]
+    ndc = np.stack([(xs.ravel() + ox) / width * 2 - 1, (ys.ravel() + oy) / height * 2 - 1], 1)
+    far = np.concatenate([ndc, np.ones((len(ndc), 2))], 1) @ world_from_clip.T
+    eye = np.asarray(camera.position, dtype=np.float64)
+    d = _unit(far[:, :3] / far[:, 3:] - eye)
+    oc = eye - c
+    b = d @ oc
+    disc = b * b - (oc @ oc - radius * radius)
+    hit = disc >= 0
+    t = -b[hit] - np.sqrt(disc[hit])
+    P = eye + t[:, None] * d[hit]
+    N = (P - c) / radius
+    flip = (np.einsum("ij,ij->i", N, d[hit]) > 0) & scene.render.two_sided
+    N = np.where(flip[:, None], -N, N)
+    material = scene.material.over(DEFAULT_MATERIAL)
+    lights = active_lights(scene.lights, material)
+    diffuse, specular = light_sums(P, N, _unit(eye - P), lights, material.shininess or 0.0)
+    out = np.empty((len(ndc), 3))
+    out[:] = np.asarray(scene.render.background)
+    out[hit] = combine(scene, material, np.asarray(material.diffuse), diffuse, specular)
+    return out

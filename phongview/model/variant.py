@@ -1,0 +1,96 @@
+"""Which shader features a scene needs, as compile-time ``#define``s.
+
+Pure data, shared by the GL renderer and the reference: a term whose coefficient or light is
+zero, and a light whose colours are zero or which is disabled, is compiled out rather than
+computed and multiplied by zero.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from phongview.geometry.mesh import Surface
+from phongview.scene.data import DirectionalLight, Light, Material, PointLight, Scene
+
+
+def _nonzero(*colors: tuple[float, float, float]) -> bool:
+    return any(c > 0.0 for color in colors for c in color)
+
+
+def active_lights(lights: tuple[Light, ...], material: Material) -> tuple[Light, ...]:
+    """The enabled lights that can add light with this material (no zero-colour lights)."""
+    kd, ks = material.diffuse or (0, 0, 0), material.specular or (0, 0, 0)
+    out = []
+    for light in lights:
+        contributes = (_nonzero(light.diffuse) and _nonzero(kd)) or (
+            _nonzero(light.specular) and _nonzero(ks))
+        if light.enabled and contributes:
+            out.append(light)
+    return tuple(out)
+
+
+@dataclass(frozen=True, slots=True)
+class Variant:
+    directional_lights: int = 1
+    point_lights: int = 0
+    ambient: bool = True
+    diffuse: bool = True
+    specular: bool = True
+    texture: bool = False
+    vertex_colors: bool = False
+    two_sided: bool = True
+    shading: str = "phong"       # phong | gouraud | flat
+    output_srgb: bool = True     # encode in the shader (else write linear)
+    clamp_output: bool = True    # clamp to [0, 1] (off only for float read-back in tests)
+
+    def defines(self) -> dict[str, int]:
+        return {
+            "NUM_DIRECTIONAL_LIGHTS": self.directional_lights,
+            "NUM_POINT_LIGHTS": self.point_lights,
+            "USE_AMBIENT": int(self.ambient),
+            "USE_DIFFUSE": int(self.diffuse),
+            "USE_SPECULAR": int(self.specular),
+            "USE_TEXTURE": int(self.texture),
+            "USE_VERTEX_COLOR": int(self.vertex_colors),
+            "TWO_SIDED": int(self.two_sided),
+            "SHADING_PHONG": int(self.shading == "phong"),
+            "SHADING_GOURAUD": int(self.shading == "gouraud"),
+            "SHADING_FLAT": int(self.shading == "flat"),
+            "OUTPUT_SRGB": int(self.output_srgb),
+            "CLAMP_OUTPUT": int(self.clamp_output),
+        }
+
+
+def variant_for(scene: Scene, surface: Surface, material: Material, lights: tuple[Light, ...],
+                output_srgb: bool, clamp_output: bool = True) -> Variant:
+    """The variant that draws ``surface`` with the resolved ``material`` in ``scene``;
+    ``lights`` is ``active_lights(scene.lights, material)``, which the caller binds too."""
+    kd, ks = material.diffuse or (0, 0, 0), material.specular or (0, 0, 0)
+    directional, point = _light_counts(lights)
+    return Variant(
+        directional_lights=directional,
+        point_lights=point,
+        ambient=_nonzero(material.ambient or (0, 0, 0)) and _nonzero(scene.ambient.color),
+        diffuse=_nonzero(kd) and any(_nonzero(li.diffuse) for li in lights),
+        specular=_nonzero(ks) and any(_nonzero(li.specular) for li in lights),
+        texture=surface.texture is not None and surface.uvs is not None,
+        vertex_colors=surface.colors is not None,
+        two_sided=scene.render.two_sided,
+        shading=scene.render.shading,
+        output_srgb=output_srgb,
+        clamp_output=clamp_output,
+    )
+
+
+def generic_variant(variant: Variant, lights: tuple[Light, ...]) -> Variant:
+    """The same features with every term on and every enabled light evaluated: what a
+    renderer without compile-time skips runs (``phongview bench`` measures the difference)."""
+    directional, point = _light_counts(lights)
+    return replace(variant, ambient=True, diffuse=True, specular=True,
+                   directional_lights=directional, point_lights=point)
+
+
+def _light_counts(lights: tuple[Light, ...]) -> tuple[int, int]:
+    """(directional, point) lights: the shader's array sizes."""
+    return (sum(isinstance(li, DirectionalLight) for li in lights),
+            sum(isinstance(li, PointLight) for li in lights))

@@ -1,0 +1,266 @@
+"""The scene description: plain, validated, immutable data with no GL in it.
+
+Field names are the scene-file keys (see ``phongview.scene.file``). Colours are linear RGB
+floats; positions and directions are world coordinates. Every constructor validates its
+arguments and raises :class:`SceneError` naming the key and the bad value, so a ``Scene`` that
+exists is a scene that can be rendered.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from phongview.errors import SceneError
+
+Vec3 = tuple[float, float, float]
+Color = tuple[float, float, float]
+
+NORMALS_MODES = ("auto", "smooth", "flat")
+COLOR_SPACES = ("srgb", "linear")
+SHADING_MODES = ("phong", "gouraud", "flat")
+LIGHT_TYPES = ("directional", "point")
+VIEW_NAMES = ("front", "back", "side", "top", "iso")
+UP_AXIS_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
+
+
+def as_vec3(key: str, value: Any, *, non_negative: bool = False) -> Vec3:
+    """Validate ``value`` as three finite numbers (non-negative for colours)."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
+        raise SceneError(f"{key}: expected a list of 3 numbers, got {value!r}")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) and not hasattr(v, "__float__"):
+            raise SceneError(f"{key}: expected a list of 3 numbers, got {value!r}")
+        f = float(v)
+        if not math.isfinite(f):
+            raise SceneError(f"{key}: components must be finite, got {value!r}")
+        if non_negative and f < 0.0:
+            raise SceneError(f"{key}: colour components must be >= 0, got {value!r}")
+        out.append(f)
+    return (out[0], out[1], out[2])
+
+
+def as_color(key: str, value: Any) -> Color:
+    return as_vec3(key, value, non_negative=True)
+
+
+def as_number(key: str, value: Any, *, low: float | None = None, high: float | None = None,
+              integer: bool = False) -> Any:
+    """Validate a finite number in [low, high]; ``integer`` also requires a whole number."""
+    kind = "an integer" if integer else "a number"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SceneError(f"{key}: expected {kind}, got {value!r}")
+    if integer and (isinstance(value, float) and not value.is_integer()):
+        raise SceneError(f"{key}: expected {kind}, got {value!r}")
+    if not math.isfinite(value):
+        raise SceneError(f"{key}: expected a finite number, got {value!r}")
+    if low is not None and value < low:
+        raise SceneError(f"{key}: must be >= {low:g}, got {value!r}")
+    if high is not None and value > high:
+        raise SceneError(f"{key}: must be <= {high:g}, got {value!r}")
+    return int(value) if integer else float(value)
+
+
+def as_choice(key: str, value: Any, choices: tuple[str, ...]) -> str:
+    if value not in choices:
+        raise SceneError(f"{key}: expected one of {', '.join(choices)}, got {value!r}")
+    return str(value)
+
+
+def as_bool(key: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise SceneError(f"{key}: expected true or false, got {value!r}")
+    return value
+
+
+def _set(obj: object, name: str, value: Any) -> None:
+    object.__setattr__(obj, name, value)
+
+
+def _norm(v: tuple[float, ...]) -> float:
+    return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+
+
+@dataclass(frozen=True, slots=True)
+class Material:
+    """Phong coefficients. ``None`` means "the mesh file's own value" (else the default)."""
+
+    ambient: Color | None = None   # k_a
+    diffuse: Color | None = None   # k_d
+    specular: Color | None = None  # k_s
+    shininess: float | None = None  # alpha, >= 0
+
+    def __post_init__(self) -> None:
+        for name in ("ambient", "diffuse", "specular"):
+            value = getattr(self, name)
+            if value is not None:
+                _set(self, name, as_color(f"material.{name}", value))
+        if self.shininess is not None:
+            _set(self, "shininess", as_number("material.shininess", self.shininess, low=0.0))
+
+    def over(self, base: Material) -> Material:
+        """This material's given values, falling back to ``base`` for the rest."""
+        return Material(*(getattr(base, n) if getattr(self, n) is None else getattr(self, n)
+                          for n in ("ambient", "diffuse", "specular", "shininess")))
+
+
+#: What a mesh without a material of its own is lit with.
+DEFAULT_MATERIAL = Material(ambient=(0.1, 0.1, 0.1), diffuse=(0.7, 0.7, 0.7),
+                            specular=(0.3, 0.3, 0.3), shininess=32.0)
+
+
+@dataclass(frozen=True, slots=True)
+class AmbientLight:
+    color: Color = (0.2, 0.2, 0.2)  # i_a
+
+    def __post_init__(self) -> None:
+        _set(self, "color", as_color("ambient.color", self.color))
+
+
+@dataclass(frozen=True, slots=True)
+class DirectionalLight:
+    """A light at infinity; ``direction`` is the way it travels: L = -normalize(direction)."""
+
+    direction: Vec3 = (-1.0, -1.0, -1.0)
+    diffuse: Color = (1.0, 1.0, 1.0)   # i_d
+    specular: Color = (1.0, 1.0, 1.0)  # i_s
+    enabled: bool = True
+    type: Literal["directional"] = field(default="directional", init=False)
+
+    def __post_init__(self) -> None:
+        _set(self, "direction", as_vec3("light.direction", self.direction))
+        if _norm(self.direction) == 0.0:
+            raise SceneError(f"light.direction: must not be zero, got {list(self.direction)}")
+        _set(self, "diffuse", as_color("light.diffuse", self.diffuse))
+        _set(self, "specular", as_color("light.specular", self.specular))
+        _set(self, "enabled", as_bool("light.enabled", self.enabled))
+
+
+@dataclass(frozen=True, slots=True)
+class PointLight:
+    """A light at ``position`` (world): L = normalize(position - P). No distance falloff."""
+
+    position: Vec3 = (0.0, 0.0, 0.0)
+    diffuse: Color = (1.0, 1.0, 1.0)
+    specular: Color = (1.0, 1.0, 1.0)
+    enabled: bool = True
+    type: Literal["point"] = field(default="point", init=False)
+
+    def __post_init__(self) -> None:
+        _set(self, "position", as_vec3("light.position", self.position))
+        _set(self, "diffuse", as_color("light.diffuse", self.diffuse))
+        _set(self, "specular", as_color("light.specular", self.specular))
+        _set(self, "enabled", as_bool("light.enabled", self.enabled))
+
+
+Light = DirectionalLight | PointLight
+
+
+@dataclass(frozen=True, slots=True)
+class Camera:
+    """A perspective camera at ``position`` looking at ``target``; ``fov_y`` in degrees."""
+
+    position: Vec3 = (0.0, 0.0, 3.0)
+    target: Vec3 = (0.0, 0.0, 0.0)
+    up: Vec3 = (0.0, 1.0, 0.0)
+    fov_y: float = 45.0
+
+    def __post_init__(self) -> None:
+        for name in ("position", "target", "up"):
+            _set(self, name, as_vec3(f"camera.{name}", getattr(self, name)))
+        _set(self, "fov_y", as_number("camera.fov_y", self.fov_y, low=1e-3, high=179.0))
+        view = tuple(t - p for t, p in zip(self.target, self.position, strict=True))
+        if _norm(view) == 0.0:
+            raise SceneError("camera.target: must differ from camera.position, got "
+                             f"{list(self.target)} for both")
+        up = self.up
+        cross = (view[1] * up[2] - view[2] * up[1], view[2] * up[0] - view[0] * up[2],
+                 view[0] * up[1] - view[1] * up[0])
+        if _norm(cross) <= 1e-9 * _norm(view) * _norm(up):
+            raise SceneError(f"camera.up: must not be zero or parallel to the view direction, "
+                             f"got {list(up)}")
+
+
+@dataclass(frozen=True, slots=True)
+class RenderSettings:
+    width: int = 800
+    height: int = 600
+    msaa: int = 4                           # samples; 0 or 1 = off
+    background: Color = (0.0, 0.0, 0.0)    # linear RGB
+    color_space: str = "srgb"               # srgb | linear
+    two_sided: bool = True                  # back faces lit with the flipped normal
+    shading: str = "phong"                  # phong (per fragment) | gouraud (per vertex) | flat
+
+    def __post_init__(self) -> None:
+        _set(self, "width", as_number("render.width", self.width, low=1, high=16384, integer=True))
+        _set(self, "height", as_number("render.height", self.height, low=1, high=16384,
+                                       integer=True))
+        _set(self, "msaa", as_number("render.msaa", self.msaa, low=0, high=64, integer=True))
+        _set(self, "background", as_color("render.background", self.background))
+        _set(self, "color_space", as_choice("render.color_space", self.color_space, COLOR_SPACES))
+        _set(self, "two_sided", as_bool("render.two_sided", self.two_sided))
+        _set(self, "shading", as_choice("render.shading", self.shading, SHADING_MODES))
+
+
+@dataclass(frozen=True, slots=True)
+class MeshSource:
+    """Where the mesh comes from and how its normals are made.
+
+    ``crease_angle`` (degrees) applies to ``smooth``: faces meeting at a sharper angle get
+    split normals. ``None`` smooths across every edge.
+    """
+
+    path: Path
+    normals: str = "auto"
+    crease_angle: float | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.path, (str, Path)) or str(self.path) == "":
+            raise SceneError(f"mesh.path: expected a file path, got {self.path!r}")
+        _set(self, "path", Path(self.path))
+        _set(self, "normals", as_choice("mesh.normals", self.normals, NORMALS_MODES))
+        if self.crease_angle is not None:
+            _set(self, "crease_angle", as_number("mesh.crease_angle", self.crease_angle,
+                                                 low=0.0, high=180.0))
+
+
+@dataclass(frozen=True, slots=True)
+class Framing:
+    """How a scene without a camera is framed: a named view direction and an up axis."""
+
+    view: str = "iso"  # front | back | side | top | iso
+    up: str = "+Y"     # +X | -X | +Y | -Y | +Z | -Z
+
+    def __post_init__(self) -> None:
+        _set(self, "view", as_choice("framing.view", self.view, VIEW_NAMES))
+        _set(self, "up", as_choice("framing.up", self.up, UP_AXIS_NAMES))
+
+
+@dataclass(frozen=True, slots=True)
+class Scene:
+    mesh: MeshSource | None = None
+    material: Material = field(default_factory=Material)
+    ambient: AmbientLight = field(default_factory=AmbientLight)
+    lights: tuple[Light, ...] = ()
+    camera: Camera | None = None  # None: framed automatically on the mesh's bounds
+    render: RenderSettings = field(default_factory=RenderSettings)
+    framing: Framing = field(default_factory=Framing)
+
+    def __post_init__(self) -> None:
+        checks = (("mesh", self.mesh, (MeshSource, type(None))),
+                  ("material", self.material, Material),
+                  ("ambient", self.ambient, AmbientLight),
+                  ("camera", self.camera, (Camera, type(None))),
+                  ("render", self.render, RenderSettings),
+                  ("framing", self.framing, Framing))
+        for key, value, kind in checks:
+            if not isinstance(value, kind):
+                raise SceneError(f"{key}: expected {kind}, got {value!r}")
+        lights = tuple(self.lights)
+        for light in lights:
+            if not isinstance(light, (DirectionalLight, PointLight)):
+                raise SceneError(f"light: expected a DirectionalLight or PointLight, got {light!r}")
+        _set(self, "lights", lights)

@@ -1,0 +1,155 @@
+"""Scene files in TOML: read with tomllib, validated into ``phongview.scene`` objects, and
+turned back into text (tomli-w) in the same contract. Writing the file is io's
+(``phongview.io.output.save_scene``, atomic)."""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import os
+import tomllib
+from pathlib import Path
+from typing import Any
+
+from phongview.errors import SceneError
+from phongview.scene.data import (
+    LIGHT_TYPES,
+    AmbientLight,
+    Camera,
+    DirectionalLight,
+    Framing,
+    Light,
+    Material,
+    MeshSource,
+    PointLight,
+    RenderSettings,
+    Scene,
+    as_choice,
+)
+
+# table -> (constructor, keys it accepts)
+_TABLES: dict[str, tuple[type, tuple[str, ...]]] = {
+    "mesh": (MeshSource, ("path", "normals", "crease_angle")),
+    "material": (Material, ("ambient", "diffuse", "specular", "shininess")),
+    "ambient": (AmbientLight, ("color",)),
+    "camera": (Camera, ("position", "target", "up", "fov_y")),
+    "framing": (Framing, ("view", "up")),
+    "render": (RenderSettings, ("width", "height", "msaa", "background", "color_space",
+                                "two_sided", "shading")),
+}
+_LIGHTS: dict[str, tuple[type, tuple[str, ...]]] = {
+    "directional": (DirectionalLight, ("type", "direction", "diffuse", "specular", "enabled")),
+    "point": (PointLight, ("type", "position", "diffuse", "specular", "enabled")),
+}
+_TOP_KEYS = (*_TABLES, "light")
+_REQUIRED = {"mesh": ("path",)}
+
+
+def _check_keys(where: str, given: dict[str, Any], allowed: tuple[str, ...]) -> None:
+    for key in given:
+        if key not in allowed:
+            near = difflib.get_close_matches(key, allowed, n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            name = f"{where}.{key}" if where else key
+            raise SceneError(f"unknown key {name!r}{hint}")
+
+
+def _table(name: str, value: Any) -> dict[str, Any]:
+    if not isinstance(value, dict):
+        raise SceneError(f"{name}: expected a table, got {value!r}")
+    return value
+
+
+def _light(index: int, table: Any) -> Light:
+    table = _table(f"light[{index}]", table)
+    kind = as_choice(f"light[{index}].type", table.get("type", "directional"), LIGHT_TYPES)
+    cls, keys = _LIGHTS[kind]
+    _check_keys("light", table, keys)
+    if kind == "point" and "position" not in table:
+        raise SceneError(f"light[{index}].position: a point light needs a position")
+    return cls(**{k: v for k, v in table.items() if k != "type"})
+
+
+def parse_scene(data: dict[str, Any], base_dir: Path) -> Scene:
+    """Validate a parsed TOML document into a ``Scene``; relative paths are against base_dir."""
+    _check_keys("", data, _TOP_KEYS)
+    parts: dict[str, Any] = {}
+    for name, (cls, keys) in _TABLES.items():
+        if name in data:
+            table = _table(name, data[name])
+            _check_keys(name, table, keys)
+            for key in _REQUIRED.get(name, ()):
+                if key not in table:
+                    raise SceneError(f"{name}.{key}: missing (required in [{name}])")
+            parts[name] = cls(**table)
+    if "mesh" in parts:
+        mesh: MeshSource = parts["mesh"]
+        path = Path(os.path.normpath(base_dir / mesh.path))
+        parts["mesh"] = MeshSource(path, mesh.normals, mesh.crease_angle)
+    lights = data.get("light", [])
+    if not isinstance(lights, list):
+        raise SceneError(f"light: expected an array of tables ([[light]]), got {lights!r}")
+    parts["lights"] = tuple(_light(i, t) for i, t in enumerate(lights))
+    return Scene(**parts)
+
+
+def load_scene(path: str | os.PathLike[str]) -> Scene:
+    """Read and validate a scene file. Raises SceneError (one line) on any problem."""
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise SceneError(f"scene file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(f"cannot read scene file {path}: {exc}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"invalid TOML in {path}: {exc}") from None
+    return parse_scene(data, path.parent.resolve())
+
+
+# ---- writing -------------------------------------------------------------------------------
+
+def _fields(obj: Any, keys: tuple[str, ...]) -> dict[str, Any]:
+    """The set fields of ``obj`` as TOML values (tuples as arrays, paths as text)."""
+    out = {}
+    for key in keys:
+        value = getattr(obj, key, None)
+        if value is not None:
+            out[key] = list(value) if isinstance(value, tuple) else value
+    return out
+
+
+def scene_to_toml(scene: Scene, base_dir: Path) -> str:
+    """The scene-file text for ``scene`` (written by tomli-w, so any mesh path, newlines and
+    control characters included, reads back as it was); the mesh path is relative to
+    ``base_dir``."""
+    import tomli_w
+
+    document: dict[str, Any] = {}
+    if scene.mesh is not None:
+        mesh = _fields(scene.mesh, _TABLES["mesh"][1])
+        mesh["path"] = Path(os.path.relpath(Path(scene.mesh.path).resolve(),
+                                            base_dir.resolve())).as_posix()
+        document["mesh"] = mesh
+    for name in ("material", "ambient", "camera", "render", "framing"):
+        value = getattr(scene, name)
+        if value is not None:
+            document[name] = _fields(value, _TABLES[name][1])
+    if scene.lights:
+        document["light"] = [_fields(light, _LIGHTS[light.type][1]) for light in scene.lights]
+    return tomli_w.dumps(document)
+
+
+def default_scene(mesh_path: str | os.PathLike[str] | None = None) -> Scene:
+    """The bundled default scene; with ``mesh_path``, its lights and render settings around
+    that mesh, shown with the mesh's own material and an automatic camera."""
+    from phongview.resources import default_scene_path
+
+    scene = load_scene(default_scene_path())
+    if mesh_path is None:
+        return scene
+    assert scene.mesh is not None
+    mesh = MeshSource(Path(mesh_path), scene.mesh.normals, scene.mesh.crease_angle)
+    return dataclasses.replace(scene, mesh=mesh, material=Material(), camera=None)
