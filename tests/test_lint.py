@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @pytest.mark.parametrize("tool,args", [
     ("ruff", ["check", "phongview", "tests"]),
-    ("mypy", ["phongview", "--ignore-missing-imports"]),
+    ("mypy", []),  # [tool.mypy] in pyproject.toml: strict, on phongview/
 ])
 def test_tool_passes(tool, args):
     if shutil.which(tool) is None and not (Path(sys.executable).parent / tool).exists():

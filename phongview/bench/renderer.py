@@ -3,15 +3,18 @@ switchable, and the flat-colour floor. Production code never sees these switches
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from phongview.geometry.mesh import Mesh, Surface
 from phongview.gl import gpu
-from phongview.gl.renderer import Renderer, read_back
+from phongview.gl.renderer import Renderer, read_back, uniform
 from phongview.model.variant import Variant, generic_variant
 from phongview.scene.data import Light, Material, Scene
+
+if TYPE_CHECKING:
+    import moderngl
 
 
 class BenchRenderer(Renderer):
@@ -19,7 +22,7 @@ class BenchRenderer(Renderer):
 
     PROGRAMS = {**Renderer.PROGRAMS, "flat_color": ("flat_color.vert", "flat_color.frag")}
 
-    def __init__(self, ctx: Any | None = None) -> None:
+    def __init__(self, ctx: moderngl.Context | None = None) -> None:
         super().__init__(ctx)
         self.specialise = True  # compile out zero terms and zero-colour lights
         self.cull = True        # cull back faces of closed meshes seen from outside
@@ -51,8 +54,9 @@ class BenchRenderer(Renderer):
             uploaded = self.upload(mesh)
             program = self._program_for("flat_color", {})
             clip_from_render, eye = self._frame(scene, mesh, uploaded)
-            program["u_clip_from_world"].write(clip_from_render.T.astype(np.float32).tobytes())
-            program["u_color"].value = (0.8, 0.5, 0.2)
+            matrix = clip_from_render.T.astype(np.float32).tobytes()  # GLSL: column-major
+            uniform(program, "u_clip_from_world").write(matrix)
+            uniform(program, "u_color").value = (0.8, 0.5, 0.2)
             fbo = target.draw_framebuffer
             fbo.use()
             self.ctx.viewport = (0, 0, *target.size)

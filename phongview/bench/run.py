@@ -28,6 +28,7 @@ from phongview.scene.data import (
     AmbientLight,
     Camera,
     DirectionalLight,
+    Light,
     Material,
     PointLight,
     RenderSettings,
@@ -59,8 +60,8 @@ class Record:
     ratio_to_floor: float = float("nan")
 
 
-def bench_scene(width: int, height: int, msaa: int = 0, mode: str = "phong", lights=(KEY_LIGHT,),
-           material: Material = MATERIAL) -> Scene:
+def bench_scene(width: int, height: int, msaa: int = 0, mode: str = "phong",
+                lights: tuple[Light, ...] = (KEY_LIGHT,), material: Material = MATERIAL) -> Scene:
     return Scene(material=material, ambient=AmbientLight((0.2, 0.2, 0.2)), lights=tuple(lights),
                  camera=CAMERA, render=RenderSettings(width=width, height=height, msaa=msaa,
                                                       shading=mode, background=(0, 0, 0)))
@@ -239,7 +240,8 @@ class Bench:
                      lambda: self.r.render(scene, mesh), fresh)
 
 
-_SCALING = {  # case: (what grows, its value in a record, the unit of the fitted slope)
+#: case: (what grows, its value in a record, the unit of the fitted slope, the slope's label)
+_SCALING: dict[str, tuple[str, Callable[[Record], float], float, str]] = {
     "scale_faces": ("faces", lambda r: r.faces, 1e6, "per million faces"),
     "scale_pixels": ("pixels", lambda r: r.width * r.height, 1e6, "per megapixel"),
     "scale_lights": ("lights", lambda r: r.lights, 1.0, "per light"),

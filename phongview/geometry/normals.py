@@ -35,7 +35,7 @@ def normalize(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
     bad = ~good[..., 0]
     if bad.any():
         out[bad] = np.array([0.0, 0.0, 1.0]) if fallback is None else fallback[bad]
-    return out
+    return np.asarray(out)
 
 
 def _accumulate(index: np.ndarray, values: np.ndarray, count: int) -> np.ndarray:

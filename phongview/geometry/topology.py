@@ -69,7 +69,7 @@ def mix64(v: np.ndarray) -> np.ndarray:
     """splitmix64's finaliser: every input bit reaches every output bit (uint64, wrapping)."""
     v = (v ^ (v >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
     v = (v ^ (v >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-    return v ^ (v >> np.uint64(31))
+    return np.asarray(v ^ (v >> np.uint64(31)))
 
 
 def position_groups(positions: np.ndarray) -> np.ndarray:

@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 from phongview.errors import ContextError, first_line
+
+if TYPE_CHECKING:  # moderngl itself is imported where a context is made
+    import moderngl
 
 _HINT = ("install Mesa's EGL and OpenGL drivers (Debian/Ubuntu: apt-get install libegl1 "
          "libgl1-mesa-dri) or a GPU driver with EGL")
 
 
-def create_headless_context() -> Any:
+def create_headless_context() -> moderngl.Context:
     """A standalone OpenGL 3.3 core context through EGL, or ContextError with what to install."""
     try:
         import moderngl
@@ -30,7 +33,7 @@ def create_headless_context() -> Any:
                            f"{_HINT}") from None
 
 
-def attach_to_current_context() -> Any:
+def attach_to_current_context() -> moderngl.Context:
     """A moderngl context for the GL context current on this thread (a window's)."""
     import moderngl
 

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from phongview.geometry.locality import spatial_order
 from phongview.geometry.mesh import Mesh, Surface, Texture
 from phongview.gl.mipmaps import upload_mipmaps
+
+if TYPE_CHECKING:
+    import moderngl
 
 GL_SRGB8_ALPHA8 = 0x8C43
 GL_LINEAR_MIPMAP_LINEAR = 0x2703
@@ -28,7 +31,7 @@ def render_space(mesh: Mesh) -> tuple[np.ndarray, float]:
     return centre, radius if radius > 0 else 1.0
 
 
-def _texture(ctx: Any, texture: Texture) -> Any:
+def _texture(ctx: moderngl.Context, texture: Texture) -> moderngl.Texture:
     image = np.ascontiguousarray(texture.image[::-1])  # GL's row 0 is v = 0, the image bottom
     height, width = image.shape[:2]
     tex = ctx.texture((width, height), 4, image, internal_format=GL_SRGB8_ALPHA8)
@@ -42,16 +45,16 @@ def _texture(ctx: Any, texture: Texture) -> Any:
 
 @dataclass(eq=False)
 class GpuSurface:
-    buffers: dict[str, Any]
-    index_buffer: Any
-    texture: Any | None
-    vaos: dict[int, Any] = field(default_factory=dict)
+    buffers: dict[str, moderngl.Buffer]
+    index_buffer: moderngl.Buffer
+    texture: moderngl.Texture | None
+    vaos: dict[int, moderngl.VertexArray] = field(default_factory=dict)
 
     @property
     def triangles(self) -> int:
         return int(self.index_buffer.size) // 12  # uint32 indices, three a triangle
 
-    def vao(self, ctx: Any, program: Any) -> Any:
+    def vao(self, ctx: moderngl.Context, program: moderngl.Program) -> moderngl.VertexArray:
         """The vertex array binding this surface to ``program`` (cached per program)."""
         key = program.glo
         if key not in self.vaos:
@@ -93,7 +96,7 @@ def _render_positions(positions: np.ndarray, centre: np.ndarray, radius: float) 
     return out
 
 
-def _surface(ctx: Any, surface: Surface, centre: np.ndarray, radius: float,
+def _surface(ctx: moderngl.Context, surface: Surface, centre: np.ndarray, radius: float,
              reorder: bool) -> GpuSurface:
     arrays = {
         "a_position": _render_positions(surface.positions, centre, radius),
@@ -111,7 +114,7 @@ def _surface(ctx: Any, surface: Surface, centre: np.ndarray, radius: float,
     return GpuSurface(buffers, index_buffer, texture)
 
 
-def upload(ctx: Any, mesh: Mesh, reorder: bool = True) -> GpuMesh:
+def upload(ctx: moderngl.Context, mesh: Mesh, reorder: bool = True) -> GpuMesh:
     centre, radius = render_space(mesh)
     surfaces = [_surface(ctx, s, centre, radius, reorder) for s in mesh.surfaces]
     return GpuMesh(surfaces, centre, radius, mesh.triangle_count)
@@ -129,13 +132,15 @@ class Target:
     size: tuple[int, int]
     samples: int
     srgb_storage: bool              # the MSAA and output buffers are sRGB8
-    output: Any                     # framebuffer that is read back (encoded 8-bit RGBA)
-    multisample: Any | None = None  # drawn into when samples > 1, then resolved into output
-    samples_texture: Any | None = None  # the multisample colour texture, read by the resolve
-    owned: list[Any] = field(default_factory=list)
+    output: moderngl.Framebuffer    # framebuffer that is read back (encoded 8-bit RGBA)
+    #: drawn into when samples > 1, then resolved into output
+    multisample: moderngl.Framebuffer | None = None
+    #: the multisample colour texture, read by the resolve
+    samples_texture: moderngl.Texture | None = None
+    owned: list[Any] = field(default_factory=list)  # anything with release()
 
     @property
-    def draw_framebuffer(self) -> Any:
+    def draw_framebuffer(self) -> moderngl.Framebuffer:
         return self.multisample if self.multisample is not None else self.output
 
     def release(self) -> None:
@@ -143,7 +148,7 @@ class Target:
             obj.release()
 
 
-def create_target(ctx: Any, size: tuple[int, int], samples: int, srgb: bool,
+def create_target(ctx: moderngl.Context, size: tuple[int, int], samples: int, srgb: bool,
                   dtype: str = "f1") -> Target:
     """``dtype`` "f4" makes a float32 target (no MSAA) for unclamped linear read-back."""
     if samples <= 1 or dtype != "f1":
@@ -155,7 +160,7 @@ def create_target(ctx: Any, size: tuple[int, int], samples: int, srgb: bool,
     ms_color = ctx.texture(size, 4, samples=samples, internal_format=fmt)
     ms_depth = ctx.depth_renderbuffer(size, samples=samples)
     multisample = ctx.framebuffer(color_attachments=[ms_color], depth_attachment=ms_depth)
-    color = ctx.texture(size, 4, internal_format=fmt)
-    output = ctx.framebuffer(color_attachments=[color])
+    resolved = ctx.texture(size, 4, internal_format=fmt)
+    output = ctx.framebuffer(color_attachments=[resolved])
     return Target(size, samples, srgb, output, multisample, ms_color,
-                  owned=[multisample, ms_color, ms_depth, output, color])
+                  owned=[multisample, ms_color, ms_depth, output, resolved])

@@ -10,11 +10,14 @@ from __future__ import annotations
 
 import ctypes
 import functools
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from phongview.model.color import linear_to_srgb, srgb_to_linear
+
+if TYPE_CHECKING:
+    import moderngl
 
 GL_TEXTURE_2D = 0x0DE1
 GL_SRGB8_ALPHA8 = 0x8C43
@@ -38,7 +41,7 @@ def _encode_table() -> np.ndarray:
 def _encode(linear: np.ndarray) -> np.ndarray:
     """Linear [0, 1] float32 -> 8-bit sRGB through a table (a tenth of the cost of pow)."""
     index = (np.clip(linear, 0.0, 1.0) * (_ENCODE_STEPS - 1) + 0.5).astype(np.uint16)
-    return _encode_table()[index]
+    return np.asarray(_encode_table()[index])
 
 
 def _halve(linear: np.ndarray) -> np.ndarray:
@@ -66,7 +69,7 @@ def _first_level(image: np.ndarray) -> np.ndarray:
     quarters = [even[dy::2, dx::2] for dy in (0, 1) for dx in (0, 1)]
     linear = sum(_DECODE[q] for q in quarters) * np.float32(0.25)
     linear[..., 3] = sum(q[..., 3].astype(np.float32) for q in quarters) * np.float32(0.25 / 255)
-    return linear
+    return np.asarray(linear)
 
 
 def _encoded(linear: np.ndarray) -> np.ndarray:
@@ -88,7 +91,7 @@ def mip_levels(image: np.ndarray) -> list[np.ndarray]:
     return levels
 
 
-def upload_mipmaps(ctx: Any, texture: Any, image: np.ndarray) -> bool:
+def upload_mipmaps(ctx: moderngl.Context, texture: moderngl.Texture, image: np.ndarray) -> bool:
     """Give ``texture`` (moderngl, SRGB8_ALPHA8, level 0 = ``image`` in GL row order) its
     levels 1.. . moderngl can only write levels that exist, so glTexImage2D is called through
     moderngl's own GL loader. False (nothing changed) where that loader is not there."""
@@ -104,4 +107,4 @@ def upload_mipmaps(ctx: Any, texture: Any, image: np.ndarray) -> bool:
         data = np.ascontiguousarray(data)
         tex_image(GL_TEXTURE_2D, level, GL_SRGB8_ALPHA8, data.shape[1], data.shape[0], 0,
                   GL_RGBA, GL_UNSIGNED_BYTE, data.ctypes.data)
-    return ctx.error == "GL_NO_ERROR"
+    return bool(ctx.error == "GL_NO_ERROR")

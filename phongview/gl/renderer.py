@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import logging
 from collections import OrderedDict
-from typing import Any, Self
+from typing import TYPE_CHECKING, Any, Self, cast
 
 import numpy as np
 
@@ -18,13 +18,16 @@ from phongview.errors import PhongviewError
 from phongview.geometry.mesh import Mesh, Surface
 from phongview.gl import gpu
 from phongview.gl.context import create_headless_context
-from phongview.gl.shaders import shader_source
+from phongview.gl.shaders import name_sources, shader_source
 from phongview.io.loading import LoadedMeshes
 from phongview.model.color import linear_to_srgb
 from phongview.model.framing import scene_camera
 from phongview.model.transforms import clip_from_world
 from phongview.model.variant import Variant, active_lights, variant_for
 from phongview.scene.data import DirectionalLight, Light, Material, Scene
+
+if TYPE_CHECKING:
+    import moderngl
 
 log = logging.getLogger("phongview")
 
@@ -51,6 +54,12 @@ def _light_block(lights: tuple[Light, ...], centre: np.ndarray, radius: float) -
     return np.asarray(rows, dtype=np.float32).tobytes()
 
 
+def uniform(program: moderngl.Program, name: str) -> moderngl.Uniform:
+    """``program[name]`` as the uniform it is (moderngl's stub types it as a union of every
+    member kind)."""
+    return cast("moderngl.Uniform", program[name])
+
+
 def read_back(target: gpu.Target) -> np.ndarray:
     """The target's 8-bit image as (H, W, 4) uint8, row 0 at the top (GL's is the bottom)."""
     width, height = target.size
@@ -62,16 +71,16 @@ def read_back(target: gpu.Target) -> np.ndarray:
 class Renderer:
     """Renders scenes headlessly (or into a given context). Use as a context manager."""
 
-    def __init__(self, ctx: Any | None = None) -> None:
+    def __init__(self, ctx: moderngl.Context | None = None) -> None:
         self._owns_context = ctx is None
         self.ctx = ctx if ctx is not None else create_headless_context()
         self._released = False
-        self._programs: dict[Any, Any] = {}
+        self._programs: dict[tuple[str, tuple[tuple[str, int], ...]], moderngl.Program] = {}
         self.meshes = LoadedMeshes()
         self._uploads: OrderedDict[int, tuple[Mesh, gpu.GpuMesh]] = OrderedDict()
         self._targets: dict[tuple[Any, ...], gpu.Target] = {}
         self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
-        self._resolve_vaos: dict[int, Any] = {}
+        self._resolve_vaos: dict[int, moderngl.VertexArray] = {}
         # moderngl rebinds its "current" framebuffer after creating one: keep a live one bound
         # whenever a target is released, or the next creation raises GL_INVALID_OPERATION.
         self._idle_color = self.ctx.renderbuffer((1, 1), 4)
@@ -123,15 +132,20 @@ class Renderer:
     PROGRAMS: dict[str, tuple[str, str]] = {"phong": ("phong.vert", "phong.frag"),
                                             "resolve": ("resolve.vert", "resolve.frag")}
 
-    def _program_for(self, kind: str, defines: dict[str, int]) -> Any:
+    def _program_for(self, kind: str, defines: dict[str, int]) -> moderngl.Program:
         key = (kind, tuple(sorted(defines.items())))
         if key not in self._programs:
             vert, frag = self.PROGRAMS[kind]
-            self._programs[key] = self.ctx.program(vertex_shader=shader_source(vert, defines),
-                                                   fragment_shader=shader_source(frag, defines))
+            try:
+                self._programs[key] = self.ctx.program(
+                    vertex_shader=shader_source(vert, defines),
+                    fragment_shader=shader_source(frag, defines))
+            except Exception as exc:  # moderngl.Error: the compiler's log, files named
+                failed = frag if "fragment_shader" in str(exc) else vert
+                raise type(exc)(name_sources(str(exc), failed)) from None
         return self._programs[key]
 
-    def program(self, variant: Variant) -> Any:
+    def program(self, variant: Variant) -> moderngl.Program:
         return self._program_for("phong", variant.defines())
 
     @property
@@ -238,7 +252,7 @@ class Renderer:
         self.ctx.viewport = (0, 0, *target.size)
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         target.samples_texture.use(0)
-        program["u_samples"].value = 0
+        uniform(program, "u_samples").value = 0
         self._resolve_vaos[program.glo].render(moderngl.TRIANGLES, vertices=3)
 
     @staticmethod
@@ -282,7 +296,7 @@ class Renderer:
             self._bind_lights(program, lights, uploaded)
             if gpu_surface.texture is not None and "u_diffuse_map" in program:
                 gpu_surface.texture.use(0)
-                program["u_diffuse_map"].value = 0
+                uniform(program, "u_diffuse_map").value = 0
             self._draw_triangles(gpu_surface.vao(ctx, program), gpu_surface.triangles)
 
     def _variant(self, scene: Scene, surface: Surface, material: Material, output_srgb: bool,
@@ -292,7 +306,7 @@ class Renderer:
         lights = active_lights(scene.lights, material)
         return variant_for(scene, surface, material, lights, output_srgb, clamp), lights
 
-    def _draw_triangles(self, vao: Any, triangles: int) -> None:
+    def _draw_triangles(self, vao: moderngl.VertexArray, triangles: int) -> None:
         """One draw, or with ``batch_triangles`` set, batches finished one by one (see
         SOFTWARE_BATCH); the image is the same."""
         batch = self.batch_triangles
@@ -322,7 +336,7 @@ class Renderer:
         outside = bool(np.any(eye < lo) or np.any(eye > hi))
         return outside and mesh.closed
 
-    def _set_uniforms(self, program: Any, material: Any, scene: Scene,
+    def _set_uniforms(self, program: moderngl.Program, material: Material, scene: Scene,
                       clip_from_render: np.ndarray, eye: np.ndarray) -> None:
         ambient_term = np.asarray(material.ambient) * np.asarray(scene.ambient.color)
         values = {
@@ -337,11 +351,11 @@ class Renderer:
         for name, value in values.items():
             if name in program:
                 if isinstance(value, bytes):
-                    program[name].write(value)
+                    uniform(program, name).write(value)
                 else:
-                    program[name].value = value
+                    uniform(program, name).value = value
 
-    def _bind_lights(self, program: Any, lights: tuple[Light, ...],
+    def _bind_lights(self, program: moderngl.Program, lights: tuple[Light, ...],
                      uploaded: gpu.GpuMesh) -> None:
         if "Lights" not in program:
             return
@@ -350,5 +364,5 @@ class Renderer:
             self._light_buffer.release()
             self._light_buffer = self.ctx.buffer(reserve=len(block))
         self._light_buffer.write(block)
-        program["Lights"].binding = 0
+        cast("moderngl.UniformBlock", program["Lights"]).binding = 0
         self._light_buffer.bind_to_uniform_block(0)

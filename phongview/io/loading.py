@@ -124,7 +124,8 @@ def load_mesh(source: MeshSource) -> Mesh:
 
 def _stored_normals(geometry: Any) -> np.ndarray | None:
     """The vertex normals trimesh read from the file (not ones it would compute)."""
-    return geometry._cache.cache.get("vertex_normals")
+    normals = geometry._cache.cache.get("vertex_normals")
+    return None if normals is None else np.asarray(normals)
 
 
 class LoadedMeshes:

@@ -145,7 +145,8 @@ def _gltf_json(path: Path) -> dict[str, Any]:
         if data[:4] == b"glTF":  # GLB: 12-byte header, then the JSON chunk
             length = struct.unpack_from("<I", data, 12)[0]
             data = data[20:20 + length]
-        return json.loads(data.decode("utf-8"))
+        parsed: dict[str, Any] = json.loads(data.decode("utf-8"))
+        return parsed
     except (OSError, ValueError, struct.error, UnicodeDecodeError):
         return {}
 

@@ -28,7 +28,14 @@ from phongview.model.color import linear_to_srgb, srgb_to_linear
 from phongview.model.framing import scene_camera
 from phongview.model.transforms import clip_from_world
 from phongview.model.variant import active_lights
-from phongview.scene.data import DEFAULT_MATERIAL, DirectionalLight, Light, Material, Scene
+from phongview.scene.data import (
+    DEFAULT_MATERIAL,
+    Camera,
+    DirectionalLight,
+    Light,
+    Material,
+    Scene,
+)
 
 #: Candidate pixels evaluated per numpy batch (memory ~ 200 bytes each).
 BATCH_PIXELS = 1 << 21
@@ -172,7 +179,7 @@ def sample_texture(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
     x1, y1 = (x0 + 1) % w, (y0 + 1) % h
     top = linear[y0, x0] * (1 - tx) + linear[y0, x1] * tx
     bottom = linear[y1, x0] * (1 - tx) + linear[y1, x1] * tx
-    return top * (1 - ty) + bottom * ty
+    return np.asarray(top * (1 - ty) + bottom * ty)
 
 
 @dataclass(frozen=True)
@@ -228,7 +235,7 @@ def combine(scene: Scene, material: Material, kd: np.ndarray, diffuse: np.ndarra
             specular: np.ndarray) -> np.ndarray:
     """k_a i_a + k_d (sum of i_d max(N.L, 0)) + k_s (sum of the specular terms): (K, 3)."""
     ambient = np.asarray(material.ambient) * np.asarray(scene.ambient.color)
-    return ambient + kd * diffuse + np.asarray(material.specular) * specular
+    return np.asarray(ambient + kd * diffuse + np.asarray(material.specular) * specular)
 
 
 def _gouraud(surface: Surface, corner_ids: np.ndarray, alpha: np.ndarray, flip: np.ndarray,
@@ -248,7 +255,7 @@ def encode(linear: np.ndarray, color_space: str) -> np.ndarray:
     c = np.clip(linear, 0.0, 1.0)
     if color_space == "srgb":
         c = linear_to_srgb(c)
-    return np.round(c * 255.0).astype(np.uint8)
+    return np.asarray(np.round(c * 255.0).astype(np.uint8))
 
 
 def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
@@ -288,7 +295,8 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
 MSAA4_SAMPLES = ((0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875))
 
 
-def render_exact_sphere(scene: Scene, centre=(0.0, 0.0, 0.0), radius: float = 1.0,
+def render_exact_sphere(scene: Scene, centre: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                        radius: float = 1.0,
                         samples: int = 1) -> np.ndarray:
     """The analytic sphere, ray-cast per sample in float64 and shaded like the reference:
     (H, W, 4) uint8. With 4 samples, averaged in linear light as the MSAA resolve does."""
@@ -306,7 +314,7 @@ def render_exact_sphere(scene: Scene, centre=(0.0, 0.0, 0.0), radius: float = 1.
     return np.concatenate([rgb, np.full((height, width, 1), 255, np.uint8)], axis=2)
 
 
-def _exact_sphere_sample(scene: Scene, camera, world_from_clip: np.ndarray, c: np.ndarray,
+def _exact_sphere_sample(scene: Scene, camera: Camera, world_from_clip: np.ndarray, c: np.ndarray,
                          radius: float, ox: float, oy: float) -> np.ndarray:
     width, height = scene.render.width, scene.render.height
     ys, xs = np.mgrid[0:height, 0:width]

@@ -75,4 +75,5 @@ def near_far(camera: Camera, bounds: np.ndarray) -> tuple[float, float]:
 def clip_from_world(camera: Camera, bounds: np.ndarray, width: int, height: int) -> np.ndarray:
     """The full float64 projection the GL renderer and the reference both use."""
     near, far = near_far(camera, bounds)
-    return clip_from_view(camera.fov_y, width / height, near, far) @ view_from_world(camera)
+    return np.asarray(clip_from_view(camera.fov_y, width / height, near, far)
+                      @ view_from_world(camera))

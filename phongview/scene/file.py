@@ -67,7 +67,8 @@ def _light(index: int, table: Any) -> Light:
     _check_keys("light", table, keys)
     if kind == "point" and "position" not in table:
         raise SceneError(f"light[{index}].position: a point light needs a position")
-    return cls(**{k: v for k, v in table.items() if k != "type"})
+    light: Light = cls(**{k: v for k, v in table.items() if k != "type"})
+    return light
 
 
 def parse_scene(data: dict[str, Any], base_dir: Path) -> Scene:
