@@ -87,6 +87,17 @@ def test_save_and_load_round_trip(tmp_path):
     assert load_scene(out) == scene
 
 
+@pytest.mark.parametrize("name", ["new\nline.obj", "tab\tand\x01control.obj", 'quote " and \\.obj',
+                                  "ünïcode.obj"])
+def test_saved_scene_reads_back_any_mesh_path(tmp_path, name):
+    """The writer (tomli-w) escapes what TOML needs: the hand writer's output for a path with a
+    newline or a control character was refused by load_scene."""
+    scene = phongview.Scene(mesh=phongview.MeshSource(tmp_path / name))
+    out = tmp_path / "saved.toml"
+    save_scene(scene, out)
+    assert load_scene(out).mesh.path == tmp_path / name
+
+
 BAD = [
     ("[material]\nshininess = -1.0\n", "material.shininess"),
     ("[material]\ndiffuse = [0.5, 0.5]\n", "material.diffuse"),

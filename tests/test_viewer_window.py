@@ -56,6 +56,24 @@ def grab(display, window):
     return np.asarray(image.convert("RGBA"))
 
 
+def settled_frame(display, window, unlike=None, timeout=60.0):
+    """The window's image once a frame has been drawn and the window has stopped changing:
+    two grabs in a row equal, not all one colour, and (with ``unlike``) different from that
+    earlier image. Waits for the event instead of sleeping a fixed time, which failed on a
+    busy machine."""
+    end = time.time() + timeout
+    previous = None
+    while time.time() < end:
+        image = grab(display, window)
+        drawn = not np.all(image == image[0, 0])
+        changed = unlike is None or not np.array_equal(image, unlike)
+        if drawn and changed and previous is not None and np.array_equal(image, previous):
+            return image
+        previous = image
+        time.sleep(0.1)
+    raise AssertionError("the viewer drew no settled frame in time")
+
+
 def cpu_seconds(pid):
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
@@ -91,17 +109,16 @@ def test_orbit_save_and_parity(display, scene_file, tmp_path):
     try:
         window = xdo(display, "search", "--sync", "--onlyvisible", "--name", "phongview").split()[0]
         xdo(display, "windowfocus", "--sync", window, check=False)
+        with_panel = settled_frame(display, window)
         xdo(display, "key", "--window", window, "Tab")  # hide the panel: the bare render
-        time.sleep(1.0)
-        before = grab(display, window)
+        before = settled_frame(display, window, unlike=with_panel)
         # Orbit: a left drag across the model (to the right of where the panel was).
         xdo(display, "mousemove", "--window", window, "200", "120")
         xdo(display, "mousedown", "1")
         for x in range(205, 260, 5):
             xdo(display, "mousemove", "--window", window, str(x), "130")
         xdo(display, "mouseup", "1")
-        time.sleep(1.0)
-        after = grab(display, window)
+        after = settled_frame(display, window, unlike=before)
         assert (np.abs(after.astype(int) - before.astype(int)) > 8).mean() > 0.01
         xdo(display, "key", "--window", window, "ctrl+s")
         assert wait_for(out.exists), "Ctrl+S wrote nothing"
@@ -109,8 +126,9 @@ def test_orbit_save_and_parity(display, scene_file, tmp_path):
         start = phongview.load_scene(scene_file)
         assert saved.camera.position != start.camera.position
         assert (saved.render.width, saved.render.height) == SIZE
-        # Idle: no input for a few seconds, then measure.
-        time.sleep(2.0)
+        # Idle: once the last frame has settled, no input for a while, then measure.
+        settled_frame(display, window)
+        time.sleep(1.0)
         cpu0, t0 = cpu_seconds(viewer.pid), time.time()
         time.sleep(3.0)
         share = (cpu_seconds(viewer.pid) - cpu0) / (time.time() - t0)
