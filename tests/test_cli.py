@@ -184,3 +184,27 @@ def test_render_imports_no_window_toolkit(tmp_path):
             "bad = [m for m in ('glfw', 'imgui_bundle') if m in sys.modules]; "
             "print(bad); sys.exit(rc or (1 if bad else 0))")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+@pytest.mark.parametrize("module,package", [("glfw", "glfw"), ("imgui_bundle", "imgui-bundle")])
+def test_missing_viewer_library_is_one_line(capsys, monkeypatch, module, package):
+    """glfw and imgui-bundle are default dependencies; an install without one still gets a
+    line naming the package, not an internal error."""
+    for name in [m for m in sys.modules if m == "phongview.app.viewer"
+                 or m.startswith(("phongview.app.panel", f"{module}."))]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, module, None)  # import raises ModuleNotFoundError
+    code, err = run(["view"], capsys)
+    lines = err.strip().splitlines()
+    assert code != 0 and len(lines) == 1, err
+    assert lines[0].startswith("phongview: error: ") and package in lines[0]
+    assert "internal error" not in lines[0]
+
+
+def test_no_viewer_extra_is_needed():
+    """The plain install's dependencies include the viewer's libraries ([viewer] is an alias)."""
+    import tomllib
+
+    project = tomllib.loads((Path(__file__).parent.parent / "pyproject.toml").read_text())
+    names = {d.split(">")[0].split("=")[0].strip() for d in project["project"]["dependencies"]}
+    assert {"glfw", "imgui-bundle", "pyrr", "tomli-w"} <= names

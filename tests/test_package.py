@@ -68,3 +68,19 @@ def test_api_render_returns_a_pil_image():
                                                                   height=48))
     image = phongview.render(small)
     assert isinstance(image, Image.Image) and image.size == (64, 48)
+
+
+def test_missing_mesh_is_reported_as_such_without_opengl(monkeypatch, capsys, tmp_path):
+    """The mesh is loaded before the GL context is made: a bad file is named as the problem
+    even on a machine with no EGL."""
+    import moderngl
+
+    def fail(**kwargs):
+        raise Exception("eglGetDisplay failed")
+
+    monkeypatch.setattr(moderngl, "create_standalone_context", fail)
+    from phongview.app.cli import main
+
+    assert main(["render", str(tmp_path / "missing.stl"), "-o", str(tmp_path / "o.png")]) != 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "mesh file not found" in err[0], err
