@@ -86,17 +86,20 @@ LightSum lighting() {
 }
 
 void main() {
-    vec3 k_d = u_diffuse;
+    // The surface's own colour (texture, vertex colours) modulates k_a as well as k_d, so
+    // that the unlit side of a textured model shows its texture (three.js's Phong does too).
+    vec3 albedo = vec3(1.0);
 #if USE_TEXTURE
-    k_d *= texture(u_diffuse_map, v_uv).rgb;
+    albedo *= texture(u_diffuse_map, v_uv).rgb;
 #endif
 #if USE_VERTEX_COLOR
-    k_d *= v_color;
+    albedo *= v_color;
 #endif
+    vec3 k_d = u_diffuse * albedo;
     LightSum sum = lighting();
     vec3 color = vec3(0.0);
 #if USE_AMBIENT
-    color += u_ambient_term;
+    color += u_ambient_term * albedo;
 #endif
 #if USE_DIFFUSE
     color += k_d * sum.diffuse;

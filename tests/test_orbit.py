@@ -9,6 +9,8 @@ import pytest
 
 import phongview
 from phongview.app.orbit import MAX_PITCH, Orbit
+from phongview.model.framing import FILL, box_corners
+from phongview.model.transforms import clip_from_world
 
 
 def _forward(camera):
@@ -52,6 +54,13 @@ def test_pan_and_zoom_scale_with_the_model(size):
 def test_fit_keeps_the_direction_and_frames_the_bounds():
     orbit = Orbit(target=(9.0, 9.0, 9.0), distance=100.0, yaw=0.7, pitch=0.3)
     bounds = np.array([[-1.0, -2.0, -1.0], [1.0, 2.0, 1.0]])
-    fitted = orbit.fit(bounds, aspect=4 / 3)
-    assert np.allclose(fitted.target, 0.0) and (fitted.yaw, fitted.pitch) == (0.7, 0.3)
+    corners = box_corners(bounds)
+    fitted = orbit.fit(corners, aspect=4 / 3)
+    assert (fitted.yaw, fitted.pitch) == (0.7, 0.3)
     assert fitted.distance < orbit.distance
+    assert np.linalg.norm(fitted.target) < 0.5  # re-aimed at the box (tight: off its centre)
+    camera = fitted.camera()
+    clip = np.c_[corners, np.ones(8)] @ clip_from_world(camera, bounds, 400, 300).T
+    ndc = clip[:, :2] / clip[:, 3:]
+    assert np.abs(ndc).max() <= FILL + 1e-9  # every corner inside, the margin kept
+    assert np.isclose(max(np.ptp(ndc[:, 0]), np.ptp(ndc[:, 1])), 2 * FILL)  # and tight

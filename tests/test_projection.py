@@ -72,10 +72,13 @@ def test_a_wrong_projection_misses_the_pixel(gl, monkeypatch, broken):
         assert abs(x - EXPECTED[0]) > TOLERANCE_PX or abs(y - EXPECTED[1]) > TOLERANCE_PX
 
 
-@pytest.mark.parametrize("file,line", [("phong.frag", 113), ("phong_lighting.glsl", 62)])
-def test_shader_errors_name_the_file_and_line(gl, monkeypatch, file, line):
-    """A typo injected on one line of a shader file is reported at that file and line."""
+@pytest.mark.parametrize("file,code", [("phong.frag", "f_color = vec4(color, 1.0);"),
+                                       ("phong_lighting.glsl", "float n_dot_l = dot(N, L);")])
+def test_shader_errors_name_the_file_and_line(gl, monkeypatch, file, code):
+    """A typo injected on one line of a shader file (the main file or an include) is
+    reported at that file and line, not at its place in the inlined source."""
     read = shaders._read
+    line = read(file).splitlines().index(next(x for x in read(file).splitlines() if code in x)) + 1
 
     def with_typo(name: str) -> str:
         lines = read(name).splitlines()

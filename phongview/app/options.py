@@ -11,6 +11,7 @@ from typing import Any
 from phongview.errors import PhongviewError
 from phongview.scene.data import (
     COLOR_SPACES,
+    DEFAULT_CREASE_ANGLE,
     NORMALS_MODES,
     UP_AXIS_NAMES,
     VIEW_NAMES,
@@ -43,6 +44,16 @@ def _samples(text: str) -> int:
     return n
 
 
+def _degrees(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected degrees (0..180), got {text!r}") from None
+    if not 0.0 <= value <= 180.0:
+        raise argparse.ArgumentTypeError(f"expected degrees (0..180), got {text!r}")
+    return value
+
+
 def add_scene_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("mesh", nargs="?", help="mesh file (overrides the scene's mesh)")
     p.add_argument("--scene", help="scene file (TOML); default: the bundled default scene")
@@ -50,6 +61,9 @@ def add_scene_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--msaa", type=_samples, help="MSAA samples (0 or 1 = off)")
     p.add_argument("--color-space", choices=COLOR_SPACES)
     p.add_argument("--normals", choices=NORMALS_MODES, help="normals mode for the mesh")
+    p.add_argument("--crease-angle", type=_degrees, metavar="DEG",
+                   help="split normals where faces meet at a sharper angle (default for "
+                        f"meshes without stored normals: {DEFAULT_CREASE_ANGLE:g})")
     p.add_argument("--view", choices=VIEW_NAMES, help="framing direction when there is no camera")
     p.add_argument("--up", choices=UP_AXIS_NAMES, help="up axis for the automatic framing")
 
@@ -79,9 +93,11 @@ def _apply_flags(scene: Scene, args: argparse.Namespace) -> Scene:
         render["color_space"] = args.color_space
     if render:
         scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render, **render))
-    if args.normals and scene.mesh is not None:
-        scene = dataclasses.replace(scene, mesh=dataclasses.replace(scene.mesh,
-                                                                    normals=args.normals))
+    if scene.mesh is not None and (args.normals or args.crease_angle is not None):
+        mesh = dataclasses.replace(scene.mesh, normals=args.normals or scene.mesh.normals)
+        if args.crease_angle is not None:
+            mesh = dataclasses.replace(mesh, crease_angle=args.crease_angle)
+        scene = dataclasses.replace(scene, mesh=mesh)
     if args.view or args.up:
         framing = Framing(view=args.view or scene.framing.view, up=args.up or scene.framing.up)
         scene = dataclasses.replace(scene, framing=framing)

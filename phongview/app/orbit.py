@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from phongview.model.framing import UP_AXES, frame_bounds
+from phongview.model.framing import UP_AXES, frame_points
 from phongview.model.transforms import rotation_about
 from phongview.scene.data import Camera
 
@@ -33,6 +33,11 @@ def _basis(up: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return u, forward, right
 
 
+def nearest_axis(vector: tuple[float, float, float]) -> str:
+    """The name in ``UP_AXES`` of the axis closest to ``vector``."""
+    return max(UP_AXES, key=lambda name: float(np.dot(UP_AXES[name], vector)))
+
+
 @dataclass(frozen=True)
 class Orbit:
     target: tuple[float, float, float]
@@ -44,7 +49,10 @@ class Orbit:
 
     # -- conversions ------------------------------------------------------------------------
     @classmethod
-    def from_camera(cls, camera: Camera, up: str = "+Y") -> Orbit:
+    def from_camera(cls, camera: Camera, up: str | None = None) -> Orbit:
+        """The orbit through ``camera`` about the axis ``up`` (default: the axis nearest the
+        camera's own up)."""
+        up = nearest_axis(camera.up) if up is None else up
         u, f, r = _basis(up)
         offset = np.asarray(camera.position) - np.asarray(camera.target)
         distance = float(np.linalg.norm(offset))
@@ -53,11 +61,6 @@ class Orbit:
         yaw = math.atan2(float(np.dot(d, r)), float(np.dot(d, f)))
         pitch = float(np.clip(pitch, -MAX_PITCH, MAX_PITCH))
         return cls(camera.target, distance, yaw, pitch, up, camera.fov_y)
-
-    @classmethod
-    def framing(cls, bounds: np.ndarray, aspect: float, up: str = "+Y",
-                fov_y: float = 45.0) -> Orbit:
-        return cls.from_camera(frame_bounds(bounds, fov_y, aspect, up=up), up)
 
     def camera(self) -> Camera:
         u, f, _ = _basis(self.up)
@@ -88,10 +91,16 @@ class Orbit:
         """Wheel steps: positive moves toward the target (never through it)."""
         return replace(self, distance=max(self.distance * ZOOM_PER_STEP ** steps, 1e-30))
 
-    def fit(self, bounds: np.ndarray, aspect: float) -> Orbit:
-        """The same direction, re-aimed at the centre of ``bounds`` at a distance that fits."""
-        framed = Orbit.framing(bounds, aspect, self.up, self.fov_y)
-        return replace(self, target=framed.target, distance=framed.distance)
+    def fit(self, points: np.ndarray, aspect: float,
+            region: tuple[float, float] = (-1.0, 1.0)) -> Orbit:
+        """The same direction, re-aimed and moved so that ``points`` (K, 3) fill the view
+        (``region``: the NDC x range to fit, as ``frame_points`` takes it)."""
+        camera = self.camera()
+        direction = np.asarray(camera.position) - np.asarray(camera.target)
+        framed = frame_points(points, direction, np.asarray(camera.up), self.fov_y, aspect,
+                              region=region)
+        distance = float(np.linalg.norm(np.asarray(framed.position) - np.asarray(framed.target)))
+        return replace(self, target=framed.target, distance=distance)
 
     def with_up(self, up: str) -> Orbit:
         """The same view position with another up axis (the orbit re-bases around it)."""

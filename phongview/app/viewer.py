@@ -21,15 +21,16 @@ import imgui_bundle  # noqa: F401  -- first: it points pyGLFW at its bundled GLF
 from imgui_bundle import imgui
 
 from phongview.app.options import resolve_scene
-from phongview.app.orbit import Orbit
-from phongview.app.panel import PanelState, draw_panel
+from phongview.app.orbit import Orbit, nearest_axis
+from phongview.app.panel import PANEL_WIDTH, PanelState, draw_panel
 from phongview.errors import PhongviewError
 from phongview.geometry.mesh import Mesh
 from phongview.gl.context import attach_to_current_context
 from phongview.gl.renderer import Renderer
 from phongview.io.loading import load_mesh
 from phongview.io.output import save_scene, write_png
-from phongview.scene.data import UP_AXIS_NAMES, Scene
+from phongview.model.framing import frame_points, view_axes
+from phongview.scene.data import UP_AXIS_NAMES, Camera, Scene
 from phongview.scene.file import load_scene
 
 FRAMES_AFTER_INPUT = 3
@@ -53,8 +54,8 @@ class Viewer:
         self.window = _create_window(_title(scene), size)
         self.renderer = Renderer(attach_to_current_context())
         self.mesh = self._load(scene, mesh)
-        self.home = self._initial_orbit()
-        self.orbit = self.home
+        self.home = self.camera = self._initial_camera()
+        self.up_axis = nearest_axis(self.camera.up)  # the orbit's turntable axis
         self._install_callbacks()
         imgui.create_context()
         imgui.get_io().set_ini_filename("")
@@ -74,17 +75,31 @@ class Viewer:
         w, h = glfw.get_framebuffer_size(self.window)
         return max(w, 1) / max(h, 1)
 
-    def _initial_orbit(self) -> Orbit:
-        up = self.scene.framing.up
+    def _free_region(self) -> tuple[float, float]:
+        """The NDC x range the panel leaves free (the whole width with the panel hidden)."""
+        width, _ = glfw.get_window_size(self.window)
+        if not self.show_panel or width <= 2 * PANEL_WIDTH:
+            return (-1.0, 1.0)
+        return (-1.0 + 2.0 * PANEL_WIDTH / width, 1.0)
+
+    def _initial_camera(self) -> Camera:
+        """The scene's camera exactly as given, or the automatic framing (``--view``,
+        ``[framing]``) fitted into the part of the window beside the panel: with the panel
+        hidden, the camera ``phongview render`` uses."""
         if self.scene.camera is not None:
-            return Orbit.from_camera(self.scene.camera, up)
-        return Orbit.framing(self.mesh.view_bounds, self._aspect(), up)
+            return self.scene.camera
+        return frame_points(self.mesh.view_points,
+                            *view_axes(self.scene.framing.view, self.scene.framing.up),
+                            aspect=self._aspect(), region=self._free_region())
+
+    def _orbit(self) -> Orbit:
+        return Orbit.from_camera(self.camera, self.up_axis)
 
     def frame_scene(self) -> Scene:
-        """The scene as the window shows it: the orbit's camera, the framebuffer's size."""
+        """The scene as the window shows it: the current camera, the framebuffer's size."""
         w, h = glfw.get_framebuffer_size(self.window)
         render = dataclasses.replace(self.scene.render, width=max(w, 1), height=max(h, 1))
-        return dataclasses.replace(self.scene, camera=self.orbit.camera(), render=render)
+        return dataclasses.replace(self.scene, camera=self.camera, render=render)
 
     def open_file(self, path: Path) -> None:
         """Load a dropped file: a scene file replaces the scene, anything else the mesh."""
@@ -101,7 +116,8 @@ class Viewer:
             self.state.message = f"error: {exc}"
             return
         self.scene = scene
-        self.home = self.orbit = self._initial_orbit()
+        self.home = self.camera = self._initial_camera()
+        self.up_axis = nearest_axis(self.camera.up)
         glfw.set_window_title(self.window, _title(scene))
         self.state.message = f"loaded {path.name}"
 
@@ -124,16 +140,19 @@ class Viewer:
             self.state.message = f"error: {exc}"
 
     def cycle_up(self) -> None:
-        up = UP_AXIS_NAMES[(UP_AXIS_NAMES.index(self.orbit.up) + 2) % len(UP_AXIS_NAMES)]
-        self.orbit = self.orbit.with_up(up)
+        up = UP_AXIS_NAMES[(UP_AXIS_NAMES.index(self.up_axis) + 2) % len(UP_AXIS_NAMES)]
+        self.camera, self.up_axis = self._orbit().with_up(up).camera(), up
         self.state.message = f"up axis {up}"
+
+    def frame_model(self) -> None:
+        """F: the same direction, moved so the model fills the free part of the window."""
+        self.camera = self._orbit().fit(self.mesh.view_points, self._aspect(),
+                                        self._free_region()).camera()
 
     def _keys(self) -> dict[tuple[int, bool], Callable[[], None]]:
         return {
-            (glfw.KEY_F, False): lambda: setattr(self, "orbit",
-                                                 self.orbit.fit(self.mesh.view_bounds,
-                                                                self._aspect())),
-            (glfw.KEY_R, False): lambda: setattr(self, "orbit", self.home),
+            (glfw.KEY_F, False): self.frame_model,
+            (glfw.KEY_R, False): lambda: setattr(self, "camera", self.home),
             (glfw.KEY_U, False): self.cycle_up,
             (glfw.KEY_TAB, False): lambda: setattr(self, "show_panel", not self.show_panel),
             (glfw.KEY_F12, False): self.screenshot,
@@ -189,15 +208,15 @@ class Viewer:
         x0, y0 = self.cursor
         self.cursor = (x, y)
         if self.drag == "orbit":
-            self.orbit = self.orbit.rotate(x - x0, y - y0)
+            self.camera = self._orbit().rotate(x - x0, y - y0).camera()
         elif self.drag == "pan":
             _, height = glfw.get_window_size(window)
-            self.orbit = self.orbit.pan(x - x0, y - y0, max(height, 1))
+            self.camera = self._orbit().pan(x - x0, y - y0, max(height, 1)).camera()
 
     def _on_scroll(self, window: Any, dx: float, dy: float) -> None:
         self._wake()
         if not self._panel_has("want_capture_mouse"):
-            self.orbit = self.orbit.zoom(dy)
+            self.camera = self._orbit().zoom(dy).camera()
 
     # -- drawing ---------------------------------------------------------------------------
     def draw(self) -> None:

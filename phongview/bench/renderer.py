@@ -53,7 +53,7 @@ class BenchRenderer(Renderer):
             target = self.target(settings.width, settings.height, settings.msaa, False)
             uploaded = self.upload(mesh)
             program = self._program_for("flat_color", {})
-            clip_from_render, eye = self._frame(scene, mesh, uploaded)
+            clip_from_render, eye, _ = self._frame(scene, mesh, uploaded)
             matrix = clip_from_render.T.astype(np.float32).tobytes()  # GLSL: column-major
             uniform(program, "u_clip_from_world").write(matrix)
             uniform(program, "u_color").value = (0.8, 0.5, 0.2)

@@ -16,6 +16,11 @@ import numpy as np
 from phongview.geometry.topology import extent, is_closed
 from phongview.scene.data import Material
 
+#: The stray-vertex rule of ``Mesh.view_bounds`` applies from this many vertices on: its
+#: 1st and 99th percentiles then leave out at least one vertex at each end (on fewer, they
+#: are the extreme vertices themselves, or collapse a triangle's box to a point).
+OUTLIER_MIN_VERTICES = 101
+
 
 @dataclass(frozen=True, eq=False)
 class Texture:
@@ -71,16 +76,36 @@ class Mesh:
 
         ``bounds``, unless a few far-flung vertices dominate it (a corrupt file, a stray
         point): when the central 98% of the vertices, per axis, span under 1/1000 of the full
-        box, that central box is used, so the bulk of the mesh is what shows.
+        box, that central box is used, so the bulk of the mesh is what shows. The rule needs
+        ``OUTLIER_MIN_VERTICES`` vertices to mean anything (on a triangle the percentiles
+        are the corners themselves) and never gives a box of zero size.
         """
         full = self.bounds
-        extent = float(np.linalg.norm(full[1] - full[0]))
-        step = max(1, sum(len(s.positions) for s in self.surfaces) // 100_000)
+        count = sum(len(s.positions) for s in self.surfaces)
+        if count < OUTLIER_MIN_VERTICES:
+            return full
+        extent_full = float(np.linalg.norm(full[1] - full[0]))
+        step = max(1, count // 100_000)
         sample = np.concatenate([s.positions[::step] for s in self.surfaces])  # no full copy
         core = _central_box(sample)
-        if float(np.linalg.norm(core[1] - core[0])) < 1e-3 * extent:
+        core_size = float(np.linalg.norm(core[1] - core[0]))
+        if 0.0 < core_size < 1e-3 * extent_full:
             return core
         return full
+
+    @functools.cached_property
+    def view_points(self) -> np.ndarray:
+        """(K, 3) float64: the drawn vertices inside ``view_bounds``, which the automatic
+        camera fits (all of them: a sample could leave one outside the image)."""
+        lo, hi = self.view_bounds
+        trimmed = not np.array_equal(self.view_bounds, self.bounds)
+        parts = []
+        for surface in self.surfaces:
+            drawn = _drawn(surface)
+            if trimmed:
+                drawn = drawn[np.all((drawn >= lo) & (drawn <= hi), axis=1)]
+            parts.append(drawn)
+        return np.concatenate(parts)
 
     @functools.cached_property
     def closed(self) -> bool:
@@ -97,9 +122,13 @@ def _central_box(points: np.ndarray) -> np.ndarray:
     return np.array([[r[low] for r in ranked], [r[high] for r in ranked]])
 
 
-def _drawn_bounds(surface: Surface) -> tuple[np.ndarray, np.ndarray]:
-    """Min and max over the vertices the triangles use (a mask, not a 3x gather)."""
+def _drawn(surface: Surface) -> np.ndarray:
+    """(K, 3): the vertices the triangles use (a mask, not a 3x gather)."""
     used = np.zeros(len(surface.positions), dtype=bool)
     used[surface.indices.ravel()] = True
-    drawn = surface.positions if used.all() else surface.positions[used]
-    return extent(drawn)
+    return surface.positions if used.all() else surface.positions[used]
+
+
+def _drawn_bounds(surface: Surface) -> tuple[np.ndarray, np.ndarray]:
+    """Min and max over the vertices the triangles use."""
+    return extent(_drawn(surface))

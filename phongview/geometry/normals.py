@@ -44,13 +44,17 @@ def _accumulate(index: np.ndarray, values: np.ndarray, count: int) -> np.ndarray
 
 
 def _summed_face_normals(positions: np.ndarray, indices: np.ndarray, group: np.ndarray | None,
-                         count: int) -> np.ndarray:
+                         count: int, faces_out: np.ndarray | None = None) -> np.ndarray:
     """(count, 3): every face's area-weighted normal added to the groups of its corners
     (``group`` None: each vertex its own group). No (M, 3) temporaries: chunk by chunk, in
-    chunks large enough that the (count,) bincount outputs are few."""
+    chunks large enough that the (count,) bincount outputs are few. ``faces_out`` (3, M), if
+    given, receives the face normals on the way."""
     summed = np.zeros((3, count), dtype=np.float64)
-    for _, part, a, b, c in face_chunks(positions, indices, chunk=4 * FACE_CHUNK):
+    for start, part, a, b, c in face_chunks(positions, indices, chunk=4 * FACE_CHUNK):
         normal = cross(b - a, c - a)
+        if faces_out is not None:
+            for k in range(3):
+                faces_out[k, start:start + len(part)] = normal[k]
         corners = (part if group is None else np.take(group, part)).T.ravel()  # 3 corners
         for k in range(3):
             summed[k] += np.bincount(corners, np.tile(normal[k], 3), minlength=count)
@@ -80,19 +84,60 @@ def smooth_normals(positions: np.ndarray, indices: np.ndarray,
     group = position_groups(positions) if group is None else group
     if crease_angle is None:
         return shared_smooth_normals(positions, indices, group)[0]
-    corner_group = gather(group, np.asarray(indices, dtype=np.intp).ravel())
-    return _creased(indices, face_normals(positions, indices), corner_group, crease_angle)
+    return creased_normals(positions, indices, crease_angle, group)[0]
 
 
-def shared_smooth_normals(positions: np.ndarray, indices: np.ndarray,
-                          group: np.ndarray) -> tuple[Remap, float]:
+def creased_normals(positions: np.ndarray, indices: np.ndarray, crease_angle: float,
+                    group: np.ndarray) -> tuple[Remap, float]:
+    """``smooth_normals`` with a crease angle, and the enclosed volume (as
+    ``shared_smooth_normals`` gives it).
+
+    Fast where nothing creases: when every face at a position is within half the angle of the
+    position's smooth normal, every pair is within the angle, so each corner there averages
+    all of the position's faces, which is the shared smooth normal. Only corners at the other
+    positions (on sharp edges) compare faces pair by pair, and only they get new vertices: a
+    smooth 1.31M-face sphere costs about the smooth pass, not 6.5 s.
+    """
+    face_axes = np.empty((3, len(indices)), dtype=np.float64)  # area-weighted, from the pass
+    (_, shared, shared_indices), volume = shared_smooth_normals(positions, indices, group,
+                                                                face_axes)
+    # Per corner, (own face) . (smooth normal) >= cos(angle / 2) |face|, a coordinate at a
+    # time (no (3M, 3) gathers; a zero-area face agrees with anything).
+    corners = np.asarray(indices, dtype=np.intp)
+    shared_axes = [np.ascontiguousarray(shared[:, k]) for k in range(3)]
+    limit = np.sqrt(np.einsum("ij,ij->j", face_axes, face_axes))
+    limit *= np.cos(np.radians(crease_angle) / 2.0) - 1e-12
+    smooth_group = np.ones(int(group.max()) + 1 if len(group) else 0, dtype=bool)
+    for k in range(3):
+        vertex = corners[:, k]
+        agree = sum(face_axes[a] * np.take(shared_axes[a], vertex) for a in range(3))
+        smooth_group[np.take(group, vertex[agree < limit])] = False
+    if smooth_group.all():
+        return (np.arange(len(positions)), shared, shared_indices), volume
+    fn = face_axes.T
+    corner_vertex = corners.ravel()
+    corner_group = gather(group, corner_vertex)
+    hard = np.flatnonzero(~smooth_group[corner_group])
+    corner_n = _creased(fn, normalize(fn), hard // 3, corner_group[hard], crease_angle)
+    source, normals, inverse = _dedupe(corner_vertex[hard], corner_n)
+    flat = shared_indices.ravel().copy()
+    flat[hard] = len(positions) + inverse
+    remap = (np.concatenate([np.arange(len(positions)), source]),
+             np.concatenate([shared, normals]), flat.reshape(-1, 3).astype(np.uint32))
+    return remap, volume
+
+
+def shared_smooth_normals(positions: np.ndarray, indices: np.ndarray, group: np.ndarray,
+                          faces_out: np.ndarray | None = None) -> tuple[Remap, float]:
     """``smooth_normals`` without a crease angle, and the signed volume the triangles enclose
     (meaningful where they are closed) as a by-product: with S_g the summed face normals
     (b - a) x (c - a) at position g, sum_g S_g . p_g = sum_f 3 a . (b x c) = 18 V, in linear
-    time on the vertices instead of a second pass over the faces."""
+    time on the vertices instead of a second pass over the faces. ``faces_out`` (3, M), if
+    given, receives the area-weighted face normals."""
     count = int(group.max()) + 1 if len(group) else 0
     identity = is_identity(group, count)
-    summed = _summed_face_normals(positions, indices, None if identity else group, count)
+    summed = _summed_face_normals(positions, indices, None if identity else group, count,
+                                  faces_out)
     if identity:
         at_group = positions
     else:
@@ -120,25 +165,26 @@ def _corner_pairs(corner_group: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return order[a], order[b]
 
 
-def _creased(indices: np.ndarray, fn: np.ndarray, corner_group: np.ndarray,
-             crease_angle: float) -> Remap:
-    unit_fn = normalize(fn)
-    corner_face = np.repeat(np.arange(len(indices)), 3)
+def _creased(fn: np.ndarray, unit_fn: np.ndarray, corner_face: np.ndarray,
+             corner_group: np.ndarray, crease_angle: float) -> np.ndarray:
+    """(K, 3) unit normal of each given corner: the area-weighted sum of the faces at its
+    position within ``crease_angle`` of its own face (falling back to its face's normal)."""
     ca, cb = _corner_pairs(corner_group)
     fa, fb = corner_face[ca], corner_face[cb]
     cos_limit = np.cos(np.radians(crease_angle))
     keep = np.einsum("ij,ij->i", unit_fn[fa], unit_fn[fb]) >= cos_limit - 1e-12
     summed = _accumulate(ca[keep], fn[fb[keep]], len(corner_group))
-    corner_n = normalize(summed, unit_fn[corner_face])
-    return _dedupe(indices.ravel(), corner_n)
+    return normalize(summed, unit_fn[corner_face])
 
 
-def _dedupe(corner_vertex: np.ndarray, corner_n: np.ndarray) -> Remap:
-    """One vertex per distinct (source vertex, normal) among the corners."""
+def _dedupe(corner_vertex: np.ndarray,
+            corner_n: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One vertex per distinct (source vertex, normal) among the corners: (source (K,),
+    normals (K, 3), the vertex of each corner (C,))."""
     key = np.concatenate([corner_vertex[:, None].astype(np.float64), np.round(corner_n, 9)], axis=1)
     rows = np.ascontiguousarray(key).view(np.dtype((np.void, 32))).ravel()
     _, first, inverse = np.unique(rows, return_index=True, return_inverse=True)
-    return corner_vertex[first], corner_n[first], inverse.reshape(-1, 3).astype(np.uint32)
+    return corner_vertex[first], corner_n[first], inverse.reshape(-1)
 
 
 def flat_normals(positions: np.ndarray, indices: np.ndarray) -> Remap:

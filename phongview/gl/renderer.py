@@ -22,9 +22,9 @@ from phongview.gl.shaders import name_sources, shader_source
 from phongview.io.loading import LoadedMeshes
 from phongview.model.color import linear_to_srgb
 from phongview.model.framing import scene_camera
-from phongview.model.transforms import clip_from_world
+from phongview.model.transforms import clip_from_world, with_world_lights
 from phongview.model.variant import Variant, active_lights, variant_for
-from phongview.scene.data import DirectionalLight, Light, Material, Scene
+from phongview.scene.data import Camera, DirectionalLight, Light, Material, Scene
 
 if TYPE_CHECKING:
     import moderngl
@@ -265,17 +265,19 @@ class Renderer:
             background = linear_to_srgb(background)
         return tuple(np.round(background * 255.0) / 255.0)
 
-    def _frame(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh) -> tuple[np.ndarray, ...]:
-        """(clip_from_render (4, 4) float64, the eye in render space (3,) float64)."""
+    def _frame(self, scene: Scene, mesh: Mesh,
+               uploaded: gpu.GpuMesh) -> tuple[np.ndarray, np.ndarray, Camera]:
+        """(clip_from_render (4, 4) float64, the eye in render space (3,) float64, the
+        camera in world space)."""
         w, h = scene.render.width, scene.render.height
         bounds = mesh.view_bounds
-        camera = scene_camera(scene, bounds)
+        camera = scene_camera(scene, bounds, mesh.view_points)
         world_from_render = np.eye(4)
         world_from_render[:3, :3] *= uploaded.radius
         world_from_render[:3, 3] = uploaded.centre
         clip_from_render = clip_from_world(camera, bounds, w, h) @ world_from_render
         eye = (np.asarray(camera.position) - uploaded.centre) / uploaded.radius
-        return clip_from_render, eye
+        return clip_from_render, eye, camera
 
     def _draw_mesh(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh,
                    output_srgb: bool, clamp: bool = True) -> None:
@@ -283,7 +285,8 @@ class Renderer:
         import moderngl
 
         ctx.enable(moderngl.DEPTH_TEST)
-        clip_from_render, eye = self._frame(scene, mesh, uploaded)
+        clip_from_render, eye, camera = self._frame(scene, mesh, uploaded)
+        scene = with_world_lights(scene, camera)  # camera-space lights follow the camera
         self._set_culling(self._can_cull(mesh, eye, uploaded))
         for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
             material = scene.material.over(surface.material)

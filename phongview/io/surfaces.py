@@ -12,6 +12,7 @@ from phongview.errors import MeshError
 from phongview.geometry.mesh import Mesh, Surface
 from phongview.geometry.normals import (
     Remap,
+    creased_normals,
     face_normals,
     flat_normals,
     is_identity,
@@ -21,7 +22,7 @@ from phongview.geometry.normals import (
 )
 from phongview.geometry.topology import gather, position_groups, unique_positions
 from phongview.io.materials import Look
-from phongview.scene.data import MeshSource
+from phongview.scene.data import DEFAULT_CREASE_ANGLE, MeshSource
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,29 +69,44 @@ def finish_mesh(surfaces: list[Surface], path: Path, notes: list[str], what: str
             raise MeshError(f"{path.name}: no triangle has finite vertices (NaN or infinite "
                             "coordinates)")
         raise MeshError(f"{path.name} holds {what}: nothing to render")
-    mesh = Mesh(tuple(surfaces), name=path.stem.split(".")[0] or path.name, warnings=tuple(notes))
-    _check_extent(mesh, path)
+    name = path.stem.split(".")[0] or path.name
+    mesh = Mesh(tuple(surfaces), name=name, warnings=tuple(notes))
+    flat = _check_extent(mesh, path)
+    if flat:
+        notes.append(f"{path.name}: {flat} of {mesh.triangle_count} faces have zero area "
+                     "(their corners on one line): they draw nothing")
+        mesh = Mesh(tuple(surfaces), name=name, warnings=tuple(notes))
     return mesh
 
 
-def _check_extent(mesh: Mesh, path: Path) -> None:
-    """Refuse meshes that would draw nothing visible: zero area, or bounds that overflow."""
+#: A face whose doubled area |(b - a) x (c - a)| is at most this fraction of the squared
+#: extent of the mesh (its ``view_bounds``) has zero area: its corners are on one line up to
+#: rounding.
+ZERO_AREA = 1e-12
+
+
+def _check_extent(mesh: Mesh, path: Path) -> int:
+    """Refuse meshes that would draw nothing visible (no face with area, or bounds that
+    overflow); the number of zero-area faces otherwise."""
     lo, hi = mesh.bounds
     with np.errstate(over="ignore", invalid="ignore"):
         extent = float(np.linalg.norm(hi - lo))
     if not np.isfinite(extent):
         raise MeshError(f"{path.name}: coordinates span more than floating point can hold")
-    if extent == 0.0 or not any(_has_area(s.positions, s.indices) for s in mesh.surfaces):
-        raise MeshError(f"{path.name}: all {mesh.triangle_count} triangles have zero area "
-                        "(every vertex at one point or on one line)")
+    view_lo, view_hi = mesh.view_bounds  # relative to what is framed: a stray vertex at
+    view = float(np.linalg.norm(view_hi - view_lo))  # 1e30 would make every face "flat"
+    limit = ZERO_AREA * view * view
+    flat = sum(_zero_area_faces(s.positions, s.indices, limit) for s in mesh.surfaces)
+    if extent == 0.0 or flat == mesh.triangle_count:
+        raise MeshError(f"{path.name}: no face with non-zero area (all {mesh.triangle_count} "
+                        "faces have their corners at one point or on one line)")
+    return flat
 
 
-def _has_area(positions: np.ndarray, indices: np.ndarray) -> bool:
-    """Whether any triangle has non-zero area (a cheap look at the first ones first)."""
-    head = indices[:1024]
-    if np.any(face_normals(positions, head) != 0):
-        return True
-    return bool(np.any(face_normals(positions, indices) != 0))
+def _zero_area_faces(positions: np.ndarray, indices: np.ndarray, limit: float) -> int:
+    """How many faces have a doubled area of at most ``limit``."""
+    doubled = np.linalg.norm(face_normals(positions, indices), axis=1)
+    return int(np.count_nonzero(doubled <= limit))
 
 
 def _valid_faces(vertices: np.ndarray, faces: np.ndarray, name: str,
@@ -203,7 +219,10 @@ def _normals(positions: np.ndarray, faces: np.ndarray, file_normals: np.ndarray 
         _, smooth, _ = smooth_normals(positions, faces)
         mixed = np.where(good[:, None], normalize(file_normals), smooth)
         return (np.arange(len(positions)), mixed, faces.astype(np.uint32)), None
-    if source.crease_angle is None:
-        return shared_smooth_normals(positions, faces,
-                                     position_groups(positions) if group is None else group)
-    return smooth_normals(positions, faces, source.crease_angle, group), None
+    group = position_groups(positions) if group is None else group
+    crease = source.crease_angle
+    if crease is None and source.normals == "auto":  # no stored normals: keep hard edges
+        crease = DEFAULT_CREASE_ANGLE
+    if crease is None:
+        return shared_smooth_normals(positions, faces, group)
+    return creased_normals(positions, faces, crease, group)

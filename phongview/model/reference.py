@@ -9,8 +9,10 @@ project (clip_from_world) -> rasterise at pixel centres -> interpolate perspecti
 N (the interpolated normal, renormalised; flipped on back faces when two_sided), L (to the
 light: -normalize(direction), or normalize(position - P)), V = normalize(eye - P), and
 R = 2 (N.L) N - L are unit vectors pointing away from the surface. The specular term is zero
-where N.L <= 0, and 0^0 = 1. A point light exactly at P adds nothing. k_d is multiplied by the
-texture (sRGB-decoded, bilinear at the base level) and by vertex colours.
+where N.L <= 0, and 0^0 = 1. A point light exactly at P adds nothing. The surface's own colour
+(albedo: the texture, sRGB-decoded, bilinear at the base level, times vertex colours)
+multiplies k_d and k_a alike: I = (k_a i_a + sum k_d i_d max(N.L, 0)) albedo + specular.
+Lights given in camera space are turned into world lights for the frame's camera first.
 
 Rasterisation is homogeneous (Olano & Greer 1997): barycentrics come from the inverse of each
 triangle's clip-space (x, y, w) matrix, so no clipping is needed and the camera may sit inside
@@ -26,7 +28,7 @@ import numpy as np
 from phongview.geometry.mesh import Mesh, Surface
 from phongview.model.color import linear_to_srgb, srgb_to_linear
 from phongview.model.framing import scene_camera
-from phongview.model.transforms import clip_from_world
+from phongview.model.transforms import clip_from_world, with_world_lights
 from phongview.model.variant import active_lights
 from phongview.scene.data import (
     DEFAULT_MATERIAL,
@@ -222,20 +224,23 @@ def _shade_surface(scene: Scene, surface: Surface, material: Material, tri: np.n
     else:
         N = np.where(flip, -N, N)
         diffuse, specular = light_sums(P, N, V, lights, material.shininess or 0.0)
-    kd = np.broadcast_to(np.asarray(material.diffuse), P.shape).copy()
+    albedo = np.ones_like(P)  # the texture and vertex colours: they modulate k_d and k_a
     if surface.texture is not None and surface.uvs is not None:
-        kd *= sample_texture(surface.texture.image,
-                             np.einsum("ki,kij->kj", alpha, surface.uvs[corner_ids]))
+        albedo *= sample_texture(surface.texture.image,
+                                 np.einsum("ki,kij->kj", alpha, surface.uvs[corner_ids]))
     if surface.colors is not None:
-        kd *= np.einsum("ki,kij->kj", alpha, surface.colors[corner_ids])
-    return combine(scene, material, kd, diffuse, specular)
+        albedo *= np.einsum("ki,kij->kj", alpha, surface.colors[corner_ids])
+    return combine(scene, material, diffuse, specular, albedo)
 
 
-def combine(scene: Scene, material: Material, kd: np.ndarray, diffuse: np.ndarray,
-            specular: np.ndarray) -> np.ndarray:
-    """k_a i_a + k_d (sum of i_d max(N.L, 0)) + k_s (sum of the specular terms): (K, 3)."""
+def combine(scene: Scene, material: Material, diffuse: np.ndarray, specular: np.ndarray,
+            albedo: np.ndarray | float = 1.0) -> np.ndarray:
+    """(k_a i_a + k_d sum of i_d max(N.L, 0)) albedo + k_s (sum of the specular terms):
+    (K, 3). ``albedo`` (K, 3) is the surface's own colour, a diffuse texture times vertex
+    colours: it modulates k_a as well as k_d (phongview reads no ambient textures)."""
     ambient = np.asarray(material.ambient) * np.asarray(scene.ambient.color)
-    return np.asarray(ambient + kd * diffuse + np.asarray(material.specular) * specular)
+    kd = np.asarray(material.diffuse)
+    return np.asarray((ambient + kd * diffuse) * albedo + np.asarray(material.specular) * specular)
 
 
 def _gouraud(surface: Surface, corner_ids: np.ndarray, alpha: np.ndarray, flip: np.ndarray,
@@ -262,7 +267,8 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     """Render ``scene`` with ``mesh`` in float64. Slow but exact; MSAA is not modelled."""
     width, height = scene.render.width, scene.render.height
     bounds = mesh.view_bounds
-    camera = scene_camera(scene, bounds)
+    camera = scene_camera(scene, bounds, mesh.view_points)
+    scene = with_world_lights(scene, camera)
     clip_from = clip_from_world(camera, bounds, width, height)
     stacked = _stack(mesh)
     homogeneous = np.concatenate([stacked.corners, np.ones((*stacked.corners.shape[:2], 1))], 2)
@@ -304,6 +310,7 @@ def render_exact_sphere(scene: Scene, centre: tuple[float, float, float] = (0.0,
     c = np.asarray(centre, dtype=np.float64)
     bounds = np.array([c - radius, c + radius])
     camera = scene_camera(scene, bounds)
+    scene = with_world_lights(scene, camera)
     world_from_clip = np.linalg.inv(clip_from_world(camera, bounds, width, height))
     offsets = MSAA4_SAMPLES if samples == 4 else ((0.5, 0.5),)
     total = np.zeros((height * width, 3))
@@ -336,5 +343,5 @@ def _exact_sphere_sample(scene: Scene, camera: Camera, world_from_clip: np.ndarr
     diffuse, specular = light_sums(P, N, _unit(eye - P), lights, material.shininess or 0.0)
     out = np.empty((len(ndc), 3))
     out[:] = np.asarray(scene.render.background)
-    out[hit] = combine(scene, material, np.asarray(material.diffuse), diffuse, specular)
+    out[hit] = combine(scene, material, diffuse, specular)
     return out

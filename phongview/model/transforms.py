@@ -9,12 +9,13 @@ vectors (p' = p @ M), so each one is transposed here, once, and nowhere else.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 from pyrr import matrix33, matrix44
 
-from phongview.scene.data import Camera
+from phongview.scene.data import Camera, DirectionalLight, Light, PointLight, Scene
 
 
 def _column_form(row_form: np.ndarray) -> np.ndarray:
@@ -77,3 +78,30 @@ def clip_from_world(camera: Camera, bounds: np.ndarray, width: int, height: int)
     near, far = near_far(camera, bounds)
     return np.asarray(clip_from_view(camera.fov_y, width / height, near, far)
                       @ view_from_world(camera))
+
+
+def lights_in_world(lights: tuple[Light, ...], camera: Camera) -> tuple[Light, ...]:
+    """``lights`` with every camera-space light turned into the world light it is for this
+    camera (view space: x right, y up, z towards the viewer); world lights as they are."""
+    if all(light.space == "world" for light in lights):
+        return lights
+    world_from_view = view_from_world(camera)[:3, :3].T  # a rotation: its inverse
+    eye = np.asarray(camera.position, dtype=np.float64)
+    out: list[Light] = []
+    for light in lights:
+        if light.space == "world":
+            out.append(light)
+        elif isinstance(light, DirectionalLight):
+            direction = world_from_view @ np.asarray(light.direction, dtype=np.float64)
+            out.append(dataclasses.replace(light, direction=tuple(direction), space="world"))
+        else:
+            assert isinstance(light, PointLight)
+            position = eye + world_from_view @ np.asarray(light.position, dtype=np.float64)
+            out.append(dataclasses.replace(light, position=tuple(position), space="world"))
+    return tuple(out)
+
+
+def with_world_lights(scene: Scene, camera: Camera) -> Scene:
+    """``scene`` with its lights in world space for ``camera`` (the scene itself if all are)."""
+    lights = lights_in_world(scene.lights, camera)
+    return scene if lights is scene.lights else dataclasses.replace(scene, lights=lights)

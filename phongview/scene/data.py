@@ -22,8 +22,14 @@ NORMALS_MODES = ("auto", "smooth", "flat")
 COLOR_SPACES = ("srgb", "linear")
 SHADING_MODES = ("phong", "gouraud", "flat")
 LIGHT_TYPES = ("directional", "point")
+#: Where a light's direction or position is given: the world, or the camera's view space
+#: (x right, y up, z towards the viewer), so that it moves with the camera.
+LIGHT_SPACES = ("world", "camera")
 VIEW_NAMES = ("front", "back", "side", "top", "iso")
 UP_AXIS_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
+#: Degrees: ``auto`` normals split where faces meet at a sharper angle (VTK's
+#: vtkPolyDataNormals feature angle and Blender's auto smooth use about this value).
+DEFAULT_CREASE_ANGLE = 30.0
 
 
 def as_vec3(key: str, value: Any, *, non_negative: bool = False) -> Vec3:
@@ -122,12 +128,14 @@ class AmbientLight:
 
 @dataclass(frozen=True, slots=True)
 class DirectionalLight:
-    """A light at infinity; ``direction`` is the way it travels: L = -normalize(direction)."""
+    """A light at infinity; ``direction`` is the way it travels: L = -normalize(direction),
+    in world coordinates or, with ``space = "camera"``, in the camera's view space."""
 
     direction: Vec3 = (-1.0, -1.0, -1.0)
     diffuse: Color = (1.0, 1.0, 1.0)   # i_d
     specular: Color = (1.0, 1.0, 1.0)  # i_s
     enabled: bool = True
+    space: str = "world"
     type: Literal["directional"] = field(default="directional", init=False)
 
     def __post_init__(self) -> None:
@@ -137,16 +145,19 @@ class DirectionalLight:
         _set(self, "diffuse", as_color("light.diffuse", self.diffuse))
         _set(self, "specular", as_color("light.specular", self.specular))
         _set(self, "enabled", as_bool("light.enabled", self.enabled))
+        _set(self, "space", as_choice("light.space", self.space, LIGHT_SPACES))
 
 
 @dataclass(frozen=True, slots=True)
 class PointLight:
-    """A light at ``position`` (world): L = normalize(position - P). No distance falloff."""
+    """A light at ``position``: L = normalize(position - P), no distance falloff. World
+    coordinates, or with ``space = "camera"`` view space (the camera at the origin)."""
 
     position: Vec3 = (0.0, 0.0, 0.0)
     diffuse: Color = (1.0, 1.0, 1.0)
     specular: Color = (1.0, 1.0, 1.0)
     enabled: bool = True
+    space: str = "world"
     type: Literal["point"] = field(default="point", init=False)
 
     def __post_init__(self) -> None:
@@ -154,9 +165,33 @@ class PointLight:
         _set(self, "diffuse", as_color("light.diffuse", self.diffuse))
         _set(self, "specular", as_color("light.specular", self.specular))
         _set(self, "enabled", as_bool("light.enabled", self.enabled))
+        _set(self, "space", as_choice("light.space", self.space, LIGHT_SPACES))
 
 
 Light = DirectionalLight | PointLight
+
+
+def _from_camera_side(elevation_deg: float, azimuth_deg: float) -> Vec3:
+    """The travel direction, in view space, of a light that sits ``elevation_deg`` above and
+    ``azimuth_deg`` to the right of the line from the subject to the camera."""
+    el, az = math.radians(elevation_deg), math.radians(azimuth_deg)
+    towards = (math.cos(el) * math.sin(az), math.sin(el), math.cos(el) * math.cos(az))
+    return (-towards[0], -towards[1], -towards[2])
+
+
+#: The default lights for a mesh that brings none (in the spirit of VTK's light kit): key,
+#: fill and rim, in camera space, so they follow the camera. The key (upper right) and the fill
+#: (lower left) are mirror images through the view axis: their L vectors sum to a vector
+#: along it, so every face turned towards the camera has N.L > 0 for at least one of them.
+#: The rim light sits behind the subject, above, and picks out its outline.
+CAMERA_RIG: tuple[Light, ...] = (
+    DirectionalLight(direction=_from_camera_side(40.0, 35.0), diffuse=(0.8, 0.8, 0.8),
+                     specular=(0.5, 0.5, 0.5), space="camera"),
+    DirectionalLight(direction=_from_camera_side(-40.0, -35.0), diffuse=(0.35, 0.35, 0.38),
+                     specular=(0.0, 0.0, 0.0), space="camera"),
+    DirectionalLight(direction=_from_camera_side(35.0, 180.0), diffuse=(0.4, 0.4, 0.4),
+                     specular=(0.25, 0.25, 0.25), space="camera"),
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -209,8 +244,11 @@ class RenderSettings:
 class MeshSource:
     """Where the mesh comes from and how its normals are made.
 
-    ``crease_angle`` (degrees) applies to ``smooth``: faces meeting at a sharper angle get
-    split normals. ``None`` smooths across every edge.
+    ``normals``: ``auto`` uses the file's own normals and, where it has none, smooths within
+    ``crease_angle`` (default ``DEFAULT_CREASE_ANGLE``): hard edges stay hard. ``smooth``
+    recomputes them, across every edge unless ``crease_angle`` is given. ``flat`` gives each
+    face its plane's normal. ``crease_angle`` is in degrees: faces meeting at a sharper angle
+    get split normals.
     """
 
     path: Path
@@ -241,10 +279,13 @@ class Framing:
 
 @dataclass(frozen=True, slots=True)
 class Scene:
+    """Everything a frame needs. Without ``lights`` a scene has the camera rig
+    (``CAMERA_RIG``); ``lights=()`` is a scene lit by the ambient term alone."""
+
     mesh: MeshSource | None = None
     material: Material = field(default_factory=Material)
     ambient: AmbientLight = field(default_factory=AmbientLight)
-    lights: tuple[Light, ...] = ()
+    lights: tuple[Light, ...] = CAMERA_RIG
     camera: Camera | None = None  # None: framed automatically on the mesh's bounds
     render: RenderSettings = field(default_factory=RenderSettings)
     framing: Framing = field(default_factory=Framing)

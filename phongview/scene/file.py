@@ -13,6 +13,7 @@ from typing import Any
 
 from phongview.errors import SceneError
 from phongview.scene.data import (
+    CAMERA_RIG,
     LIGHT_TYPES,
     AmbientLight,
     Camera,
@@ -24,6 +25,7 @@ from phongview.scene.data import (
     PointLight,
     RenderSettings,
     Scene,
+    as_bool,
     as_choice,
 )
 
@@ -38,10 +40,14 @@ _TABLES: dict[str, tuple[type, tuple[str, ...]]] = {
                                 "two_sided", "shading")),
 }
 _LIGHTS: dict[str, tuple[type, tuple[str, ...]]] = {
-    "directional": (DirectionalLight, ("type", "direction", "diffuse", "specular", "enabled")),
-    "point": (PointLight, ("type", "position", "diffuse", "specular", "enabled")),
+    "directional": (DirectionalLight, ("type", "direction", "diffuse", "specular", "enabled",
+                                       "space")),
+    "point": (PointLight, ("type", "position", "diffuse", "specular", "enabled", "space")),
 }
-_TOP_KEYS = (*_TABLES, "light")
+#: ``light_rig = true`` adds the camera rig to the [[light]] tables; ``false`` (or
+#: ``light = []``) leaves a scene without [[light]] unlit but for the ambient term. A scene
+#: with neither gets the rig.
+_TOP_KEYS = (*_TABLES, "light", "light_rig")
 _REQUIRED = {"mesh": ("path",)}
 
 
@@ -87,10 +93,12 @@ def parse_scene(data: dict[str, Any], base_dir: Path) -> Scene:
         mesh: MeshSource = parts["mesh"]
         path = Path(os.path.normpath(base_dir / mesh.path))
         parts["mesh"] = MeshSource(path, mesh.normals, mesh.crease_angle)
-    lights = data.get("light", [])
-    if not isinstance(lights, list):
-        raise SceneError(f"light: expected an array of tables ([[light]]), got {lights!r}")
-    parts["lights"] = tuple(_light(i, t) for i, t in enumerate(lights))
+    listed = data.get("light", [])
+    if not isinstance(listed, list):
+        raise SceneError(f"light: expected an array of tables ([[light]]), got {listed!r}")
+    lights = tuple(_light(i, t) for i, t in enumerate(listed))
+    rig = as_bool("light_rig", data["light_rig"]) if "light_rig" in data else "light" not in data
+    parts["lights"] = lights + CAMERA_RIG if rig else lights
     return Scene(**parts)
 
 
@@ -138,19 +146,21 @@ def scene_to_toml(scene: Scene, base_dir: Path) -> str:
         value = getattr(scene, name)
         if value is not None:
             document[name] = _fields(value, _TABLES[name][1])
-    if scene.lights:
-        document["light"] = [_fields(light, _LIGHTS[light.type][1]) for light in scene.lights]
+    # Always written, [] included: a file without [[light]] means the camera rig.
+    document["light"] = [_fields(light, _LIGHTS[light.type][1]) for light in scene.lights]
     return tomli_w.dumps(document)
 
 
 def default_scene(mesh_path: str | os.PathLike[str] | None = None) -> Scene:
-    """The bundled default scene; with ``mesh_path``, its lights and render settings around
-    that mesh, shown with the mesh's own material and an automatic camera."""
+    """The bundled default scene; with ``mesh_path``, its ambient light and render settings
+    around that mesh, shown with the mesh's own material and normals, the camera rig and an
+    automatic camera: what ``phongview render MESH`` draws."""
     from phongview.resources import default_scene_path
 
     scene = load_scene(default_scene_path())
     if mesh_path is None:
         return scene
-    assert scene.mesh is not None
-    mesh = MeshSource(Path(mesh_path), scene.mesh.normals, scene.mesh.crease_angle)
-    return dataclasses.replace(scene, mesh=mesh, material=Material(), camera=None)
+    # The mesh's own normals (auto) and the camera rig: the default scene's normals setting,
+    # lights and camera are Spot's.
+    return dataclasses.replace(scene, mesh=MeshSource(Path(mesh_path)), material=Material(),
+                               camera=None, lights=CAMERA_RIG)
