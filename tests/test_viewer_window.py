@@ -193,3 +193,29 @@ def test_dropped_files_load_or_show_their_error(display, scene_file, tmp_path, m
         assert viewer.renderer.ctx.error == "GL_NO_ERROR"
     finally:
         viewer.close()
+
+
+@pytest.mark.parametrize("view", ["front", "top"])
+def test_first_frame_equals_render(display, tmp_path, view):
+    """A mesh alone, panel hidden: the viewer's first frame is ``phongview render``'s image
+    of it at the same size and view (same framing, same camera rig)."""
+    stl = Path(__file__).parent / "models" / "featuretype.STL"
+    size = f"{SIZE[0]}x{SIZE[1]}"
+    viewer = subprocess.Popen(
+        [sys.executable, "-m", "phongview", "view", str(stl), "--hide-panel", "--size", size,
+         "--view", view], env={**os.environ, "DISPLAY": display}, stderr=subprocess.PIPE,
+        text=True)
+    try:
+        window = xdo(display, "search", "--sync", "--onlyvisible", "--name", "phongview").split()[0]
+        window_pixels = settled_frame(display, window)
+    finally:
+        viewer.terminate()
+        _, err = viewer.communicate(timeout=20)
+    assert "Traceback" not in err
+    png = tmp_path / "cli.png"
+    subprocess.run([sys.executable, "-m", "phongview", "render", str(stl), "--size", size,
+                    "--view", view, "-o", str(png)], check=True, timeout=120)
+    headless = np.asarray(Image.open(png).convert("RGBA"))
+    assert headless.shape == window_pixels.shape
+    diff = np.abs(headless.astype(int) - window_pixels.astype(int))[..., :3].max(-1)
+    assert diff.max() <= BOUND_LSB, f"{(diff > BOUND_LSB).sum()} pixels differ"

@@ -17,7 +17,9 @@ from imgui_bundle import imgui
 
 from phongview.scene.data import (
     COLOR_SPACES,
+    DEFAULT_CREASE_ANGLE,
     DEFAULT_MATERIAL,
+    LIGHT_SPACES,
     NORMALS_MODES,
     DirectionalLight,
     Light,
@@ -39,6 +41,7 @@ class PanelState:
     triangles: int = 0
     message: str = ""
     file_material: Material = field(default_factory=lambda: DEFAULT_MATERIAL)
+    crease_edit: float | None = None  # the crease angle while its slider is dragged
     #: Screen rectangles (x0, y0, x1, y1) of the last frame's widgets, by label: for tests
     #: that drive the panel with mouse events, and for nothing else.
     rects: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
@@ -103,6 +106,10 @@ def _light(index: int, light: Light) -> Light | None:
     changed, kind = imgui.combo("##type", kinds.index(light.type), kinds)
     if changed and kinds[kind] != light.type:
         light = _converted(light, kinds[kind])
+    imgui.same_line()
+    changed, space = imgui.combo("##space", LIGHT_SPACES.index(light.space), list(LIGHT_SPACES))
+    if changed:  # camera: the light moves with the camera (the default rig's lights do)
+        changes["space"] = LIGHT_SPACES[space]
     where = "direction" if isinstance(light, DirectionalLight) else "position"
     changed, value = imgui.drag_float3(where, list(getattr(light, where)), 0.01)
     if changed and (where == "position" or any(abs(v) > 0 for v in value)):
@@ -120,9 +127,9 @@ def _light(index: int, light: Light) -> Light | None:
 def _converted(light: Light, kind: str) -> Light:
     if kind == "point":
         return PointLight(position=(2.0, 2.0, 2.0), diffuse=light.diffuse,
-                          specular=light.specular, enabled=light.enabled)
+                          specular=light.specular, enabled=light.enabled, space=light.space)
     return DirectionalLight(direction=(-1.0, -1.0, -1.0), diffuse=light.diffuse,
-                            specular=light.specular, enabled=light.enabled)
+                            specular=light.specular, enabled=light.enabled, space=light.space)
 
 
 def _lights(scene: Scene) -> Scene:
@@ -137,7 +144,7 @@ def _lights(scene: Scene) -> Scene:
     return scene
 
 
-def _render(scene: Scene) -> Scene:
+def _render(scene: Scene, state: PanelState) -> Scene:
     if not imgui.collapsing_header("Render", imgui.TreeNodeFlags_.default_open):
         return scene
     r = scene.render
@@ -165,6 +172,25 @@ def _render(scene: Scene) -> Scene:
         if changed:
             mesh = dataclasses.replace(scene.mesh, normals=NORMALS_MODES[mode])
             scene = dataclasses.replace(scene, mesh=mesh)
+        scene = _crease(scene, state)
+    return scene
+
+
+def _crease(scene: Scene, state: PanelState) -> Scene:
+    """The crease angle of computed normals (``auto`` without stored normals, ``smooth``):
+    applied when the slider is let go, since each change rebuilds the mesh's normals."""
+    assert scene.mesh is not None
+    angle = scene.mesh.crease_angle
+    if angle is None:  # what the loader uses: 30 deg for auto, no crease (180) for smooth
+        angle = DEFAULT_CREASE_ANGLE if scene.mesh.normals == "auto" else 180.0
+    changed, dragged = imgui.slider_float("crease angle", state.crease_edit or angle, 0.0,
+                                          180.0, "%.0f deg")
+    if changed:
+        state.crease_edit = float(dragged)
+    if imgui.is_item_deactivated_after_edit() and state.crease_edit is not None:
+        mesh = dataclasses.replace(scene.mesh, crease_angle=state.crease_edit)
+        scene = dataclasses.replace(scene, mesh=mesh)
+        state.crease_edit = None
     return scene
 
 
@@ -182,7 +208,8 @@ def draw_panel(scene: Scene, state: PanelState, height: float) -> Scene:
     imgui.text_disabled("Tab: panel  Ctrl+S: save  F12: screenshot  F: frame  R: reset  "
                         "U: up axis  drag: orbit  right/shift-drag: pan  wheel: zoom")
     imgui.pop_text_wrap_pos()
-    for section in (lambda s: _material(s, state), _ambient, _lights, _render):
+    for section in (lambda s: _material(s, state), _ambient, _lights,
+                    lambda s: _render(s, state)):
         scene = section(scene)
     imgui.end()
     return scene

@@ -39,7 +39,10 @@ def _texture(ctx: moderngl.Context, texture: Texture) -> moderngl.Texture:
         tex.build_mipmaps()
     tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
     tex.repeat_x = tex.repeat_y = texture.wrap != "clamp"
-    tex.anisotropy = 8.0
+    # No anisotropic filtering: llvmpipe's blurs magnified textures too (38 levels off the
+    # reference's bilinear on a 4x4 texture seen close, 1 level without it), and the
+    # reference defines isotropic trilinear sampling.
+    tex.anisotropy = 1.0
     return tex
 
 
