@@ -286,3 +286,14 @@ def test_some_zero_area_faces_render_the_rest_and_warn(tmp_path):
     proc = _cli(["render", str(path), "-o", str(out), "--size", "64x48"], tmp_path)
     assert proc.returncode == 0 and out.exists(), proc.stderr
     assert "1 of 2 faces have zero area" in proc.stderr
+
+
+def test_view_and_up_flags_apply_to_the_default_scene():
+    """--view and --up are not silently ignored where the scene has a camera: they frame it."""
+    from phongview.app.cli import build_parser
+    from phongview.app.options import resolve_scene
+
+    plain = resolve_scene(build_parser().parse_args(["render"]))
+    assert plain.camera is not None  # the cow's own camera
+    top = resolve_scene(build_parser().parse_args(["render", "--view", "top", "--up", "+Z"]))
+    assert top.camera is None and (top.framing.view, top.framing.up) == ("top", "+Z")

@@ -98,7 +98,7 @@ def _apply_flags(scene: Scene, args: argparse.Namespace) -> Scene:
         if args.crease_angle is not None:
             mesh = dataclasses.replace(mesh, crease_angle=args.crease_angle)
         scene = dataclasses.replace(scene, mesh=mesh)
-    if args.view or args.up:
+    if args.view or args.up:  # asked for: they replace a scene's own camera, not lose to it
         framing = Framing(view=args.view or scene.framing.view, up=args.up or scene.framing.up)
-        scene = dataclasses.replace(scene, framing=framing)
+        scene = dataclasses.replace(scene, framing=framing, camera=None)
     return scene
