@@ -41,6 +41,7 @@ class Surface:
     texture: Texture | None = None
     distinct_positions: bool = False  # no two vertices share a position (known at load)
     enclosed_volume: float | None = None  # signed, where the normals pass gave it (see is_closed)
+    zero_area_faces: int = 0  # faces with no area (corners on one line), counted at load
 
     @property
     def triangle_count(self) -> int:

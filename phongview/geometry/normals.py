@@ -88,9 +88,9 @@ def smooth_normals(positions: np.ndarray, indices: np.ndarray,
 
 
 def creased_normals(positions: np.ndarray, indices: np.ndarray, crease_angle: float,
-                    group: np.ndarray) -> tuple[Remap, float]:
+                    group: np.ndarray, faces_out: np.ndarray | None = None) -> tuple[Remap, float]:
     """``smooth_normals`` with a crease angle, and the enclosed volume (as
-    ``shared_smooth_normals`` gives it).
+    ``shared_smooth_normals`` gives it; ``faces_out`` (3, M) too).
 
     Fast where nothing creases: when every face at a position is within half the angle of the
     position's smooth normal, every pair is within the angle, so each corner there averages
@@ -98,19 +98,22 @@ def creased_normals(positions: np.ndarray, indices: np.ndarray, crease_angle: fl
     positions (on sharp edges) compare faces pair by pair, and only they get new vertices: a
     smooth 1.31M-face sphere costs about the smooth pass, not 6.5 s.
     """
-    face_axes = np.empty((3, len(indices)), dtype=np.float64)  # area-weighted, from the pass
+    face_axes = np.empty((3, len(indices))) if faces_out is None else faces_out  # area-weighted
     (_, shared, shared_indices), volume = shared_smooth_normals(positions, indices, group,
                                                                 face_axes)
     # Per corner, (own face) . (smooth normal) >= cos(angle / 2) |face|, a coordinate at a
-    # time (no (3M, 3) gathers; a zero-area face agrees with anything).
+    # time (no (3M, 3) gathers; a zero-area face agrees with anything). In float32: this only
+    # picks the fast path, and a corner sent to the exact path by rounding gets the same
+    # normal there (all its position's faces are within the angle), so it changes no normal.
     corners = np.asarray(indices, dtype=np.intp)
-    shared_axes = [np.ascontiguousarray(shared[:, k]) for k in range(3)]
-    limit = np.sqrt(np.einsum("ij,ij->j", face_axes, face_axes))
-    limit *= np.cos(np.radians(crease_angle) / 2.0) - 1e-12
+    shared_axes = [shared[:, k].astype(np.float32) for k in range(3)]
+    face32 = face_axes.astype(np.float32)
+    limit = np.sqrt(np.einsum("ij,ij->j", face32, face32))
+    limit *= np.float32(np.cos(np.radians(crease_angle) / 2.0) - 1e-6)
     smooth_group = np.ones(int(group.max()) + 1 if len(group) else 0, dtype=bool)
     for k in range(3):
         vertex = corners[:, k]
-        agree = sum(face_axes[a] * np.take(shared_axes[a], vertex) for a in range(3))
+        agree = sum(face32[a] * np.take(shared_axes[a], vertex) for a in range(3))
         smooth_group[np.take(group, vertex[agree < limit])] = False
     if smooth_group.all():
         return (np.arange(len(positions)), shared, shared_indices), volume

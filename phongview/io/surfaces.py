@@ -20,7 +20,7 @@ from phongview.geometry.normals import (
     shared_smooth_normals,
     smooth_normals,
 )
-from phongview.geometry.topology import gather, position_groups, unique_positions
+from phongview.geometry.topology import extent, gather, position_groups, unique_positions
 from phongview.io.materials import Look
 from phongview.scene.data import DEFAULT_CREASE_ANGLE, MeshSource
 
@@ -80,8 +80,8 @@ def finish_mesh(surfaces: list[Surface], path: Path, notes: list[str], what: str
 
 
 #: A face whose doubled area |(b - a) x (c - a)| is at most this fraction of the squared
-#: extent of the mesh (its ``view_bounds``) has zero area: its corners are on one line up to
-#: rounding.
+#: extent of its surface (of the mesh's ``view_bounds`` where stray vertices were left out)
+#: has zero area: its corners are on one line up to rounding.
 ZERO_AREA = 1e-12
 
 
@@ -90,23 +90,20 @@ def _check_extent(mesh: Mesh, path: Path) -> int:
     overflow); the number of zero-area faces otherwise."""
     lo, hi = mesh.bounds
     with np.errstate(over="ignore", invalid="ignore"):
-        extent = float(np.linalg.norm(hi - lo))
-    if not np.isfinite(extent):
+        extent_full = float(np.linalg.norm(hi - lo))
+    if not np.isfinite(extent_full):
         raise MeshError(f"{path.name}: coordinates span more than floating point can hold")
-    view_lo, view_hi = mesh.view_bounds  # relative to what is framed: a stray vertex at
-    view = float(np.linalg.norm(view_hi - view_lo))  # 1e30 would make every face "flat"
-    limit = ZERO_AREA * view * view
-    flat = sum(_zero_area_faces(s.positions, s.indices, limit) for s in mesh.surfaces)
-    if extent == 0.0 or flat == mesh.triangle_count:
+    flat = sum(s.zero_area_faces for s in mesh.surfaces)
+    view_lo, view_hi = mesh.view_bounds
+    if flat and not (np.array_equal(view_lo, lo) and np.array_equal(view_hi, hi)):
+        # Stray vertices inflated the surfaces' extents: count against what is framed.
+        view = float(np.linalg.norm(view_hi - view_lo))
+        flat = sum(int(np.count_nonzero(_doubled_areas(s.positions, s.indices)
+                                        <= ZERO_AREA * view * view)) for s in mesh.surfaces)
+    if extent_full == 0.0 or flat == mesh.triangle_count:
         raise MeshError(f"{path.name}: no face with non-zero area (all {mesh.triangle_count} "
                         "faces have their corners at one point or on one line)")
     return flat
-
-
-def _zero_area_faces(positions: np.ndarray, indices: np.ndarray, limit: float) -> int:
-    """How many faces have a doubled area of at most ``limit``."""
-    doubled = np.linalg.norm(face_normals(positions, indices), axis=1)
-    return int(np.count_nonzero(doubled <= limit))
 
 
 def _valid_faces(vertices: np.ndarray, faces: np.ndarray, name: str,
@@ -164,8 +161,10 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
     if uvs is None and colors is None and file_normals is None and source.normals != "flat":
         positions, faces = _merged(positions, faces)
         group = np.arange(len(positions))  # every position now distinct
-    (source_vertex, normals, indices), volume = _normals(positions, faces, file_normals, source,
-                                                         group)
+    (source_vertex, normals, indices), volume, doubled = _normals(positions, faces, file_normals,
+                                                                  source, group)
+    lo, hi = extent(positions)
+    size = float(np.linalg.norm(hi - lo))
 
     identity = is_identity(source_vertex, len(positions))
 
@@ -175,7 +174,8 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
     return Surface(positions=remap(positions), normals=normals, indices=indices,
                    material=look.material, uvs=None if uvs is None else remap(uvs),
                    colors=None if colors is None else remap(colors), texture=look.texture,
-                   distinct_positions=group is not None and identity, enclosed_volume=volume)
+                   distinct_positions=group is not None and identity, enclosed_volume=volume,
+                   zero_area_faces=int(np.count_nonzero(doubled <= ZERO_AREA * size * size)))
 
 
 def _merged(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -204,25 +204,35 @@ def _world_normals(normals: np.ndarray | None, vertices: np.ndarray,
 
 def _normals(positions: np.ndarray, faces: np.ndarray, file_normals: np.ndarray | None,
              source: MeshSource,
-             group: np.ndarray | None = None) -> tuple[Remap, float | None]:
-    """The vertex normals (as a Remap), and the enclosed signed volume where computing the
-    normals gave it for free (None elsewhere)."""
+             group: np.ndarray | None = None) -> tuple[Remap, float | None, np.ndarray]:
+    """The vertex normals (as a Remap), the enclosed signed volume where computing the
+    normals gave it for free (None elsewhere), and each face's doubled area (M,) (from the
+    normals pass where it has them)."""
     if source.normals == "flat":
-        return flat_normals(positions, faces), None
+        return flat_normals(positions, faces), None, _doubled_areas(positions, faces)
     if source.normals == "auto" and file_normals is not None:
         length = np.linalg.norm(file_normals, axis=1)
         good = np.isfinite(length) & (length > 1e-20)
         if good[faces].all():
             stored = (np.arange(len(positions)), normalize(file_normals), faces.astype(np.uint32))
-            return stored, None
+            return stored, None, _doubled_areas(positions, faces)
         # Some stored normals are zero or NaN: recompute those, keep the rest.
         _, smooth, _ = smooth_normals(positions, faces)
         mixed = np.where(good[:, None], normalize(file_normals), smooth)
-        return (np.arange(len(positions)), mixed, faces.astype(np.uint32)), None
+        remap = (np.arange(len(positions)), mixed, faces.astype(np.uint32))
+        return remap, None, _doubled_areas(positions, faces)
     group = position_groups(positions) if group is None else group
     crease = source.crease_angle
     if crease is None and source.normals == "auto":  # no stored normals: keep hard edges
         crease = DEFAULT_CREASE_ANGLE
+    face_axes = np.empty((3, len(faces)))
     if crease is None:
-        return shared_smooth_normals(positions, faces, group)
-    return creased_normals(positions, faces, crease, group)
+        remap, volume = shared_smooth_normals(positions, faces, group, face_axes)
+    else:
+        remap, volume = creased_normals(positions, faces, crease, group, face_axes)
+    return remap, volume, np.sqrt(np.einsum("ij,ij->j", face_axes, face_axes))
+
+
+def _doubled_areas(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(M,) |(b - a) x (c - a)| of each face."""
+    return np.asarray(np.linalg.norm(face_normals(positions, faces), axis=1))
