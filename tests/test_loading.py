@@ -328,3 +328,39 @@ def test_fast_obj_reader_does_not_misread_mixed_face_forms(tmp_path):
     assert mesh.triangle_count == 1
     assert np.allclose(sorted(map(tuple, s.positions[s.indices[0]])),
                        [(0, 0, 0), (0, 1, 0), (1, 0, 0)])
+
+
+def test_a_ply_with_int64_properties_falls_back_to_trimesh(tmp_path):
+    """The fast reader gives up on anything it does not expect (here an int64 property, a
+    KeyError in its type table) and trimesh reads the file."""
+    header = (b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+              b"property float y\nproperty float z\nproperty int64 id\nelement face 1\n"
+              b"property list uchar int vertex_indices\nend_header\n")
+    vertices = np.zeros(3, dtype=[("xyz", "<f4", 3), ("id", "<i8")])
+    vertices["xyz"] = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]
+    face = np.uint8(3).tobytes() + np.array([0, 1, 2], "<i4").tobytes()
+    path = tmp_path / "int64.ply"
+    path.write_bytes(header + vertices.tobytes() + face)
+    mesh = load_mesh(MeshSource(path))
+    assert mesh.triangle_count == 1
+
+
+def test_face_colours_survive_a_skipped_face(tmp_path):
+    """One face with a NaN vertex is skipped; the other faces keep their own colours."""
+    import trimesh
+
+    box = trimesh.creation.box()
+    colours = np.tile([200, 30, 30, 255], (len(box.faces), 1)).astype(np.uint8)
+    colours[::2] = [30, 200, 30, 255]
+    vertices = np.vstack([box.vertices, [[np.nan, 0, 0]]])
+    faces = np.vstack([box.faces, [[0, 1, len(vertices) - 1]]])
+    colours = np.vstack([colours, [[0, 0, 200, 255]]])
+    mesh_in = trimesh.Trimesh(vertices, faces, face_colors=colours, process=False)
+    path = tmp_path / "box.ply"
+    path.write_bytes(trimesh.exchange.ply.export_ply(mesh_in, encoding="ascii"))
+    mesh = load_mesh(MeshSource(path))
+    s = mesh.surfaces[0]
+    assert s.colors is not None and mesh.triangle_count == len(box.faces)
+    corner = s.colors[s.indices[:, 0]]  # each face's colour, linear
+    assert np.allclose(corner[0, 1] > corner[0, 0], True) and corner[1, 0] > corner[1, 1]
+    assert any("skipped 1 faces" in note for note in mesh.warnings)

@@ -1,4 +1,4 @@
-"""The ``phongview`` command: ``render`` (headless PNG), ``view`` (window), ``bench``.
+"""The ``phongview`` command: ``render`` (headless images), ``view`` (window), ``bench``.
 
 Every error a user can cause is one line, ``phongview: error: ...``, and a non-zero exit.
 """
@@ -6,67 +6,124 @@ Every error a user can cause is one line, ``phongview: error: ...``, and a non-z
 from __future__ import annotations
 
 import argparse
+import difflib
 import logging
 import os
 import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from phongview.app.options import add_scene_options, resolve_scene
 from phongview.errors import PhongviewError
 
+log = logging.getLogger("phongview")
+
 EXIT_ERROR = 1
 #: The viewer's libraries, by the module name that fails to import.
 VIEWER_PACKAGES = {"glfw": "glfw", "imgui_bundle": "imgui-bundle"}
 
 
+DESCRIPTION = "Phong-lit triangle meshes: render them headless, or look at them in a window."
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse with our one-line error format (after its usage line)."""
+    """argparse with our one-line error format (after its usage line), and the nearest
+    subcommand or flag suggested for a mistyped one (argparse does this from Python 3.14)."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.print_usage(sys.stderr)
-        print(f"phongview: error: {message}", file=sys.stderr)
+        print(f"phongview: error: {message}{self._suggestion(message)}", file=sys.stderr)
         sys.exit(2)
+
+    def _suggestion(self, message: str) -> str:
+        if "invalid choice: " in message:  # a subcommand: "invalid choice: 'rendr' (choose..."
+            wrong = message.split("invalid choice: ", 1)[1].split(" ", 1)[0].strip("'")
+            known = [c for a in self._actions if a.choices for c in a.choices]
+        elif message.startswith("unrecognized arguments: "):
+            # Reported by the top parser for every subcommand: search their flags too.
+            wrong = message.removeprefix("unrecognized arguments: ").split()[0].split("=")[0]
+            parsers = [self] + [p for a in self._actions
+                                if isinstance(a, argparse._SubParsersAction)
+                                for p in a.choices.values()]
+            known = [o for p in parsers for a in p._actions for o in a.option_strings]
+        else:
+            return ""
+        near = difflib.get_close_matches(wrong, known, n=1)
+        return f" (did you mean {near[0]!r}?)" if near else ""
+
+
+class _Version(argparse.Action):
+    """``--version``: the installed package's version (read only when asked: importing
+    importlib.metadata costs a one-shot render about 15 ms)."""
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: object) -> None:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            text = version("phongview")
+        except PackageNotFoundError:  # a checkout on sys.path, not installed
+            text = "(not installed)"
+        print(f"phongview {text}")
+        parser.exit()
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="phongview", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    render = sub.add_parser("render", help="render a scene or mesh to a PNG, headless")
+    parser = _Parser(prog="phongview", description=DESCRIPTION)
+    parser.add_argument("--version", action=_Version, nargs=0, help="print the version")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    render = sub.add_parser("render", help="render a scene or mesh to an image, headless")
     add_scene_options(render)
-    render.add_argument("-o", "--output", help="PNG path (default: <mesh name>.png here)")
+    render.add_argument("-o", "--output", help="image path: .png (default: <mesh name>.png "
+                        "here), .jpg, .webp or .tif, by its extension")
     view = sub.add_parser("view", help="open an interactive window")
     add_scene_options(view)
     view.add_argument("--save", help="where Ctrl+S writes the scene")
     view.add_argument("--hide-panel", action="store_true", help="start with the panel hidden")
-    bench = sub.add_parser("bench", help="benchmark run time against error")
+    bench = sub.add_parser("bench", help="benchmark run time against error (about 2 minutes)")
     bench.add_argument("--quick", action="store_true", help="a small run for CI (< 1 minute)")
     bench.add_argument("--json", help="write one record per configuration to this file")
     bench.add_argument("--plot", help="draw frame time against error to this PNG")
+    for command in (render, view, bench):
+        loudness = command.add_mutually_exclusive_group()
+        loudness.add_argument("-q", "--quiet", action="store_true",
+                              help="print errors only (no warnings, no path written)")
+        loudness.add_argument("-v", "--verbose", action="store_true",
+                              help="also print what is loaded and how long each step takes")
     return parser
 
 
 def cmd_render(args: argparse.Namespace) -> int:
     from phongview.gl.renderer import SOFTWARE_BATCH, Renderer
     from phongview.io.loading import load_mesh
-    from phongview.io.output import write_png
+    from phongview.io.output import image_format, write_image
 
     scene = resolve_scene(args)
     assert scene.mesh is not None
     output = Path(args.output) if args.output else Path.cwd() / f"{_stem(scene.mesh.path)}.png"
-    if output.is_dir():
-        raise PhongviewError(f"output is a directory: {output}")
-    if not output.parent.is_dir():
-        raise PhongviewError(f"output directory does not exist: {output.parent}")
+    check_output(output)
+    image_format(output)  # an unknown extension is refused before any work
+    start = time.perf_counter()
     mesh = load_mesh(scene.mesh)  # first: a bad file is reported as such, GL or not
+    log.info("loaded %s: %s triangles in %.2f s", scene.mesh.path, f"{mesh.triangle_count:,}",
+             time.perf_counter() - start)
     for note in mesh.warnings:
-        logging.getLogger("phongview").warning("%s", note)
+        log.warning("%s", note)
     with Renderer() as renderer:
         if renderer.software:  # one frame: bound llvmpipe's binned memory (SOFTWARE_BATCH)
             renderer.batch_triangles = SOFTWARE_BATCH
         image = renderer.render(scene, mesh)
-    write_png(output, image)
+    write_image(output, image, scene.render.color_space)
+    log.log(SUCCESS, "wrote %s", output)
     return 0
+
+
+def check_output(path: Path) -> None:
+    """Refuse, before any work, an output that cannot be written."""
+    if path.is_dir():
+        raise PhongviewError(f"output is a directory: {path}")
+    if not path.parent.is_dir():
+        raise PhongviewError(f"output directory does not exist: {path.parent}")
 
 
 def _stem(path: Path) -> str:
@@ -89,6 +146,9 @@ def cmd_view(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from phongview.bench.run import run_bench
 
+    for destination in (args.json, args.plot):  # refused now, not after two minutes' run
+        if destination:
+            check_output(Path(destination))
     return run_bench(quick=args.quick, json_path=args.json, plot_path=args.plot)
 
 
@@ -97,24 +157,38 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
 }
 
 
+#: A success line (the path written) is shown by default and hidden by --quiet: between
+#: INFO (--verbose only) and WARNING.
+SUCCESS = logging.INFO + 5
+
+
 class _StderrLines(logging.Handler):
-    """Warnings as one line each, ``phongview: warning: ...``, on the current stderr."""
+    """Messages as one line each, ``phongview: warning: ...`` (or just the text for successes
+    and progress), on the current stderr."""
 
     def emit(self, record: logging.LogRecord) -> None:
-        print(f"phongview: {record.levelname.lower()}: {record.getMessage()}", file=sys.stderr)
+        text = record.getMessage()
+        if record.levelno >= logging.WARNING:
+            text = f"{record.levelname.lower()}: {text}"
+        print(f"phongview: {text}", file=sys.stderr)
 
 
-def _setup_logging() -> None:
+def _setup_logging(args: argparse.Namespace) -> None:
     logger = logging.getLogger("phongview")
     if not any(isinstance(h, _StderrLines) for h in logger.handlers):
         logger.addHandler(_StderrLines())
-        logger.setLevel(logging.WARNING)
         logger.propagate = False
+    quiet, verbose = getattr(args, "quiet", False), getattr(args, "verbose", False)
+    logger.setLevel(logging.ERROR if quiet else logging.INFO if verbose else SUCCESS)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    _setup_logging()
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:  # no subcommand: what there is to do, as a usage error
+        parser.print_help(sys.stderr)
+        return 2
+    _setup_logging(args)
     try:
         return COMMANDS[args.command](args)
     except PhongviewError as exc:

@@ -8,7 +8,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-from phongview.errors import PhongviewError
+from phongview.errors import PhongviewError, SceneError
 from phongview.scene.data import (
     COLOR_SPACES,
     DEFAULT_CREASE_ANGLE,
@@ -18,6 +18,7 @@ from phongview.scene.data import (
     Framing,
     MeshSource,
     Scene,
+    as_samples,
 )
 from phongview.scene.file import default_scene, load_scene
 
@@ -34,14 +35,15 @@ def _size(text: str) -> tuple[int, int]:
 
 
 def _samples(text: str) -> int:
+    """``--msaa``: the scene's own rule and message (``as_samples``)."""
     try:
-        n = int(text)
+        value: object = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected a sample count (0, 1, 2, 4, 8), got {text!r}") from None
-    if not 0 <= n <= 64:
-        raise argparse.ArgumentTypeError(f"expected 0..64 samples, got {text!r}")
-    return n
+        value = text
+    try:
+        return as_samples("--msaa", value)
+    except SceneError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--msaa: ")) from None
 
 
 def _degrees(text: str) -> float:

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from phongview.geometry.topology import extent, is_closed
-from phongview.scene.data import Material
+from phongview.scene.data import DEFAULT_MATERIAL, Material
 
 #: The stray-vertex rule of ``Mesh.view_bounds`` applies from this many vertices on: its
 #: 1st and 99th percentiles then leave out at least one vertex at each end (on fewer, they
@@ -35,13 +35,24 @@ class Surface:
     positions: np.ndarray
     normals: np.ndarray
     indices: np.ndarray
-    material: Material  # fully resolved: no None fields
+    material: Material  # resolved on creation: no None fields (DEFAULT_MATERIAL fills them)
     uvs: np.ndarray | None = None
     colors: np.ndarray | None = None
     texture: Texture | None = None
     distinct_positions: bool = False  # no two vertices share a position (known at load)
     enclosed_volume: float | None = None  # signed, where the normals pass gave it (see is_closed)
     zero_area_faces: int = 0  # faces with no area (corners on one line), counted at load
+
+    def __post_init__(self) -> None:
+        # A material with unset fields is completed here, where the surface is made, not left
+        # to fail inside the renderer and the reference (a texture or colours stand for
+        # k_d = 1, as the readers resolve them).
+        material = self.material
+        if not isinstance(material, Material):
+            raise TypeError(f"Surface.material: expected a Material, got {material!r}")
+        if (self.texture is not None or self.colors is not None) and material.diffuse is None:
+            material = Material(diffuse=(1.0, 1.0, 1.0)).over(material)
+        object.__setattr__(self, "material", material.over(DEFAULT_MATERIAL))
 
     @property
     def triangle_count(self) -> int:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from phongview.errors import ContextError, first_line
 
@@ -41,3 +41,14 @@ def attach_to_current_context() -> moderngl.Context:
         return moderngl.create_context(require=330)
     except Exception as exc:
         raise ContextError(f"the window has no OpenGL 3.3 context ({first_line(exc)})") from None
+
+
+def gl_function(ctx: moderngl.Context, name: str, prototype: Any) -> Any | None:
+    """The GL entry point ``name`` as a ctypes function of ``prototype`` (a CFUNCTYPE), from
+    moderngl's own loader, for the few calls moderngl does not wrap; None where the loader is
+    not reachable or gives a null pointer (calling that would crash the process)."""
+    try:
+        address = ctx.mglo._context.load(name)
+    except (AttributeError, TypeError, ValueError):
+        return None
+    return prototype(address) if address else None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -9,6 +10,7 @@ import numpy as np
 
 from phongview.geometry.locality import spatial_order
 from phongview.geometry.mesh import Mesh, Surface, Texture
+from phongview.gl.context import gl_function
 from phongview.gl.mipmaps import upload_mipmaps
 
 if TYPE_CHECKING:
@@ -151,6 +153,25 @@ class Target:
             obj.release()
 
 
+_GetTexLevelParameteriv = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_int, ctypes.c_uint,
+                                           ctypes.POINTER(ctypes.c_int))
+GL_TEXTURE_2D_MULTISAMPLE = 0x9100
+GL_TEXTURE_SAMPLES = 0x9106
+
+
+def real_samples(ctx: moderngl.Context, texture: moderngl.Texture, asked: int) -> int:
+    """The sample count the GL gave a multisample ``texture``: it may round up (llvmpipe
+    makes 4 of 2), and the resolve must average every sample. ``asked`` where the GL's
+    loader is not reachable."""
+    query = gl_function(ctx, "glGetTexLevelParameteriv", _GetTexLevelParameteriv)
+    if query is None:
+        return asked
+    texture.use(0)
+    count = ctypes.c_int(0)
+    query(GL_TEXTURE_2D_MULTISAMPLE, 0, GL_TEXTURE_SAMPLES, ctypes.byref(count))
+    return count.value if count.value > 0 else asked
+
+
 def create_target(ctx: moderngl.Context, size: tuple[int, int], samples: int, srgb: bool,
                   dtype: str = "f1") -> Target:
     """``dtype`` "f4" makes a float32 target (no MSAA) for unclamped linear read-back."""
@@ -161,8 +182,9 @@ def create_target(ctx: moderngl.Context, size: tuple[int, int], samples: int, sr
         return Target(size, 1, False, output, owned=[output, color, depth])
     fmt = GL_SRGB8_ALPHA8 if srgb else None
     ms_color = ctx.texture(size, 4, samples=samples, internal_format=fmt)
-    ms_depth = ctx.depth_renderbuffer(size, samples=samples)
+    ms_depth = ctx.depth_renderbuffer(size, samples=samples)  # as asked: moderngl compares
     multisample = ctx.framebuffer(color_attachments=[ms_color], depth_attachment=ms_depth)
+    samples = real_samples(ctx, ms_color, samples)  # what the resolve must average
     resolved = ctx.texture(size, 4, internal_format=fmt)
     output = ctx.framebuffer(color_attachments=[resolved])
     return Target(size, samples, srgb, output, multisample, ms_color,

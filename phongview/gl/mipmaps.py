@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from phongview.gl.context import gl_function
 from phongview.model.color import linear_to_srgb, srgb_to_linear
 
 if TYPE_CHECKING:
@@ -95,13 +96,9 @@ def upload_mipmaps(ctx: moderngl.Context, texture: moderngl.Texture, image: np.n
     """Give ``texture`` (moderngl, SRGB8_ALPHA8, level 0 = ``image`` in GL row order) its
     levels 1.. . moderngl can only write levels that exist, so glTexImage2D is called through
     moderngl's own GL loader. False (nothing changed) where that loader is not there."""
-    try:
-        address = ctx.mglo._context.load("glTexImage2D")
-    except (AttributeError, TypeError, ValueError):
+    tex_image = gl_function(ctx, "glTexImage2D", _TexImage2D)
+    if tex_image is None:
         return False
-    if not address:  # a null pointer would crash the process when called
-        return False
-    tex_image = _TexImage2D(address)
     texture.use(0)  # binds it to unit 0; the renderer binds before every draw anyway
     for level, data in enumerate(mip_levels(image), start=1):
         data = np.ascontiguousarray(data)

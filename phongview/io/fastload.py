@@ -34,7 +34,9 @@ def read_fast(path: Path) -> FastRead | None:
         return None
     try:
         return reader(path)
-    except (_NotFast, ValueError, IndexError, UnicodeDecodeError, OSError):
+    except MemoryError:
+        raise
+    except Exception:  # any failure of the fast path: trimesh reads the file or reports it
         return None
 
 

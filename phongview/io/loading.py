@@ -35,6 +35,8 @@ def _trimesh() -> Any:
 
 
 def _check_file(path: Path) -> None:
+    if path.is_dir():
+        raise MeshError(f"{path} is a directory, not a mesh file")
     if not path.is_file():
         raise MeshError(f"mesh file not found: {path}")
     size = path.stat().st_size

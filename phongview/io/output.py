@@ -4,10 +4,13 @@ complete file or none, see ``phongview.io.atomic``)."""
 from __future__ import annotations
 
 import os
+import struct
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from phongview.errors import PhongviewError
 from phongview.io.atomic import write_atomic, write_atomic_with
 from phongview.scene.data import Scene
 from phongview.scene.file import scene_to_toml
@@ -18,14 +21,68 @@ from phongview.scene.file import scene_to_toml
 PNG_COMPRESS_LEVEL = 1
 
 
-def write_png(path: Path, rgba: np.ndarray) -> None:
-    """Write an (H, W, 4) uint8 image as an RGBA PNG, atomically (what render() returns, as
-    is: RGB would be 15% smaller and no faster to write)."""
+#: Output formats by extension: (Pillow format, whether it keeps alpha).
+IMAGE_FORMATS: dict[str, tuple[str, bool]] = {
+    ".png": ("PNG", True), ".jpg": ("JPEG", False), ".jpeg": ("JPEG", False),
+    ".webp": ("WEBP", True), ".tif": ("TIFF", True), ".tiff": ("TIFF", True),
+}
+#: JPEG and lossy WebP quality: high enough that banding on smooth shading does not show.
+LOSSY_QUALITY = 95
+
+
+def image_format(path: Path) -> tuple[str, bool]:
+    """(Pillow format, keeps alpha) for ``path``'s extension; one line for any other."""
+    found = IMAGE_FORMATS.get(path.suffix.lower())
+    if found is None:
+        known = ", ".join(sorted({k.lstrip(".") for k in IMAGE_FORMATS}))
+        raise PhongviewError(f"cannot write {path.name}: unknown image extension "
+                             f"{path.suffix or '(none)'!r} (known: {known})")
+    return found
+
+
+def write_image(path: Path, rgba: np.ndarray, color_space: str = "srgb") -> None:
+    """Write an (H, W, 4) uint8 image atomically, in the format ``path``'s extension names.
+    PNGs say how to read their values: an sRGB chunk for sRGB output, gAMA 1.0 for linear."""
+    from PIL import Image
+
+    fmt, alpha = image_format(path)
+    image = Image.fromarray(np.ascontiguousarray(rgba), "RGBA")
+    if not alpha:
+        image = image.convert("RGB")
+    options: dict[str, object] = {}
+    if fmt == "PNG":
+        options = {"compress_level": PNG_COMPRESS_LEVEL, "pnginfo": _png_colour(color_space)}
+    elif fmt == "JPEG":
+        options["quality"] = LOSSY_QUALITY
+    elif fmt == "WEBP":
+        options["lossless"] = True
+    write_atomic_with(path, lambda f: image.save(f, format=fmt, **options))
+
+
+def _png_colour(color_space: str) -> Any:
+    """PNG chunks that say how the values encode light: sRGB (with the gAMA 1/2.2 that the
+    PNG specification asks to accompany it) or linear (gAMA 1.0)."""
+    from PIL.PngImagePlugin import PngInfo
+
+    info = PngInfo()
+    if color_space == "srgb":
+        info.add(b"sRGB", b"\x00")  # rendering intent: perceptual
+        info.add(b"gAMA", struct.pack(">I", 45455))
+    else:
+        info.add(b"gAMA", struct.pack(">I", 100000))
+    return info
+
+
+def write_png(path: Path, rgba: np.ndarray, color_space: str = "srgb") -> None:
+    """Write an (H, W, 4) uint8 image as an RGBA PNG, whatever ``path`` is called (the
+    viewer's screenshots), atomically (what render() returns, as is: RGB would be 15% smaller
+    and no faster to write)."""
     from PIL import Image
 
     image = Image.fromarray(np.ascontiguousarray(rgba), "RGBA")
+    info = _png_colour(color_space)
     write_atomic_with(path, lambda f: image.save(f, format="PNG",
-                                                 compress_level=PNG_COMPRESS_LEVEL))
+                                                 compress_level=PNG_COMPRESS_LEVEL, pnginfo=info))
 
 
 def save_scene(scene: Scene, path: str | os.PathLike[str]) -> None:

@@ -140,7 +140,7 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
     look = raw.look
     file_normals = _world_normals(raw.normals, vertices, world_from_model[:3, :3])
     uvs, colors = look.uvs, look.colors
-    if look.face_colors is not None and len(look.face_colors) == len(kept):
+    if look.face_colors is not None and len(look.face_colors) == np.shape(raw.faces)[0]:
         # One colour per face: unshare the vertices so each corner carries its face's colour.
         colors = np.repeat(look.face_colors[kept], 3, axis=0)
         corner = faces.ravel()

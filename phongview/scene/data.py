@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
 from phongview.errors import SceneError
 
 Vec3 = tuple[float, float, float]
@@ -57,8 +59,12 @@ def as_number(key: str, value: Any, *, low: float | None = None, high: float | N
               integer: bool = False) -> Any:
     """Validate a finite number in [low, high]; ``integer`` also requires a whole number."""
     kind = "an integer" if integer else "a number"
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
         raise SceneError(f"{key}: expected {kind}, got {value!r}")
+    if isinstance(value, np.number):  # numpy scalars, as arrays are accepted elsewhere
+        if integer and not isinstance(value, np.integer) and not float(value).is_integer():
+            raise SceneError(f"{key}: expected {kind}, got {value!r}")
+        value = int(value) if isinstance(value, np.integer) else float(value)
     if integer and (isinstance(value, float) and not value.is_integer()):
         raise SceneError(f"{key}: expected {kind}, got {value!r}")
     if not math.isfinite(value):
@@ -68,6 +74,25 @@ def as_number(key: str, value: Any, *, low: float | None = None, high: float | N
     if high is not None and value > high:
         raise SceneError(f"{key}: must be <= {high:g}, got {value!r}")
     return int(value) if integer else float(value)
+
+
+#: MSAA sample counts a scene may ask for: 0 and 1 (off) and powers of two (clamped, with a
+#: warning, to what the GL offers).
+MSAA_MAX = 64
+
+
+def as_samples(key: str, value: Any) -> int:
+    """An MSAA sample count: 0, 1 or a power of two up to ``MSAA_MAX``; one message for
+    every other value."""
+    try:
+        n = int(as_number(key, value, low=0, high=MSAA_MAX, integer=True))
+        valid = n <= 1 or n & (n - 1) == 0
+    except SceneError:
+        n, valid = 0, False
+    if not valid:
+        raise SceneError(f"{key}: expected 0 or 1 (off) or a power of two up to {MSAA_MAX} "
+                         f"(2, 4, 8, ...), got {value!r}")
+    return n
 
 
 def as_choice(key: str, value: Any, choices: tuple[str, ...]) -> str:
@@ -233,7 +258,7 @@ class RenderSettings:
         _set(self, "width", as_number("render.width", self.width, low=1, high=16384, integer=True))
         _set(self, "height", as_number("render.height", self.height, low=1, high=16384,
                                        integer=True))
-        _set(self, "msaa", as_number("render.msaa", self.msaa, low=0, high=64, integer=True))
+        _set(self, "msaa", as_samples("render.msaa", self.msaa))
         _set(self, "background", as_color("render.background", self.background))
         _set(self, "color_space", as_choice("render.color_space", self.color_space, COLOR_SPACES))
         _set(self, "two_sided", as_bool("render.two_sided", self.two_sided))

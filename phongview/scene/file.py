@@ -49,6 +49,9 @@ _LIGHTS: dict[str, tuple[type, tuple[str, ...]]] = {
 #: with neither gets the rig.
 _TOP_KEYS = (*_TABLES, "light", "light_rig")
 _REQUIRED = {"mesh": ("path",)}
+#: Extensions of mesh files (what a scene file is not), for a clear message on a mix-up.
+MESH_SUFFIXES = frozenset({".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae", ".zae",
+                           ".3mf", ".3dxml", ".xaml", ".bz2", ".gz", ".zip"})
 
 
 def _check_keys(where: str, given: dict[str, Any], allowed: tuple[str, ...]) -> None:
@@ -105,6 +108,11 @@ def parse_scene(data: dict[str, Any], base_dir: Path) -> Scene:
 def load_scene(path: str | os.PathLike[str]) -> Scene:
     """Read and validate a scene file. Raises SceneError (one line) on any problem."""
     path = Path(path)
+    if path.is_dir():
+        raise SceneError(f"scene file is a directory: {path}")
+    if path.suffix.lower() in MESH_SUFFIXES and path.is_file():
+        raise SceneError(f"{path.name} looks like a mesh, not a scene file (TOML): give it as "
+                         "the MESH argument, without --scene")
     try:
         text = path.read_bytes().decode("utf-8")
     except FileNotFoundError:

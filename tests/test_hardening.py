@@ -1,0 +1,151 @@
+"""The second hardening pass: MSAA counts, validators, surfaces with unset materials, and the
+CLI behaving as people expect a Unix tool to."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers import BOUND_LSB, interior, max_error
+from PIL import Image
+
+import phongview
+from phongview.errors import SceneError
+from phongview.geometry import shapes
+from phongview.geometry.mesh import Mesh, Surface
+from phongview.model.reference import render_reference
+
+MODELS = Path(__file__).parent / "models"
+
+
+def cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "phongview", *args], capture_output=True,
+                          text=True, timeout=300, cwd=cwd,
+                          env={**os.environ, "PHONGVIEW_DEBUG": ""})
+
+
+# -- MSAA --------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("bad", ["3", "abc", "-1", "128", "6"])
+def test_a_bad_msaa_count_is_one_consistent_line(bad, tmp_path):
+    proc = cli("render", "--msaa", bad, "-o", str(tmp_path / "x.png"))
+    last = proc.stderr.strip().splitlines()[-1]
+    assert proc.returncode == 2 and "power of two" in last and "internal error" not in last
+
+
+@pytest.mark.parametrize("value", [3, 5, -1, 128, 2.5])
+def test_scene_and_api_refuse_the_same_counts(value):
+    with pytest.raises(SceneError, match="power of two"):
+        phongview.RenderSettings(msaa=value)
+    with pytest.raises(SceneError, match="render.msaa"):
+        phongview.scene.parse_scene({"render": {"msaa": value}}, Path("."))
+    for good in (0, 1, 2, 4, 8, 64):
+        assert phongview.RenderSettings(msaa=good).msaa == good
+
+
+def test_the_resolve_averages_every_sample_the_gl_made(gl):
+    """llvmpipe makes 4 samples when asked for 2: the resolve must average all 4."""
+    from phongview.gl.gpu import real_samples
+
+    with gl.ctx:
+        target = gl.target(64, 48, 2, True)
+        assert target.samples_texture is not None
+        real = real_samples(gl.ctx, target.samples_texture, -1)
+    assert target.samples == real > 1
+    if real == 4:
+        sphere = shapes.icosphere(3)
+        two = phongview.Scene(camera=phongview.Camera(position=(0.3, 0.2, 3.0)),
+                              render=phongview.RenderSettings(width=64, height=48, msaa=2))
+        four = phongview.Scene(camera=two.camera, render=phongview.RenderSettings(
+            width=64, height=48, msaa=4))
+        assert np.array_equal(gl.render(two, sphere), gl.render(four, sphere))
+
+
+# -- validators and surfaces -----------------------------------------------------------------
+
+def test_numpy_scalars_are_numbers():
+    assert phongview.Camera(fov_y=np.float32(40)).fov_y == 40.0
+    assert phongview.RenderSettings(width=np.int64(64), msaa=np.int32(4)).width == 64
+    assert phongview.Material(shininess=np.float64(8)).shininess == 8.0
+    with pytest.raises(SceneError):
+        phongview.RenderSettings(width=np.float64(6.5))
+    with pytest.raises(SceneError):
+        phongview.RenderSettings(two_sided=np.bool_(True))
+
+
+def test_a_surface_with_an_unset_material_renders_as_the_reference(gl):
+    s = shapes.icosphere(3).surfaces[0]
+    mesh = Mesh((Surface(s.positions, s.normals, s.indices, phongview.Material()),))
+    assert None not in (mesh.surfaces[0].material.ambient, mesh.surfaces[0].material.shininess)
+    scene = phongview.Scene(camera=phongview.Camera(position=(0.3, 0.2, 3.0)),
+                            render=phongview.RenderSettings(width=80, height=60, msaa=0))
+    ref = render_reference(scene, mesh)
+    assert max_error(gl.render(scene, mesh), ref.rgba, interior(ref.covered)) <= BOUND_LSB
+
+
+# -- the CLI -------------------------------------------------------------------------------
+
+def test_no_arguments_prints_the_help_and_exits_2():
+    proc = cli()
+    assert proc.returncode == 2 and "usage: phongview" in proc.stderr and "render" in proc.stderr
+    assert "``" not in proc.stderr  # no reStructuredText markup
+
+
+def test_version():
+    proc = cli("--version")
+    assert proc.returncode == 0 and proc.stdout.startswith("phongview ")
+
+
+@pytest.mark.parametrize("args,near", [(["rendr"], "'render'"),
+                                       (["render", "--sise", "8x8"], "'--size'"),
+                                       (["view", "--hide-pannel"], "'--hide-panel'")])
+def test_a_typo_suggests_the_nearest(args, near):
+    proc = cli(*args)
+    assert proc.returncode == 2 and f"did you mean {near}" in proc.stderr
+
+
+def test_a_directory_or_a_mesh_as_scene_is_named(tmp_path):
+    proc = cli("render", str(tmp_path))
+    assert proc.returncode == 1 and "is a directory" in proc.stderr
+    proc = cli("render", "--scene", str(MODELS / "sphere.obj"))
+    assert proc.returncode == 1 and "looks like a mesh" in proc.stderr
+
+
+def test_the_output_format_follows_the_extension(tmp_path):
+    for ext, fmt in ((".jpg", "JPEG"), (".webp", "WEBP"), (".tiff", "TIFF"), (".png", "PNG")):
+        out = tmp_path / f"cow{ext}"
+        proc = cli("render", "--size", "64x48", "-o", str(out))
+        assert proc.returncode == 0, proc.stderr
+        assert Image.open(out).format == fmt and Image.open(out).size == (64, 48)
+    proc = cli("render", "--size", "64x48", "-o", str(tmp_path / "cow.bmp"))
+    assert proc.returncode == 1 and "unknown image extension" in proc.stderr
+    assert not (tmp_path / "cow.bmp").exists()
+
+
+def test_pngs_say_their_colour_space(tmp_path):
+    cli("render", "--size", "32x24", "-o", str(tmp_path / "s.png"))
+    cli("render", "--size", "32x24", "--color-space", "linear", "-o", str(tmp_path / "l.png"))
+    srgb, linear = Image.open(tmp_path / "s.png").info, Image.open(tmp_path / "l.png").info
+    assert srgb.get("srgb") == 0 and linear.get("gamma") == 1.0 and "srgb" not in linear
+
+
+def test_success_prints_the_path_unless_quiet(tmp_path):
+    out = tmp_path / "x.png"
+    loud = cli("render", "--size", "32x24", "-o", str(out))
+    assert loud.returncode == 0 and str(out) in loud.stderr
+    quiet = cli("render", "--size", "32x24", "-q", "-o", str(out))
+    assert quiet.returncode == 0 and quiet.stderr == ""
+    verbose = cli("render", "--size", "32x24", "-v", "-o", str(out))
+    assert "triangles" in verbose.stderr
+
+
+def test_a_bad_bench_destination_is_refused_before_the_run(tmp_path):
+    start = time.perf_counter()
+    proc = cli("bench", "--quick", "--json", str(tmp_path / "missing" / "b.json"))
+    assert proc.returncode == 1 and "does not exist" in proc.stderr
+    assert time.perf_counter() - start < 20  # a quick run takes longer than that
