@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from phongview.gl.gpu import GL_SRGB8_ALPHA8
-from phongview.gl.mipmaps import mip_levels, upload_mipmaps
+from phongview.gl.mipmaps import upload_mipmaps
+from phongview.model.mipchain import mip_levels
 
 
 def test_level_sizes_halve_down_to_one_texel():

@@ -22,12 +22,31 @@ from phongview.scene.data import DEFAULT_MATERIAL, Material
 OUTLIER_MIN_VERTICES = 101
 
 
+WRAP_MODES = ("repeat", "clamp", "mirror")
+
+
 @dataclass(frozen=True, eq=False)
 class Texture:
-    """A diffuse map: (H, W, 4) uint8, sRGB-encoded, row 0 at the top of the image."""
+    """A diffuse map: (H, W, 4) uint8, sRGB-encoded, row 0 at the top of the image.
+
+    ``wrap``: (u, v) modes outside [0, 1], each repeat | clamp (to the edge texel) | mirror
+    (mirrored repeat); one name sets both.
+    """
 
     image: np.ndarray
-    wrap: str = "repeat"  # repeat | clamp | mirror
+    wrap: tuple[str, str] | str = ("repeat", "repeat")
+
+    def __post_init__(self) -> None:
+        wrap = (self.wrap, self.wrap) if isinstance(self.wrap, str) else tuple(self.wrap)
+        if len(wrap) != 2 or any(w not in WRAP_MODES for w in wrap):
+            raise ValueError(f"Texture.wrap: expected (u, v) in {WRAP_MODES}, got {self.wrap!r}")
+        object.__setattr__(self, "wrap", wrap)
+
+    @property
+    def wrap_uv(self) -> tuple[str, str]:
+        """``wrap`` as the (u, v) pair it always is after construction."""
+        assert isinstance(self.wrap, tuple)
+        return self.wrap
 
 
 @dataclass(frozen=True, eq=False)

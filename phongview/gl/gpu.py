@@ -33,6 +33,26 @@ def render_space(mesh: Mesh) -> tuple[np.ndarray, float]:
     return centre, radius if radius > 0 else 1.0
 
 
+GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T = 0x2802, 0x2803
+GL_WRAP = {"repeat": 0x2901, "clamp": 0x812F, "mirror": 0x8370}  # MIRRORED_REPEAT
+_TexParameteri = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint, ctypes.c_int)
+
+
+def _set_wrap(ctx: moderngl.Context, tex: moderngl.Texture, wrap: tuple[str, str]) -> None:
+    """Each axis' wrap mode. moderngl knows only repeat or clamp (``repeat_x``), so mirrored
+    repeat is set through the GL itself; where that is out of reach, mirror falls back to
+    repeat."""
+    tex.repeat_x, tex.repeat_y = (mode != "clamp" for mode in wrap)
+    if "mirror" not in wrap:
+        return
+    parameter = gl_function(ctx, "glTexParameteri", _TexParameteri)
+    if parameter is None:
+        return
+    tex.use(0)
+    for axis, mode in zip((GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T), wrap, strict=True):
+        parameter(0x0DE1, axis, GL_WRAP[mode])  # GL_TEXTURE_2D
+
+
 def _texture(ctx: moderngl.Context, texture: Texture) -> moderngl.Texture:
     image = np.ascontiguousarray(texture.image[::-1])  # GL's row 0 is v = 0, the image bottom
     height, width = image.shape[:2]
@@ -40,7 +60,7 @@ def _texture(ctx: moderngl.Context, texture: Texture) -> moderngl.Texture:
     if not upload_mipmaps(ctx, tex, image):
         tex.build_mipmaps()
     tex.filter = (GL_LINEAR_MIPMAP_LINEAR, GL_LINEAR)
-    tex.repeat_x = tex.repeat_y = texture.wrap != "clamp"
+    _set_wrap(ctx, tex, texture.wrap_uv)
     # No anisotropic filtering: llvmpipe's blurs magnified textures too (38 levels off the
     # reference's bilinear on a 4x4 texture seen close, 1 level without it), and the
     # reference defines isotropic trilinear sampling.

@@ -151,13 +151,14 @@ def _gltf_json(path: Path) -> dict[str, Any]:
         return {}
 
 
-def wrap_modes(path: Path, mtl: dict[str, dict[str, Any]]) -> dict[str, str]:
-    """{material name: repeat | clamp | mirror} for the diffuse map, as the file says.
+def wrap_modes(path: Path, mtl: dict[str, dict[str, Any]]) -> dict[str, tuple[str, str]]:
+    """{material name: (u, v) wrap, each repeat | clamp | mirror} for the diffuse map, as the
+    file says (an MTL ``-clamp on`` clamps both).
 
     trimesh drops glTF samplers and MTL map options, so they are read here.
     """
     if mtl:
-        return {name: entry.get("wrap", "repeat") for name, entry in mtl.items()}
+        return {name: (entry.get("wrap", "repeat"),) * 2 for name, entry in mtl.items()}
     if path.suffix.lower() not in (".gltf", ".glb"):
         return {}
     doc = _gltf_json(path)
@@ -167,7 +168,8 @@ def wrap_modes(path: Path, mtl: dict[str, dict[str, Any]]) -> dict[str, str]:
         try:
             texture = textures[material["pbrMetallicRoughness"]["baseColorTexture"]["index"]]
             sampler = samplers[texture["sampler"]]
-            out[material.get("name", "")] = _GL_WRAP.get(sampler.get("wrapS", 10497), "repeat")
+            out[material.get("name", "")] = (_GL_WRAP.get(sampler.get("wrapS", 10497), "repeat"),
+                                             _GL_WRAP.get(sampler.get("wrapT", 10497), "repeat"))
         except (KeyError, IndexError, TypeError):
             continue
     return out
@@ -195,7 +197,8 @@ def _is_placeholder(image: Any) -> bool:
     return getattr(image, "size", None) == (2, 2) and getattr(image, "format", None) is None
 
 
-def _texture(image: Any, name: str, notes: list[str], wrap: str = "repeat") -> Texture | None:
+def _texture(image: Any, name: str, notes: list[str],
+             wrap: tuple[str, str] | str = "repeat") -> Texture | None:
     if image is None or _is_placeholder(image):
         return None
     try:
@@ -333,7 +336,7 @@ def _resolved(material: Material, textured: bool) -> Material:
 
 
 def from_visual(geometry: Any, path: Path, mtl: dict[str, dict[str, Any]],
-                wraps: dict[str, str], notes: list[str]) -> Look:
+                wraps: dict[str, tuple[str, str]], notes: list[str]) -> Look:
     visual = getattr(geometry, "visual", None)
     kind = getattr(visual, "kind", None)
     if kind == "texture":
@@ -347,7 +350,7 @@ def from_visual(geometry: Any, path: Path, mtl: dict[str, dict[str, Any]],
 
 
 def _textured(geometry: Any, visual: Any, path: Path, mtl: dict[str, dict[str, Any]],
-              wraps: dict[str, str], notes: list[str]) -> Look:
+              wraps: dict[str, tuple[str, str]], notes: list[str]) -> Look:
     material = visual.material
     is_pbr = type(material).__name__ == "PBRMaterial"
     image = getattr(material, "baseColorTexture" if is_pbr else "image", None)
@@ -355,7 +358,7 @@ def _textured(geometry: Any, visual: Any, path: Path, mtl: dict[str, dict[str, A
     name = getattr(material, "name", None) or ""
     texture = None
     if uv is not None and np.shape(uv) == (len(geometry.vertices), 2):
-        texture = _texture(image, path.name, notes, wraps.get(name, "repeat"))
+        texture = _texture(image, path.name, notes, wraps.get(name, ("repeat", "repeat")))
     phong = _pbr(material) if is_pbr else _simple(material, mtl)
     if texture is None:
         named = mtl.get(name, {}).get("map")

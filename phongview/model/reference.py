@@ -10,7 +10,7 @@ N (the interpolated normal, renormalised; flipped on back faces when two_sided),
 light: -normalize(direction), or normalize(position - P)), V = normalize(eye - P), and
 R = 2 (N.L) N - L are unit vectors pointing away from the surface. The specular term is zero
 where N.L <= 0, and 0^0 = 1. A point light exactly at P adds nothing. The surface's own colour
-(albedo: the texture, sRGB-decoded, bilinear at the base level, times vertex colours)
+(albedo: the texture, sampled as ``model.texturing`` defines, times vertex colours)
 multiplies k_d and k_a alike: I = (k_a i_a + sum k_d i_d max(N.L, 0)) albedo + specular.
 Lights given in camera space are turned into world lights for the frame's camera first.
 
@@ -26,8 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from phongview.geometry.mesh import Mesh, Surface
-from phongview.model.color import linear_to_srgb, srgb_to_linear
+from phongview.model.color import linear_to_srgb
 from phongview.model.framing import scene_camera
+from phongview.model.texturing import sample_texture, texture_lod
 from phongview.model.transforms import clip_from_world, with_world_lights
 from phongview.model.variant import active_lights
 from phongview.scene.data import (
@@ -169,21 +170,6 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.where(n > 0, n, 1.0)
 
 
-def sample_texture(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
-    """Bilinear, repeat-wrapped, sRGB-decoded base-level lookup: (K, 2) uv -> (K, 3) linear."""
-    h, w = image.shape[:2]
-    linear = srgb_to_linear(image[::-1, :, :3] / 255.0)  # row 0 is v = 0
-    x = uv[:, 0] * w - 0.5
-    y = uv[:, 1] * h - 0.5
-    fx, fy = np.floor(x), np.floor(y)
-    tx, ty = (x - fx)[:, None], (y - fy)[:, None]
-    x0, y0 = fx.astype(np.int64) % w, fy.astype(np.int64) % h
-    x1, y1 = (x0 + 1) % w, (y0 + 1) % h
-    top = linear[y0, x0] * (1 - tx) + linear[y0, x1] * tx
-    bottom = linear[y1, x0] * (1 - tx) + linear[y1, x1] * tx
-    return np.asarray(top * (1 - ty) + bottom * ty)
-
-
 @dataclass(frozen=True)
 class _Stacked:
     """Every surface's triangles in one array set, with per-triangle surface ids."""
@@ -205,8 +191,10 @@ def _stack(mesh: Mesh) -> _Stacked:
 
 
 def _shade_surface(scene: Scene, surface: Surface, material: Material, tri: np.ndarray,
-                   alpha: np.ndarray, front: np.ndarray, eye: np.ndarray) -> np.ndarray:
-    """Linear colour (K, 3) of the fragments ``tri``/``alpha`` on one surface."""
+                   alpha: np.ndarray, front: np.ndarray, eye: np.ndarray,
+                   lod: np.ndarray | None = None) -> np.ndarray:
+    """Linear colour (K, 3) of the fragments ``tri``/``alpha`` on one surface (``lod``: the
+    texture's level of detail per fragment)."""
     corner_ids = surface.indices[tri]  # (K, 3)
     P = np.einsum("ki,kij->kj", alpha, surface.positions[corner_ids])
     V = _unit(eye - P)
@@ -227,7 +215,8 @@ def _shade_surface(scene: Scene, surface: Surface, material: Material, tri: np.n
     albedo = np.ones_like(P)  # the texture and vertex colours: they modulate k_d and k_a
     if surface.texture is not None and surface.uvs is not None:
         albedo *= sample_texture(surface.texture.image,
-                                 np.einsum("ki,kij->kj", alpha, surface.uvs[corner_ids]))
+                                 np.einsum("ki,kij->kj", alpha, surface.uvs[corner_ids]),
+                                 surface.texture.wrap_uv, lod)
     if surface.colors is not None:
         albedo *= np.einsum("ki,kij->kj", alpha, surface.colors[corner_ids])
     return combine(scene, material, diffuse, specular, albedo)
@@ -282,9 +271,15 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     for i, surface in enumerate(mesh.surfaces):
         on = stacked.surface[frags.tri] == i
         material = scene.material.over(surface.material)
-        linear[frags.pixel[on]] = _shade_surface(scene, surface, material,
-                                                 stacked.local[frags.tri[on]],
-                                                 frags.alpha[on], front[on], eye)
+        local = stacked.local[frags.tri[on]]
+        lod = None
+        if surface.texture is not None and surface.uvs is not None:
+            pixel = frags.pixel[on]
+            lod = texture_lod(clip[frags.tri[on]], surface.uvs[surface.indices[local]],
+                              pixel % width, pixel // width, width, height,
+                              surface.texture.image.shape[1::-1])
+        linear[frags.pixel[on]] = _shade_surface(scene, surface, material, local,
+                                                 frags.alpha[on], front[on], eye, lod)
     covered = np.zeros(width * height, dtype=bool)
     covered[frags.pixel] = True
     triangle = np.full(width * height, -1, dtype=np.int64)
