@@ -295,7 +295,8 @@ def test_pbr_to_phong_rule():
     dielectric = pbr_to_phong((0.8, 0.4, 0.2), metallic=0.0, roughness=0.5)
     assert dielectric.diffuse == pytest.approx((0.8, 0.4, 0.2))
     assert dielectric.specular == pytest.approx((0.04,) * 3)
-    assert dielectric.shininess == pytest.approx(2 / 0.5**4 - 2)  # 30
+    # The Blinn exponent 2 / r^4 - 2 = 30 for N.H, as an R.V exponent of the same width.
+    assert dielectric.shininess == pytest.approx(7.33, abs=0.01)
     metal = pbr_to_phong((0.9, 0.6, 0.3), metallic=1.0, roughness=1.0)
     assert metal.diffuse == pytest.approx((0, 0, 0))
     assert metal.specular == pytest.approx((0.9, 0.6, 0.3))
@@ -364,3 +365,20 @@ def test_face_colours_survive_a_skipped_face(tmp_path):
     corner = s.colors[s.indices[:, 0]]  # each face's colour, linear
     assert np.allclose(corner[0, 1] > corner[0, 0], True) and corner[1, 0] > corner[1, 1]
     assert any("skipped 1 faces" in note for note in mesh.warnings)
+
+
+@pytest.mark.parametrize("roughness", [0.15, 0.3, 0.5, 0.7])
+def test_a_gltf_highlight_is_as_wide_as_its_blinn_lobe(roughness):
+    """Sweep V through the mirror direction: phongview's R.V highlight (from the glTF
+    material) falls to half at the same angle as the Blinn-Phong N.H lobe it stands for."""
+    from phongview.io.materials import pbr_to_phong
+
+    blinn = 2 / roughness**4 - 2
+    phong = pbr_to_phong((1, 1, 1), 0.0, roughness).shininess
+    d = np.linspace(0.0, np.pi / 2, 200_001)  # the angle between V and R
+    half_blinn = d[np.argmax(np.cos(d / 2) ** blinn < 0.5)]
+    half_phong = d[np.argmax(np.cos(d) ** phong < 0.5)]
+    assert half_phong == pytest.approx(half_blinn, abs=1e-4)
+    assert half_phong != pytest.approx(d[np.argmax(np.cos(d) ** blinn < 0.5)], abs=1e-3)
+    if roughness <= 0.3:  # narrow lobes: a quarter of the Blinn exponent
+        assert phong == pytest.approx(blinn / 4, rel=0.02)

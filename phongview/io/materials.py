@@ -6,8 +6,9 @@ Mappings (also tabled in the README):
   ``Ns 0`` means k_s = 0: exporters write it for "unset", and alpha = 0 would light every
   pixel with the full k_s (0^0 = 1). A scene's [material] shininess = 0 keeps its meaning.
 - glTF PBR (metallic-roughness): k_d = baseColor * (1 - metallic), k_s = lerp(0.04, baseColor,
-  metallic), alpha = 2 / r^4 - 2 with r = roughness (the Blinn-Phong/Beckmann equivalence),
-  kept within [1, 10,000], and k_a = k_d. baseColorTexture multiplies k_d.
+  metallic), k_a = k_d, and alpha the Phong (R.V) exponent whose highlight is as wide as the
+  Blinn-Phong (N.H) lobe 2 / r^4 - 2 that is Beckmann's equivalent for r = roughness
+  (``phong_exponent``), kept within [1, 10,000]. baseColorTexture multiplies k_d.
 - Vertex or face colours (PLY, OFF, ...): sRGB 8-bit, decoded to linear, multiply k_d.
 - Anything else: ``scene.DEFAULT_MATERIAL``.
 """
@@ -15,6 +16,7 @@ Mappings (also tabled in the README):
 from __future__ import annotations
 
 import json
+import math
 import re
 import struct
 from collections.abc import Callable
@@ -233,6 +235,24 @@ def mtl_material(mtl: dict[str, dict[str, Any]], name: str) -> Material:
     return Material(**{k: v for k, v in mtl.get(name, {}).items() if k in _MATERIAL_KEYS})
 
 
+def phong_exponent(blinn_exponent: float) -> float:
+    """The R.V exponent whose highlight has the half-maximum width of the N.H lobe
+    ``max(N.H, 0)^blinn_exponent`` (0 where no R.V lobe is that wide).
+
+    Move V away from the mirror direction R by an angle d in the plane of incidence: H turns
+    from N by d / 2, so the Blinn lobe is cos(d / 2)^b and the Phong lobe cos(d)^p. Equal at
+    half maximum: d = 2 acos(2^(-1/b)) and p = -ln 2 / ln cos d. For narrow lobes
+    cos^n(x) ~ exp(-n x^2 / 2), so p ~ b / 4: the angle to R is twice the angle to H, and
+    applying a Blinn exponent to R.V would make every highlight half as wide.
+    """
+    if blinn_exponent <= 0.0:
+        return 0.0
+    d = 2.0 * math.acos(2.0 ** (-1.0 / blinn_exponent))
+    if d >= math.pi / 2:  # wider than any R.V lobe with p > 0 reaches
+        return 0.0
+    return -math.log(2.0) / math.log(math.cos(d))
+
+
 def pbr_to_phong(base: tuple[float, float, float], metallic: float, roughness: float) -> Material:
     """The documented glTF metallic-roughness -> Phong rule (see the module docstring)."""
     b = np.asarray(base, dtype=np.float64)
@@ -240,7 +260,8 @@ def pbr_to_phong(base: tuple[float, float, float], metallic: float, roughness: f
     r = float(np.clip(roughness, 0.0, 1.0))
     diffuse = b * (1.0 - m)
     specular = 0.04 * (1.0 - m) + b * m
-    shininess = MAX_SHININESS if r < 0.1 else min(2.0 / r**4 - 2.0, MAX_SHININESS)
+    blinn = 2.0 / r**4 - 2.0 if r > 0 else math.inf  # Beckmann's equivalent, m = r^2
+    shininess = MAX_SHININESS if r < 0.1 else min(phong_exponent(blinn), MAX_SHININESS)
     # Fully rough gives 0 by the formula, and 0^0 = 1 would spread k_s evenly over every lit
     # pixel; the broadest real lobe, alpha = 1, is what "rough" means.
     return Material(ambient=tuple(diffuse), diffuse=tuple(diffuse), specular=tuple(specular),
