@@ -3,15 +3,11 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
-import numpy as np
 import pytest
 
 import phongview
 from phongview.errors import ContextError
-
-FAILURES = Path(__file__).parent / "failures"
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
@@ -32,6 +28,14 @@ def renderer():
 
 
 @pytest.fixture()
+def needs_gl(renderer):
+    """For a test that renders in a process or context of its own (the CLI in a subprocess,
+    ``phongview.render``): where no EGL context can be made it skips, with the renderer
+    fixture's reason, instead of failing. The one way the suite decides that GL is absent."""
+    return renderer
+
+
+@pytest.fixture()
 def gl(renderer):
     """The renderer, with GL errors checked before and after the test."""
     with renderer.ctx:  # glGetError reads the current context
@@ -39,16 +43,3 @@ def gl(renderer):
     yield renderer
     with renderer.ctx:
         assert renderer.ctx.error == "GL_NO_ERROR"
-
-
-def save_failure(name: str, actual: np.ndarray, expected: np.ndarray) -> Path:
-    """Write actual / expected / diff PNGs to tests/failures/ for a failed comparison."""
-    from PIL import Image
-
-    FAILURES.mkdir(exist_ok=True)
-    diff = np.abs(actual.astype(np.int16) - expected.astype(np.int16))[..., :3]
-    scaled = np.clip(diff * 32, 0, 255).astype(np.uint8)
-    Image.fromarray(actual).save(FAILURES / f"{name}-actual.png")
-    Image.fromarray(expected).save(FAILURES / f"{name}-expected.png")
-    Image.fromarray(scaled).save(FAILURES / f"{name}-diff.png")
-    return FAILURES

@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 import phongview
+from phongview.model.reference import render_reference
+
+FAILURES = Path(__file__).parent / "failures"
 
 #: The core's accuracy bound: GL and the float64 reference agree to one 8-bit level.
 BOUND_LSB = 1
@@ -44,3 +49,49 @@ def scene(color_space: str = "linear", lights=None, camera=None, material=MATERI
         material=material, ambient=phongview.AmbientLight((0.2, 0.2, 0.2)), lights=lights,
         camera=camera or phongview.Camera(position=(0.3, 0.2, 3.0), target=(0.0, 0.0, 0.0)),
         render=phongview.RenderSettings(**settings))
+
+
+def save_failure(name: str, actual: np.ndarray, expected: np.ndarray) -> Path:
+    """Write actual / expected / diff PNGs to tests/failures/ for a failed comparison."""
+    from PIL import Image
+
+    FAILURES.mkdir(exist_ok=True)
+    diff = np.abs(actual.astype(np.int16) - expected.astype(np.int16))[..., :3]
+    scaled = np.clip(diff * 32, 0, 255).astype(np.uint8)
+    Image.fromarray(actual).save(FAILURES / f"{name}-actual.png")
+    Image.fromarray(expected).save(FAILURES / f"{name}-expected.png")
+    Image.fromarray(scaled).save(FAILURES / f"{name}-diff.png")
+    return FAILURES
+
+
+def same_triangle_interior(triangle: np.ndarray) -> np.ndarray:
+    """Pixels whose 3x3 neighbourhood lies on one triangle (flat shading jumps at edges)."""
+    out = np.ones(triangle.shape, bool)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            out &= np.roll(triangle, (dy, dx), axis=(0, 1)) == triangle
+    return out
+
+
+def check_against_reference(gl, scene: phongview.Scene, mesh, name: str, full: bool = False,
+                            background: bool = True, finite: bool = False):
+    """Render ``scene`` with GL and the reference and hold them to BOUND_LSB: on every pixel
+    (``full``) or away from silhouettes (and, flat-shaded, away from triangle edges). Also,
+    with ``background``, the background away from the silhouette is exactly the clear colour;
+    with ``finite``, the unclamped float sum has no NaN or Inf. Writes the images to
+    tests/failures/ on failure. Returns (image, reference)."""
+    image = gl.render(scene, mesh)
+    ref = render_reference(scene, mesh)
+    mask = np.ones(ref.covered.shape, bool) if full else interior(ref.covered)
+    if scene.render.shading == "flat":
+        mask &= same_triangle_interior(ref.triangle)
+    assert mask.any() and ref.covered[mask].all()
+    error = max_error(image, ref.rgba, mask)
+    if error > BOUND_LSB:
+        save_failure(name, image, ref.rgba)
+    assert error <= BOUND_LSB, f"{name}: {error} levels off the reference"
+    if background and not full:
+        assert max_error(image, ref.rgba, interior(~ref.covered)) == 0
+    if finite:
+        assert np.isfinite(gl.render_linear(scene, mesh)).all()
+    return image, ref

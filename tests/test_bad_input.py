@@ -247,7 +247,7 @@ def test_mesh_too_big_for_memory_is_refused(monkeypatch):
         load_mesh(MeshSource(MODELS / "featuretype.STL"))  # needs about 2.5 MB
 
 
-def test_unwritable_output_is_one_line(tmp_path, capsys):
+def test_unwritable_output_is_one_line(needs_gl, tmp_path, capsys):
     code = main(["render", str(MODELS / "featuretype.STL"), "--size", "16x12", "-o",
                  "/proc/phongview-test.png"])
     err = capsys.readouterr().err.strip().splitlines()

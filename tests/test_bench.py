@@ -11,7 +11,7 @@ FIELDS = ("case", "mode", "msaa", "faces", "width", "height", "lights", "frame_m
           "frame_ms_min", "frame_ms_max", "error_max_lsb", "error_mean_lsb", "error_p999_lsb")
 
 
-def test_quick_bench_writes_finite_records(tmp_path):
+def test_quick_bench_writes_finite_records(needs_gl, tmp_path):
     out, plot = tmp_path / "out.json", tmp_path / "plot.png"
     proc = subprocess.run([sys.executable, "-m", "phongview", "bench", "--quick", "--json",
                            str(out), "--plot", str(plot)], capture_output=True, text=True,

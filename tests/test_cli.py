@@ -158,7 +158,7 @@ def test_bad_input_is_one_line(tmp_path, capsys, monkeypatch, case):
     assert set(os.listdir(tmp_path)) == before  # nothing written
 
 
-def test_console_script_and_module_entry(tmp_path):
+def test_console_script_and_module_entry(needs_gl, tmp_path):
     out = tmp_path / "m.png"
     proc = subprocess.run([sys.executable, "-m", "phongview", "render",
                            str(MODELS / "featuretype.STL"),
@@ -168,7 +168,7 @@ def test_console_script_and_module_entry(tmp_path):
     assert Image.open(out).size == (64, 48)
 
 
-def test_default_scene_render_skips_trimesh_and_scipy(tmp_path):
+def test_default_scene_render_skips_trimesh_and_scipy(needs_gl, tmp_path):
     """The lean one-shot path: the bundled OBJ takes the fast reader, no trimesh import."""
     code = ("import sys; from phongview.app.cli import main; "
             f"rc = main(['render', '--size', '32x24', '-o', {str(tmp_path / 'c.png')!r}]); "
@@ -177,7 +177,7 @@ def test_default_scene_render_skips_trimesh_and_scipy(tmp_path):
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
 
 
-def test_render_imports_no_window_toolkit(tmp_path):
+def test_render_imports_no_window_toolkit(needs_gl, tmp_path):
     code = ("import sys; from phongview.app.cli import main; "
             f"rc = main(['render', {str(MODELS / 'featuretype.STL')!r}, '--size', '32x24', "
             f"'-o', {str(tmp_path / 'a.png')!r}]); "

@@ -246,7 +246,7 @@ def test_a_flat_mesh_frames(gl, tmp_path, view):
     assert max((np.ptp(cols) + 1) / 160, (np.ptp(rows) + 1) / 120) >= MIN_COVERAGE
 
 
-def test_a_shifted_triangle_renders_from_the_cli(tmp_path):
+def test_a_shifted_triangle_renders_from_the_cli(needs_gl, tmp_path):
     path = _obj(tmp_path / "t.obj", np.asarray(TINY["triangle"][0], float) + 100.0,
                 TINY["triangle"][1])
     out = tmp_path / "t.png"
@@ -279,7 +279,7 @@ def test_collinear_faces_are_one_line_and_no_file(tmp_path):
     assert not out.exists() and list(tmp_path.iterdir()) == [path]
 
 
-def test_some_zero_area_faces_render_the_rest_and_warn(tmp_path):
+def test_some_zero_area_faces_render_the_rest_and_warn(needs_gl, tmp_path):
     path = _obj(tmp_path / "mixed.obj", [[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 0, 0]],
                 [[1, 2, 3], [1, 2, 4]])  # the second face lies on the x axis
     out = tmp_path / "mixed.png"

@@ -6,8 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import save_failure
-from helpers import BOUND_LSB, MATERIAL, interior, max_error, scene
+from helpers import BOUND_LSB, MATERIAL, check_against_reference, interior, max_error, scene
 
 import phongview
 from phongview.bench.renderer import BenchRenderer
@@ -19,49 +18,25 @@ PLANE = shapes.plane(size=20.0, divisions=16, material=MATERIAL)  # fills the wh
 SPHERE = shapes.icosphere(6, material=MATERIAL)                   # 81,920 faces
 
 
-def same_triangle_interior(triangle: np.ndarray) -> np.ndarray:
-    """Pixels whose 3x3 neighbourhood lies on one triangle (flat shading jumps at edges)."""
-    out = np.ones(triangle.shape, bool)
-    for dy in (-1, 0, 1):
-        for dx in (-1, 0, 1):
-            out &= np.roll(triangle, (dy, dx), axis=(0, 1)) == triangle
-    return out
-
-
-def check(gl, s: phongview.Scene, mesh, name: str, full: bool) -> None:
-    image = gl.render(s, mesh)
-    ref = render_reference(s, mesh)
-    mask = np.ones(ref.covered.shape, bool) if full else interior(ref.covered)
-    if s.render.shading == "flat":
-        mask &= same_triangle_interior(ref.triangle)
-    assert ref.covered[mask].all()
-    error = max_error(image, ref.rgba, mask)
-    if error > BOUND_LSB:
-        save_failure(name, image, ref.rgba)
-    assert error <= BOUND_LSB, f"{name}: {error} levels off the reference"
-    if not full:  # the background, away from the silhouette, is exactly the clear colour
-        assert max_error(image, ref.rgba, interior(~ref.covered)) == 0
-
-
 @pytest.mark.parametrize("color_space", ["linear", "srgb"])
 def test_plane_matches_reference(gl, color_space):
     s = scene(color_space)
     ref = render_reference(s, PLANE)
     # The scene is meant to show a highlight: a specular peak is in view.
     assert ref.linear.max() > 0.9
-    check(gl, s, PLANE, f"plane-{color_space}", full=True)
+    check_against_reference(gl, s, PLANE, f"plane-{color_space}", full=True)
 
 
 @pytest.mark.parametrize("color_space", ["linear", "srgb"])
 def test_sphere_matches_reference(gl, color_space):
     s = scene(color_space, size=(240, 180))
-    check(gl, s, SPHERE, f"sphere-{color_space}", full=False)
+    check_against_reference(gl, s, SPHERE, f"sphere-{color_space}", full=False)
 
 
 @pytest.mark.parametrize("shading", ["gouraud", "flat"])
 def test_other_shading_modes_match_reference(gl, shading):
     s = scene("srgb", size=(160, 120), shading=shading)
-    check(gl, s, shapes.icosphere(3, material=MATERIAL), f"sphere-{shading}", full=False)
+    check_against_reference(gl, s, shapes.icosphere(3, material=MATERIAL), f"sphere-{shading}", full=False)
 
 
 @pytest.mark.parametrize("two_sided", [True, False])
@@ -70,7 +45,7 @@ def test_back_side_matches_reference(gl, two_sided):
     cam = phongview.Camera(position=(0.2, 0.1, -3.0))
     lights = (phongview.DirectionalLight(direction=(0.1, 0.2, 1.0)),)
     s = scene("srgb", lights=lights, camera=cam, two_sided=two_sided)
-    check(gl, s, PLANE, f"back-{two_sided}", full=True)
+    check_against_reference(gl, s, PLANE, f"back-{two_sided}", full=True)
 
 
 def test_many_lights_match_reference(gl):
@@ -81,7 +56,7 @@ def test_many_lights_match_reference(gl):
         phongview.DirectionalLight(direction=tuple(rng.normal(size=3)), diffuse=(0.02,) * 3)
         for _ in range(32))
     s = scene("srgb", lights=lights, size=(120, 90))
-    check(gl, s, PLANE, "lights64", full=True)
+    check_against_reference(gl, s, PLANE, "lights64", full=True)
 
 
 @pytest.mark.parametrize("color_space", ["linear", "srgb"])

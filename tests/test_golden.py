@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import save_failure
+from helpers import save_failure
 from PIL import Image
 
 import phongview

@@ -116,7 +116,7 @@ def test_a_directory_or_a_mesh_as_scene_is_named(tmp_path):
     assert proc.returncode == 1 and "looks like a mesh" in proc.stderr
 
 
-def test_the_output_format_follows_the_extension(tmp_path):
+def test_the_output_format_follows_the_extension(needs_gl, tmp_path):
     for ext, fmt in ((".jpg", "JPEG"), (".webp", "WEBP"), (".tiff", "TIFF"), (".png", "PNG")):
         out = tmp_path / f"cow{ext}"
         proc = cli("render", "--size", "64x48", "-o", str(out))
@@ -127,14 +127,14 @@ def test_the_output_format_follows_the_extension(tmp_path):
     assert not (tmp_path / "cow.bmp").exists()
 
 
-def test_pngs_say_their_colour_space(tmp_path):
+def test_pngs_say_their_colour_space(needs_gl, tmp_path):
     cli("render", "--size", "32x24", "-o", str(tmp_path / "s.png"))
     cli("render", "--size", "32x24", "--color-space", "linear", "-o", str(tmp_path / "l.png"))
     srgb, linear = Image.open(tmp_path / "s.png").info, Image.open(tmp_path / "l.png").info
     assert srgb.get("srgb") == 0 and linear.get("gamma") == 1.0 and "srgb" not in linear
 
 
-def test_success_prints_the_path_unless_quiet(tmp_path):
+def test_success_prints_the_path_unless_quiet(needs_gl, tmp_path):
     out = tmp_path / "x.png"
     loud = cli("render", "--size", "32x24", "-o", str(out))
     assert loud.returncode == 0 and str(out) in loud.stderr

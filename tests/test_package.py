@@ -58,7 +58,7 @@ def test_no_opengl_is_one_clear_line(monkeypatch, capsys):
     assert len(err) == 1 and err[0].startswith("phongview: error: no OpenGL 3.3 context")
 
 
-def test_api_render_returns_a_pil_image():
+def test_api_render_returns_a_pil_image(needs_gl):
     from PIL import Image
 
     scene = phongview.load_scene(ROOT / "assets" / "default.toml")

@@ -7,8 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import save_failure
-from helpers import BOUND_LSB, MATERIAL, interior, max_error, scene
+from helpers import BOUND_LSB, MATERIAL, check_against_reference, interior, max_error, scene
 
 import phongview
 from phongview.geometry import shapes
@@ -21,17 +20,8 @@ SIZE = (160, 120)
 
 
 def compare(gl, s, mesh, name, full=False):
-    image = gl.render(s, mesh)
-    ref = render_reference(s, mesh)
-    mask = np.ones(ref.covered.shape, bool) if full else interior(ref.covered)
-    assert mask.any()
-    error = max_error(image, ref.rgba, mask)
-    if error > BOUND_LSB:
-        save_failure(name, image, ref.rgba)
-    assert error <= BOUND_LSB, f"{name}: {error} levels off the reference"
-    linear = gl.render_linear(s, mesh)  # float32 target, unclamped: no NaN or Inf reaches it
-    assert np.isfinite(linear).all()
-    return image, ref
+    """GL against the reference, and no NaN or Inf in the unclamped float sum."""
+    return check_against_reference(gl, s, mesh, name, full, background=False, finite=True)
 
 
 def with_material(**changes) -> phongview.Material:

@@ -99,7 +99,7 @@ def scene_file(tmp_path):
     return path
 
 
-def test_orbit_save_and_parity(display, scene_file, tmp_path):
+def test_orbit_save_and_parity(needs_gl, display, scene_file, tmp_path):
     out = tmp_path / "saved.toml"
     env = {**os.environ, "DISPLAY": display}
     viewer = subprocess.Popen(
@@ -196,7 +196,7 @@ def test_dropped_files_load_or_show_their_error(display, scene_file, tmp_path, m
 
 
 @pytest.mark.parametrize("view", ["front", "top"])
-def test_first_frame_equals_render(display, tmp_path, view):
+def test_first_frame_equals_render(needs_gl, display, tmp_path, view):
     """A mesh alone, panel hidden: the viewer's first frame is ``phongview render``'s image
     of it at the same size and view (same framing, same camera rig)."""
     stl = Path(__file__).parent / "models" / "featuretype.STL"
