@@ -36,7 +36,8 @@ def test_sphere_matches_reference(gl, color_space):
 @pytest.mark.parametrize("shading", ["gouraud", "flat"])
 def test_other_shading_modes_match_reference(gl, shading):
     s = scene("srgb", size=(160, 120), shading=shading)
-    check_against_reference(gl, s, shapes.icosphere(3, material=MATERIAL), f"sphere-{shading}", full=False)
+    sphere = shapes.icosphere(3, material=MATERIAL)
+    check_against_reference(gl, s, sphere, f"sphere-{shading}", full=False)
 
 
 @pytest.mark.parametrize("two_sided", [True, False])
