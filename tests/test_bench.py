@@ -17,7 +17,10 @@ def test_quick_bench_writes_finite_records(needs_gl, tmp_path):
                            str(out), "--plot", str(plot)], capture_output=True, text=True,
                           timeout=300)
     assert proc.returncode == 0, proc.stderr
-    records = json.loads(out.read_text())
+    def refuse(constant: str) -> None:  # NaN / Infinity: not JSON (JSON.parse, jq refuse)
+        raise AssertionError(f"{constant} in the JSON")
+
+    records = json.loads(out.read_text(), parse_constant=refuse)
     assert {r["case"] for r in records} >= {"accuracy", "floor", "scale_faces", "scale_pixels",
                                             "scale_lights", "skip", "goal"}
     for r in records:
@@ -33,9 +36,14 @@ def test_quick_bench_writes_finite_records(needs_gl, tmp_path):
                    if r["mode"] == "phong" and r["msaa"] == 0)
     assert phong[-1][1] < phong[0][1]
     assert plot.stat().st_size > 1000
-    assert "floor" in proc.stdout and "ms median" in proc.stdout
+    assert "floor" in proc.stdout and "x floor: frame time" in proc.stdout
+    assert max(len(line) for line in proc.stdout.splitlines()) <= 100
+    # The quick run's faces and pixels series have two points each: no curve fit for them.
     shapes = proc.stdout.split("curve shapes:")[1].strip().splitlines()
-    assert [line.split(":")[0].strip() for line in shapes] == ["faces", "pixels", "lights"]
+    assert [line.split(":")[0].strip() for line in shapes] == ["lights"]
+    goal = [r for r in records if r["case"] == "goal"]
+    assert len(goal) == 2 and all(r["ratio_to_floor"] > 0 for r in goal)
+    assert all(r["ratio_to_floor"] is None for r in records if r["case"] == "floor")
 
 
 def test_curve_shape_of_a_linear_series_is_linear():

@@ -18,7 +18,7 @@ def plot_time_against_error(records: list[Any], path: Path) -> None:
     """One curve per (mode, MSAA): x = frame ms (log), y = mean error in LSB (log)."""
     from phongview.io.atomic import write_atomic_with
 
-    points = [r for r in records if r.case == "accuracy"]
+    points = [r for r in records if r.case == "accuracy" and r.error_mean_lsb is not None]
     if not points:
         return
     xs = [math.log10(max(r.frame_ms_median, 1e-3)) for r in points]

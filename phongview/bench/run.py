@@ -53,11 +53,12 @@ class Record:
     frame_ms_median: float
     frame_ms_min: float
     frame_ms_max: float
-    error_max_lsb: float = float("nan")
-    error_mean_lsb: float = float("nan")
-    error_p999_lsb: float = float("nan")
+    # None where they do not apply: JSON null (NaN is not JSON; JSON.parse and jq refuse it).
+    error_max_lsb: float | None = None
+    error_mean_lsb: float | None = None
+    error_p999_lsb: float | None = None
     note: str = ""
-    ratio_to_floor: float = float("nan")
+    ratio_to_floor: float | None = None  # frame time / the culled flat-colour floor
 
 
 def bench_scene(width: int, height: int, msaa: int = 0, mode: str = "phong",
@@ -111,7 +112,8 @@ class Bench:
 
     def floor(self, scene: Scene, mesh: Mesh, cull: bool = False) -> Record:
         """The same geometry with a flat-colour shader: rasterise and read back, no shading.
-        The floor is the minimal program (no culling); ``cull`` measures it culled as well."""
+        ``cull``: the floor the goal is measured against, culled exactly as the Phong frame
+        is (same triangles, same order); without it, the minimal program (every triangle)."""
         median, low, high = time_frames(lambda: self.r.render_flat_color(scene, mesh, cull),
                                         self.frames)
         rec = Record("floor", "flat_color", scene.render.msaa, mesh.triangle_count,
@@ -129,7 +131,7 @@ class Bench:
             exact = render_exact_sphere(bench_scene(width, height, msaa), samples=msaa or 1)
             for level in levels:
                 mesh = self.sphere(level)
-                floor = self.floor(bench_scene(width, height, msaa), mesh)
+                floor = self.floor(bench_scene(width, height, msaa), mesh, cull=True)
                 for mode in ("phong", "gouraud", "flat"):
                     scene = bench_scene(width, height, msaa, mode)
                     rec = self.measure("accuracy", scene, mesh, exact)
@@ -159,11 +161,10 @@ class Bench:
         mesh = self.sphere(5 if self.quick else 8)
         size = (640, 360) if self.quick else (1920, 1080)
         for msaa in (0, 4):
-            floor = self.floor(bench_scene(*size, msaa), mesh)
+            self.floor(bench_scene(*size, msaa), mesh)  # the minimal program: an extra row
             culled = self.floor(bench_scene(*size, msaa), mesh, cull=True)
             rec = self.measure("goal", bench_scene(*size, msaa), mesh)
-            rec.ratio_to_floor = rec.frame_ms_median / floor.frame_ms_median
-            culled.ratio_to_floor = rec.frame_ms_median / culled.frame_ms_median
+            rec.ratio_to_floor = rec.frame_ms_median / culled.frame_ms_median
 
     def skips(self) -> None:
         """Each skip on against off on the same scene."""
@@ -255,7 +256,7 @@ def curve_shapes(records: list[Record]) -> list[str]:
     lines = []
     for case, (what, value, unit, label) in _SCALING.items():
         points = sorted((value(r), r.frame_ms_median) for r in records if r.case == case)
-        if len(points) < 2:
+        if len(points) < 3:  # two points fit any line exactly: no shape to report
             continue
         x = np.array([p[0] for p in points], dtype=np.float64) / unit
         t = np.array([p[1] for p in points])
@@ -272,18 +273,28 @@ def curve_shapes(records: list[Record]) -> list[str]:
     return lines
 
 
+LEGEND = """\
+ms: frame time (draw and read-back), median (min-max) of the frames measured
+err: 8-bit levels off the float64 ray-cast exact sphere: max, mean, 99.9th percentile
+x floor: frame time / the flat-colour floor (the same triangles in the same order, culled as
+  the Phong frame is, one colour, same target and read-back); on the row it describes"""
+
+
 def render_table(records: list[Record]) -> str:
-    head = (f"{'case':<13}{'mode':<11}{'msaa':>4}{'faces':>10}{'size':>11}{'lights':>7}"
-            f"{'ms median':>10}{'(min-max)':>16}{'err max':>8}{'mean':>7}{'p99.9':>7}"
-            f"{'x floor':>8}  note")
+    """The records as a table 100 columns wide; a row's note follows it, indented."""
+    head = (f"{'case':<11}{'mode':<11}{'msaa':>4}{'faces':>9}{'size':>10}{'lights':>7}"
+            f"{'ms':>7}{'(min-max) ms':>13}{'err max':>8}{'mean':>6}{'p99.9':>6}{'x floor':>8}")
     lines = [head, "-" * len(head)]
     for r in records:
-        err = (f"{r.error_max_lsb:>8.0f}{r.error_mean_lsb:>7.2f}{r.error_p999_lsb:>7.1f}"
-               if math.isfinite(r.error_max_lsb) else " " * 22)
-        ratio = f"{r.ratio_to_floor:>8.2f}" if math.isfinite(r.ratio_to_floor) else " " * 8
-        lines.append(f"{r.case:<13}{r.mode:<11}{r.msaa:>4}{r.faces:>10}"
-                     f"{f'{r.width}x{r.height}':>11}{r.lights:>7}{r.frame_ms_median:>10.1f}"
-                     f"{f'({r.frame_ms_min:.1f}-{r.frame_ms_max:.1f})':>16}{err}{ratio}  {r.note}")
+        err = (f"{r.error_max_lsb:>8.0f}{r.error_mean_lsb or 0.0:>6.2f}"
+               f"{r.error_p999_lsb or 0.0:>6.1f}" if r.error_max_lsb is not None else " " * 20)
+        ratio = f"{r.ratio_to_floor:>8.2f}" if r.ratio_to_floor is not None else ""
+        spread = f"({r.frame_ms_min:.1f}-{r.frame_ms_max:.1f})"
+        lines.append(f"{r.case:<11}{r.mode:<11}{r.msaa:>4}{r.faces:>9}"
+                     f"{f'{r.width}x{r.height}':>10}{r.lights:>7}{r.frame_ms_median:>7.1f}"
+                     f"{spread:>13}{err}{ratio}".rstrip())
+        if r.note:
+            lines.append(f"    {r.note}"[:100])
     return "\n".join(lines)
 
 
@@ -301,9 +312,12 @@ def run_bench(quick: bool = False, json_path: str | None = None,
         info = renderer.ctx.info.get("GL_RENDERER", "?")
     print(f"GL renderer: {info}; frames per configuration: {bench.frames} after two warm-up frames")
     print(render_table(bench.records))
-    print("curve shapes:")
-    for line in curve_shapes(bench.records):
-        print(f"  {line}")
+    print(LEGEND)
+    shapes = curve_shapes(bench.records)
+    if shapes:
+        print("curve shapes:")
+        for line in shapes:
+            print(f"  {line}")
     if json_path:
         data = [dataclasses.asdict(r) for r in bench.records]
         write_atomic(Path(json_path), json.dumps(data, indent=1).encode())
