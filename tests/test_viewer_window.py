@@ -219,3 +219,99 @@ def test_first_frame_equals_render(needs_gl, display, tmp_path, view):
     assert headless.shape == window_pixels.shape
     diff = np.abs(headless.astype(int) - window_pixels.astype(int))[..., :3].max(-1)
     assert diff.max() <= BOUND_LSB, f"{(diff > BOUND_LSB).sum()} pixels differ"
+
+
+def _viewer(display, monkeypatch, scene_path, save=None, size=(640, 480)):
+    monkeypatch.setenv("DISPLAY", display)
+    from phongview.app.viewer import Viewer
+
+    viewer = Viewer(phongview.load_scene(scene_path), scene_path, save, size=size)
+    for _ in range(3):
+        viewer.draw()
+    return viewer
+
+
+def test_esc_ends_an_edit_and_asks_before_losing_changes(display, scene_file, tmp_path,
+                                                         monkeypatch):
+    import glfw
+    from imgui_bundle import imgui
+
+    viewer = _viewer(display, monkeypatch, scene_file, tmp_path / "out.toml")
+    try:
+        def esc() -> bool:
+            viewer._on_key(viewer.window, glfw.KEY_ESCAPE, 0, glfw.PRESS, 0)
+            return bool(glfw.window_should_close(viewer.window))
+
+        x0, y0, x1, y1 = viewer.state.rects["shininess"]
+        io = imgui.get_io()
+        io.add_mouse_pos_event((x0 + x1) / 2, (y0 + y1) / 2)
+        io.add_mouse_button_event(0, True)
+        viewer.draw()
+        viewer.draw()
+        assert imgui.is_any_item_active()  # the slider is being edited
+        assert not esc(), "Esc during an edit quit the viewer"
+        io.add_mouse_button_event(0, False)
+        io.add_mouse_pos_event(600, 400)  # off the panel
+        for _ in range(3):
+            viewer.draw()
+        assert not imgui.is_any_item_active()
+        viewer.camera = viewer._orbit().rotate(40.0, 10.0).camera()  # an unsaved change
+        assert not esc() and "unsaved" in viewer.state.message
+        assert esc(), "a second Esc quits"
+        glfw.set_window_should_close(viewer.window, False)
+        viewer.save()
+        assert not viewer.unsaved() and esc()  # saved: one Esc quits
+    finally:
+        viewer.close()
+
+
+def test_ctrl_s_without_save_writes_here_and_says_where(display, tmp_path, monkeypatch):
+    here = tmp_path / "here"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    stl = Path(__file__).parent / "models" / "featuretype.STL"
+    mesh_only = tmp_path / "mesh.toml"
+    mesh_only.write_text(f'[mesh]\npath = "{stl.as_posix()}"\n')
+    monkeypatch.setenv("DISPLAY", display)
+    from phongview.app.viewer import Viewer
+
+    viewer = Viewer(phongview.load_scene(mesh_only), None, None, size=(320, 240))
+    try:
+        viewer.draw()
+        viewer.save()
+        written = here / "featuretype.toml"
+        assert written.is_file() and str(written) in viewer.state.message
+        assert phongview.load_scene(written).mesh.path == stl  # relative path, read back
+        assert not (stl.parent / "featuretype.toml").exists()
+        no_mesh = tmp_path / "lights.toml"
+        no_mesh.write_text("[ambient]\ncolor = [0.3, 0.3, 0.3]\n")
+        before = viewer.scene
+        viewer._on_drop(viewer.window, [str(no_mesh)])
+        assert viewer.state.message.startswith("error: ") and "[mesh]" in viewer.state.message
+        assert viewer.scene is before
+    finally:
+        viewer.close()
+
+
+def test_mesh_warnings_show_in_the_panel(display, tmp_path, monkeypatch, scene_file):
+    bad = tmp_path / "nan.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nf 1 2 3\nf 1 2 4\n")
+    viewer = _viewer(display, monkeypatch, scene_file, size=(320, 240))
+    try:
+        viewer._on_drop(viewer.window, [str(bad)])
+        assert any("skipped 1 faces" in note for note in viewer.state.warnings)
+        viewer.draw()
+    finally:
+        viewer.close()
+
+
+def test_a_renderer_made_first_does_not_kill_a_window(needs_gl, display, scene_file):
+    """An EGL context left current made the window's glXMakeCurrent fail with BadAccess,
+    which Xlib answers by ending the process (a notebook's Renderer, then a viewer)."""
+    code = ("import sys, phongview\nfrom phongview.app.viewer import Viewer\n"
+            "r = phongview.Renderer()\n"
+            "v = Viewer(phongview.load_scene(sys.argv[1]), None, None, size=(160, 120))\n"
+            "v.draw(); v.close(); r.release(); print('ok')\n")
+    proc = subprocess.run([sys.executable, "-c", code, str(scene_file)], capture_output=True,
+                          text=True, timeout=120, env={**os.environ, "DISPLAY": display})
+    assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr

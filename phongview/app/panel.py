@@ -21,6 +21,7 @@ from phongview.scene.data import (
     DEFAULT_MATERIAL,
     LIGHT_SPACES,
     NORMALS_MODES,
+    SHADING_MODES,
     DirectionalLight,
     Light,
     Material,
@@ -42,9 +43,16 @@ class PanelState:
     message: str = ""
     file_material: Material = field(default_factory=lambda: DEFAULT_MATERIAL)
     crease_edit: float | None = None  # the crease angle while its slider is dragged
+    warnings: tuple[str, ...] = ()    # the loaded mesh's (skipped faces, missing textures)
     #: Screen rectangles (x0, y0, x1, y1) of the last frame's widgets, by label: for tests
     #: that drive the panel with mouse events, and for nothing else.
     rects: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
+
+
+def f32(value: float) -> float:
+    """A value ImGui edited, as the shortest decimal that is the same float32: 57.22, not
+    57.220001220703125 (what the scene file would otherwise carry)."""
+    return float(np.format_float_positional(np.float32(value), unique=True, trim="-"))
 
 
 def _remember(state: PanelState, label: str) -> None:
@@ -59,7 +67,7 @@ def _color(label: str, value: tuple[float, ...],
     if state is not None:
         _remember(state, label)
     # ImGui edits in float32: keep the components it did not change exactly as they were.
-    kept = [v if np.float32(o) == np.float32(v) else max(float(o), 0.0)
+    kept = [v if np.float32(o) == np.float32(v) else max(f32(o), 0.0)
             for o, v in zip(out, value, strict=True)]
     return changed, (kept[0], kept[1], kept[2])
 
@@ -79,9 +87,11 @@ def _material(scene: Scene, state: PanelState) -> Scene:
                                         "%.2f", imgui.SliderFlags_.logarithmic)
     _remember(state, "shininess")
     if changed:
-        changes["shininess"] = max(alpha, 0.0)
+        changes["shininess"] = max(f32(alpha), 0.0)
     if changes:
         scene = dataclasses.replace(scene, material=dataclasses.replace(scene.material, **changes))
+    if scene.material != Material() and imgui.small_button("reset to the file's material"):
+        scene = dataclasses.replace(scene, material=Material())  # every field the file's
     return scene
 
 
@@ -113,7 +123,7 @@ def _light(index: int, light: Light) -> Light | None:
     where = "direction" if isinstance(light, DirectionalLight) else "position"
     changed, value = imgui.drag_float3(where, list(getattr(light, where)), 0.01)
     if changed and (where == "position" or any(abs(v) > 0 for v in value)):
-        changes[where] = tuple(value)
+        changes[where] = tuple(f32(v) for v in value)
     for name, label in (("diffuse", "i_d diffuse"), ("specular", "i_s specular")):
         changed, color = _color(label, getattr(light, name))
         if changed:
@@ -158,6 +168,9 @@ def _render(scene: Scene, state: PanelState) -> Scene:
                                  list(COLOR_SPACES))
     if changed:
         changes["color_space"] = COLOR_SPACES[space]
+    changed, shading = imgui.combo("shading", SHADING_MODES.index(r.shading), list(SHADING_MODES))
+    if changed:
+        changes["shading"] = SHADING_MODES[shading]
     changed, two_sided = imgui.checkbox("two-sided", r.two_sided)
     if changed:
         changes["two_sided"] = two_sided
@@ -166,6 +179,12 @@ def _render(scene: Scene, state: PanelState) -> Scene:
         changes["background"] = background
     if changes:
         scene = dataclasses.replace(scene, render=dataclasses.replace(r, **changes))
+    if scene.camera is not None:  # the window's camera: the viewer always has one
+        changed, fov = imgui.slider_float("field of view", scene.camera.fov_y, 5.0, 120.0,
+                                          "%.0f deg")
+        if changed:
+            scene = dataclasses.replace(scene, camera=dataclasses.replace(scene.camera,
+                                                                          fov_y=f32(fov)))
     if scene.mesh is not None:
         changed, mode = imgui.combo("normals", NORMALS_MODES.index(scene.mesh.normals),
                                     list(NORMALS_MODES))
@@ -204,6 +223,8 @@ def draw_panel(scene: Scene, state: PanelState, height: float) -> Scene:
     imgui.text(f"{state.frame_ms:.1f} ms  {state.triangles:,} triangles  {lights_on} lights")
     if state.message:
         imgui.text_wrapped(state.message)
+    for note in state.warnings:  # the mesh's, as the CLI prints them
+        imgui.text_colored((1.0, 0.75, 0.3, 1.0), f"warning: {note}")
     imgui.push_text_wrap_pos(0.0)
     imgui.text_disabled("Tab: panel  Ctrl+S: save  F12: screenshot  F: frame  R: reset  "
                         "U: up axis  drag: orbit  right/shift-drag: pan  wheel: zoom")

@@ -34,6 +34,7 @@ from phongview.scene.data import UP_AXIS_NAMES, Camera, Scene
 from phongview.scene.file import load_scene
 
 FRAMES_AFTER_INPUT = 3
+QUIT_CONFIRM_S = 5.0  # a second Esc within this many seconds quits with unsaved changes
 NO_DISPLAY = ("no display to open a window on: use 'phongview render' to write images "
               "headless, or run the viewer under Xvfb (xvfb-run phongview view) for testing")
 
@@ -56,6 +57,8 @@ class Viewer:
         self.mesh = self._load(scene, mesh)
         self.home = self.camera = self._initial_camera()
         self.up_axis = nearest_axis(self.camera.up)  # the orbit's turntable axis
+        self.saved = self.frame_scene()  # what a save or load last matched: for "unsaved"
+        self.quit_asked = 0.0  # when Esc last asked to quit with unsaved changes
         self._install_callbacks()
         imgui.create_context()
         imgui.get_io().set_ini_filename("")
@@ -69,6 +72,7 @@ class Viewer:
         mesh = mesh or self.renderer.meshes.get(scene.mesh)
         self.state.triangles = mesh.triangle_count
         self.state.file_material = mesh.surfaces[0].material
+        self.state.warnings = mesh.warnings
         return mesh
 
     def _aspect(self) -> float:
@@ -106,6 +110,8 @@ class Viewer:
         try:
             if path.suffix.lower() == ".toml":
                 scene = load_scene(path)
+                if scene.mesh is None:
+                    raise PhongviewError(f"{path.name} has no [mesh] table: nothing to show")
                 self.scene_path = path
             else:
                 assert self.scene.mesh is not None
@@ -118,17 +124,39 @@ class Viewer:
         self.scene = scene
         self.home = self.camera = self._initial_camera()
         self.up_axis = nearest_axis(self.camera.up)
+        self.saved = self.frame_scene()
         glfw.set_window_title(self.window, _title(scene))
         self.state.message = f"loaded {path.name}"
 
     # -- actions (the key map) -------------------------------------------------------------
     def save(self) -> None:
-        path = self.save_path or self.scene_path or _beside_mesh(self.scene, ".toml")
+        """Ctrl+S: to --save, else the loaded scene file, else <mesh>.toml in the current
+        folder (as F12's screenshots; the model's folder may be someone else's, or read-only).
+        The mesh path in it is relative to the scene file."""
+        stem = _beside_mesh(self.scene, "").name
+        path = (self.save_path or self.scene_path or Path.cwd() / f"{stem}.toml").resolve()
         try:
-            save_scene(self.frame_scene(), path)
+            scene = self.frame_scene()
+            save_scene(scene, path)
+            self.saved = scene
             self.state.message = f"saved {path}"
         except PhongviewError as exc:
             self.state.message = f"error: {exc}"
+
+    def unsaved(self) -> bool:
+        return self.frame_scene() != self.saved
+
+    def request_quit(self) -> None:
+        """Esc (or the window's close button): quit, but with unsaved changes only when asked
+        twice within QUIT_CONFIRM_S; the first time the panel says so."""
+        now = time.monotonic()
+        if self.unsaved() and now - self.quit_asked > QUIT_CONFIRM_S:
+            self.quit_asked = now
+            self.state.message = ("unsaved changes: press Esc again to quit without saving, "
+                                  "Ctrl+S to save")
+            glfw.set_window_should_close(self.window, False)
+            return
+        glfw.set_window_should_close(self.window, True)
 
     def screenshot(self) -> None:
         stem = _beside_mesh(self.scene, "").name
@@ -157,7 +185,7 @@ class Viewer:
             (glfw.KEY_TAB, False): lambda: setattr(self, "show_panel", not self.show_panel),
             (glfw.KEY_F12, False): self.screenshot,
             (glfw.KEY_S, True): self.save,
-            (glfw.KEY_ESCAPE, False): lambda: glfw.set_window_should_close(self.window, True),
+            (glfw.KEY_ESCAPE, False): self.request_quit,
         }
 
     # -- input -----------------------------------------------------------------------------
@@ -168,6 +196,7 @@ class Viewer:
         glfw.set_cursor_pos_callback(w, self._on_cursor)
         glfw.set_scroll_callback(w, self._on_scroll)
         glfw.set_drop_callback(w, self._on_drop)  # type: ignore[arg-type]
+        glfw.set_window_close_callback(w, lambda *_: self.request_quit())
         glfw.set_framebuffer_size_callback(w, lambda *_: self._wake())
         glfw.set_window_refresh_callback(w, lambda *_: self._wake())
 
@@ -186,6 +215,8 @@ class Viewer:
         tab = key == glfw.KEY_TAB  # Tab always toggles, even with a widget focused
         if action != glfw.PRESS or (self._panel_has("want_capture_keyboard") and not tab):
             return
+        if self.show_panel and imgui.is_any_item_active():
+            return  # an edit in progress: its keys (Esc ends the edit) are the panel's
         action_for = self._keys().get((key, bool(mods & glfw.MOD_CONTROL)))
         if action_for is not None:
             action_for()
@@ -241,9 +272,11 @@ class Viewer:
         imgui.new_frame()
         if self.show_panel:
             _, win_h = glfw.get_window_size(self.window)
-            edited = draw_panel(self.scene, self.state, win_h)
-            if edited != self.scene:
-                self._apply(edited)
+            shown = dataclasses.replace(self.scene, camera=self.camera)  # its fov slider
+            edited = draw_panel(shown, self.state, win_h)
+            if edited != shown:
+                self.camera = edited.camera or self.camera
+                self._apply(dataclasses.replace(edited, camera=self.scene.camera))
         imgui.render()
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
 

@@ -22,15 +22,26 @@ def create_headless_context() -> moderngl.Context:
     try:
         # The usual library names first: left unnamed, glcontext runs ldconfig to find them.
         names = {"libgl": "libGL.so.1", "libegl": "libEGL.so.1"}
-        return moderngl.create_standalone_context(require=330, backend="egl",  # type: ignore[arg-type]
-                                                  **names)  # type: ignore[arg-type]
+        ctx = moderngl.create_standalone_context(require=330, backend="egl",  # type: ignore[arg-type]
+                                                 **names)  # type: ignore[arg-type]
     except Exception:
-        pass
-    try:
-        return moderngl.create_standalone_context(require=330, backend="egl")  # type: ignore[arg-type]
-    except Exception as exc:
-        raise ContextError(f"no OpenGL 3.3 context through EGL ({first_line(exc)}); "
-                           f"{_HINT}") from None
+        try:
+            ctx = moderngl.create_standalone_context(require=330, backend="egl")  # type: ignore[arg-type]
+        except Exception as exc:
+            raise ContextError(f"no OpenGL 3.3 context through EGL ({first_line(exc)}); "
+                               f"{_HINT}") from None
+    _leave(ctx)
+    return ctx
+
+
+def _leave(ctx: moderngl.Context) -> None:
+    """Make ``ctx`` not current (its users enter it with ``with ctx:``). An EGL context left
+    current in a thread makes a later GLX window's glXMakeCurrent fail with BadAccess, which
+    Xlib answers by ending the process: a Renderer made before a viewer window would kill it.
+    glcontext's exit restores the context current before its enter: none, here."""
+    backend = getattr(getattr(ctx, "mglo", None), "_context", None)
+    if backend is not None and hasattr(backend, "__exit__"):
+        backend.__exit__()
 
 
 def attach_to_current_context() -> moderngl.Context:

@@ -79,15 +79,17 @@ class Renderer:
         self.meshes = LoadedMeshes()
         self._uploads: OrderedDict[int, tuple[Mesh, gpu.GpuMesh]] = OrderedDict()
         self._targets: dict[tuple[Any, ...], gpu.Target] = {}
-        self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
         self._resolve_vaos: dict[int, moderngl.VertexArray] = {}
-        # moderngl rebinds its "current" framebuffer after creating one: keep a live one bound
-        # whenever a target is released, or the next creation raises GL_INVALID_OPERATION.
-        self._idle_color = self.ctx.renderbuffer((1, 1), 4)
-        self._idle_fbo = self.ctx.framebuffer(color_attachments=[self._idle_color])
-        limit = self.ctx.info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384)
-        self.max_lights = (int(limit) - 16) // LIGHT_BYTES
-        self.software = "llvmpipe" in str(self.ctx.info.get("GL_RENDERER", ""))
+        with self.ctx:  # current only while in use (see context._leave)
+            self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
+            # moderngl rebinds its "current" framebuffer after creating one: keep a live one
+            # bound whenever a target is released, or the next creation raises
+            # GL_INVALID_OPERATION.
+            self._idle_color = self.ctx.renderbuffer((1, 1), 4)
+            self._idle_fbo = self.ctx.framebuffer(color_attachments=[self._idle_color])
+            info = self.ctx.info  # queried from the GL: it must be current
+        self.max_lights = (int(info.get("GL_MAX_UNIFORM_BLOCK_SIZE", 16384)) - 16) // LIGHT_BYTES
+        self.software = "llvmpipe" in str(info.get("GL_RENDERER", ""))
         #: > 0: surfaces over this many triangles drawn in batches finished one by one, which
         #: bounds a software rasteriser's memory at some cost in speed (see SOFTWARE_BATCH).
         self.batch_triangles = 0
