@@ -8,7 +8,7 @@
 
 from __future__ import annotations
 
-from phongview.app.api import render
+from phongview.app.api import register_notebook_display, render
 from phongview.errors import ContextError, MeshError, PhongviewError, SceneError
 from phongview.gl.renderer import Renderer
 from phongview.io.output import save_scene
@@ -17,17 +17,20 @@ from phongview.scene.data import (
     Camera,
     DirectionalLight,
     Framing,
+    InMemoryMesh,
     Material,
     MeshSource,
     PointLight,
     RenderSettings,
     Scene,
 )
-from phongview.scene.file import load_scene
+from phongview.scene.file import as_scene, default_scene, load_scene
 
 __all__ = [
     "AmbientLight", "Camera", "ContextError", "DirectionalLight", "Framing", "Material",
     "MeshError", "MeshSource", "PhongviewError", "PointLight", "RenderSettings", "Renderer",
-    "Scene", "SceneError", "load_scene", "render", "save_scene",
+    "Scene", "SceneError", "load_scene", "render", "save_scene", "as_scene", "default_scene",
+    "InMemoryMesh",
 ]
+register_notebook_display()
 __version__ = "0.1.0"

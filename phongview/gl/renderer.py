@@ -25,6 +25,7 @@ from phongview.model.framing import scene_camera
 from phongview.model.transforms import clip_from_world, with_world_lights
 from phongview.model.variant import Variant, active_lights, variant_for
 from phongview.scene.data import Camera, DirectionalLight, Light, Material, Scene
+from phongview.scene.file import as_scene
 
 if TYPE_CHECKING:
     import moderngl
@@ -193,8 +194,14 @@ class Renderer:
         return min(samples, limit)
 
     # -- drawing ----------------------------------------------------------------------------
-    def render(self, scene: Scene, mesh: Mesh | None = None) -> np.ndarray:
-        """Draw ``scene`` and read it back: (H, W, 4) uint8, row 0 at the top."""
+    def render(self, scene: Any, mesh: Mesh | None = None, **settings: Any) -> np.ndarray:
+        """Draw ``scene`` and read it back: (H, W, 4) uint8, row 0 at the top.
+
+        ``scene`` is a ``Scene``, or anything ``phongview.render`` takes (a mesh or scene
+        file, a trimesh object, a (vertices, faces) pair), with ``settings`` as there. An
+        in-memory mesh is converted and uploaded once while its content is unchanged."""
+        if settings or not isinstance(scene, Scene):
+            scene = as_scene(scene, **settings)
         with self.ctx:  # make this context current: another Renderer may have been used
             return self._render(scene, mesh)
 

@@ -1,4 +1,5 @@
-"""Mesh files -> ``Mesh``: the only module that imports trimesh.
+"""Mesh files -> ``Mesh`` (through ``io.objects``, with trimesh, where the fast readers
+do not serve).
 
 Every failure a file can cause becomes a one-line ``MeshError``. Geometry is composed into world
 coordinates in float64 (node transforms, inverse-transpose normals, mirrored winding fixed).
@@ -18,20 +19,19 @@ from phongview.errors import MeshError
 from phongview.geometry.mesh import Mesh
 from phongview.io import materials
 from phongview.io.fastload import read_fast
-from phongview.io.surfaces import RawGeometry, build_surface, finish_mesh
+from phongview.io.objects import (
+    content_version,
+    mesh_from_memory,
+    mesh_from_trimesh,
+    trimesh_module,
+)
+from phongview.io.surfaces import build_surface, finish_mesh
 from phongview.scene.data import MeshSource
 
 log = logging.getLogger("phongview")
 
 #: Refuse files bigger than this before trimesh reads them into memory (bytes).
 MAX_FILE_BYTES = 4 << 30
-
-
-def _trimesh() -> Any:
-    import trimesh  # imported here so that a Scene can be built without it
-
-    logging.getLogger("trimesh").setLevel(logging.ERROR)
-    return trimesh
 
 
 def _check_file(path: Path) -> None:
@@ -48,7 +48,7 @@ def _check_file(path: Path) -> None:
 
 
 def _read(path: Path) -> Any:
-    trimesh = _trimesh()
+    trimesh = trimesh_module()
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -66,37 +66,14 @@ def _read(path: Path) -> Any:
         raise MeshError(f"cannot read {path.name} ({ext} file): {detail}") from None
 
 
-def _instances(loaded: Any) -> list[tuple[np.ndarray, Any]]:
-    """(world_from_model (4, 4) float64, geometry) for every drawn node of a file."""
-    trimesh = _trimesh()
-    if isinstance(loaded, trimesh.Scene):
-        out = []
-        for node in loaded.graph.nodes_geometry:
-            transform, geometry_name = loaded.graph[node]
-            geometry = loaded.geometry.get(geometry_name)
-            if geometry is not None:
-                out.append((np.asarray(transform, dtype=np.float64), geometry))
-        return out
-    return [(np.eye(4), loaded)]
-
-
-def _what(geometries: list[Any]) -> str:
-    names = {type(g).__name__ for g in geometries}
-    if not names:
-        return "nothing"
-    if names <= {"PointCloud"}:
-        return "only points (a point cloud)"
-    if names & {"Path2D", "Path3D"}:
-        return "only lines or 2D paths"
-    return "no triangles"
-
-
 def load_mesh(source: MeshSource) -> Mesh:
     """Load ``source.path`` with its materials, textures and normals as ``source`` asks.
 
     Common simple files (binary STL and PLY, plain OBJ) take a fast path that never imports
     trimesh; anything else, or anything the fast path is unsure of, goes through trimesh.
     """
+    if source.data is not None:
+        return mesh_from_memory(source)
     path = Path(source.path)
     _check_file(path)
     fast = read_fast(path)
@@ -106,28 +83,8 @@ def load_mesh(source: MeshSource) -> Mesh:
             raw, np.eye(4), source, path, fast_notes)) is not None]
         return finish_mesh(fast_surfaces, path, fast_notes, "no triangles")
     loaded = _read(path)
-    trimesh = _trimesh()
-    notes: list[str] = []
     mtl = materials.read_mtl_overrides(path)
-    wraps = materials.wrap_modes(path, mtl)
-    surfaces = []
-    all_geometry = []
-    for world_from_model, geometry in _instances(loaded):
-        all_geometry.append(geometry)
-        if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
-            continue
-        raw = RawGeometry(geometry.vertices, geometry.faces, _stored_normals(geometry),
-                          materials.from_visual(geometry, path, mtl, wraps, notes))
-        surface = build_surface(raw, world_from_model, source, path, notes)
-        if surface is not None:
-            surfaces.append(surface)
-    return finish_mesh(surfaces, path, notes, _what(all_geometry))
-
-
-def _stored_normals(geometry: Any) -> np.ndarray | None:
-    """The vertex normals trimesh read from the file (not ones it would compute)."""
-    normals = geometry._cache.cache.get("vertex_normals")
-    return None if normals is None else np.asarray(normals)
+    return mesh_from_trimesh(loaded, source, path, mtl, materials.wrap_modes(path, mtl))
 
 
 class LoadedMeshes:
@@ -139,13 +96,18 @@ class LoadedMeshes:
         self._meshes: OrderedDict[tuple[object, ...], Mesh] = OrderedDict()
 
     def get(self, source: MeshSource) -> Mesh:
+        if source.data is not None:  # in memory: the object, as long as its content is
+            return self._cached((id(source.data.obj), content_version(source.data),
+                                 source.normals, source.crease_angle), source)
         path = Path(source.path)
         try:
             stat = path.stat()
         except OSError:
             return load_mesh(source)  # raises the one-line error
-        key = (str(path.resolve()), stat.st_mtime_ns, stat.st_size, source.normals,
-               source.crease_angle)
+        return self._cached((str(path.resolve()), stat.st_mtime_ns, stat.st_size,
+                             source.normals, source.crease_angle), source)
+
+    def _cached(self, key: tuple[object, ...], source: MeshSource) -> Mesh:
         if key in self._meshes:
             self._meshes.move_to_end(key)
             return self._meshes[key]

@@ -8,8 +8,10 @@ exists is a scene that can be rendered.
 
 from __future__ import annotations
 
+import difflib
 import math
-from dataclasses import dataclass, field
+import os
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -265,6 +267,21 @@ class RenderSettings:
         _set(self, "shading", as_choice("render.shading", self.shading, SHADING_MODES))
 
 
+@dataclass(frozen=True, eq=False)
+class InMemoryMesh:
+    """A mesh held in Python: a ``trimesh.Trimesh`` or ``trimesh.Scene``, or ``vertices``
+    (N, 3) and ``faces`` (M, 3) arrays with optional per-vertex ``normals`` (N, 3),
+    ``colors`` (N, 3 or 4; uint8 sRGB or floats in [0, 1] sRGB), ``uvs`` (N, 2) and a
+    ``texture`` (H, W, 3 or 4 uint8, or a PIL image). Opaque here (the readers check and
+    convert it); equal only to itself, so a scene holding one compares by identity."""
+
+    obj: Any
+    normals: Any = None
+    colors: Any = None
+    uvs: Any = None
+    texture: Any = None
+
+
 @dataclass(frozen=True, slots=True)
 class MeshSource:
     """Where the mesh comes from and how its normals are made.
@@ -279,8 +296,12 @@ class MeshSource:
     path: Path
     normals: str = "auto"
     crease_angle: float | None = None
+    #: An in-memory mesh (``InMemoryMesh``) instead of the file; ``path`` then only names it.
+    data: InMemoryMesh | None = None
 
     def __post_init__(self) -> None:
+        if self.data is not None and not isinstance(self.data, InMemoryMesh):
+            raise SceneError(f"mesh.data: expected an InMemoryMesh, got {self.data!r}")
         if not isinstance(self.path, (str, Path)) or str(self.path) == "":
             raise SceneError(f"mesh.path: expected a file path, got {self.path!r}")
         _set(self, "path", Path(self.path))
@@ -300,6 +321,16 @@ class Framing:
     def __post_init__(self) -> None:
         _set(self, "view", as_choice("framing.view", self.view, VIEW_NAMES))
         _set(self, "up", as_choice("framing.up", self.up, UP_AXIS_NAMES))
+
+
+#: What a mesh shown alone gets (``Scene.from_mesh``): the bundled scene states the same
+#: ambient light and render settings (tested), so Spot and anyone's file look alike.
+MESH_AMBIENT = (0.15, 0.15, 0.15)
+MESH_RENDER: dict[str, Any] = {"width": 800, "height": 600, "msaa": 4,
+                               "background": (0.05, 0.05, 0.06), "color_space": "srgb",
+                               "two_sided": True}
+_RENDER_KEYS = ("width", "height", "msaa", "background", "color_space", "two_sided", "shading")
+_ARRAY_KEYS = ("normals", "colors", "uvs", "texture")
 
 
 @dataclass(frozen=True, slots=True)
@@ -330,3 +361,55 @@ class Scene:
             if not isinstance(light, (DirectionalLight, PointLight)):
                 raise SceneError(f"light: expected a DirectionalLight or PointLight, got {light!r}")
         _set(self, "lights", lights)
+
+    @classmethod
+    def from_mesh(cls, obj: Any, **settings: Any) -> Scene:
+        """The scene ``phongview render MESH`` draws: ``obj`` (a mesh file's path, a
+        ``trimesh.Trimesh`` or ``trimesh.Scene``, a ``(vertices, faces)`` pair, or an
+        ``InMemoryMesh``) with its own materials and normals, the camera rig, the automatic
+        camera and ``MESH_RENDER``; then ``settings`` (``with_settings``). For arrays,
+        ``normals=``, ``colors=``, ``uvs=`` and ``texture=`` go with the mesh."""
+        if isinstance(obj, (str, os.PathLike)):
+            source = MeshSource(Path(obj))
+        else:
+            if not isinstance(obj, InMemoryMesh):
+                extras = {k: settings.pop(k) for k in _ARRAY_KEYS if k in settings}
+                obj = InMemoryMesh(obj, **extras)
+            source = MeshSource(Path(f"<{type(obj.obj).__name__}>"), data=obj)
+        scene = cls(mesh=source, ambient=AmbientLight(MESH_AMBIENT),
+                    render=RenderSettings(**MESH_RENDER))
+        return scene.with_settings(**settings)
+
+    def with_settings(self, **settings: Any) -> Scene:
+        """This scene with the common settings changed: ``width``, ``height``, ``msaa``,
+        ``background``, ``color_space``, ``two_sided``, ``shading`` (render), ``view`` and
+        ``up`` (framing; they replace a camera), ``material`` (a ``Material`` or a dict of
+        its fields, over the file's), ``ambient`` (a colour), ``lights`` and ``camera`` (a
+        ``Camera`` or a dict)."""
+        scene = self
+        render = {k: settings.pop(k) for k in _RENDER_KEYS if k in settings}
+        if render:
+            scene = replace(scene, render=replace(scene.render, **render))
+        if "view" in settings or "up" in settings:
+            framing = Framing(settings.pop("view", scene.framing.view),
+                              settings.pop("up", scene.framing.up))
+            scene = replace(scene, framing=framing, camera=None)
+        if "material" in settings:
+            material = settings.pop("material")
+            scene = replace(scene, material=Material(**material) if isinstance(material, dict)
+                            else material)
+        if "camera" in settings:
+            camera = settings.pop("camera")
+            scene = replace(scene, camera=Camera(**camera) if isinstance(camera, dict)
+                            else camera)
+        if "ambient" in settings:
+            scene = replace(scene, ambient=AmbientLight(settings.pop("ambient")))
+        if "lights" in settings:
+            scene = replace(scene, lights=tuple(settings.pop("lights")))
+        if settings:
+            name = next(iter(settings))
+            known = (*_RENDER_KEYS, "view", "up", "material", "ambient", "lights", "camera")
+            near = difflib.get_close_matches(name, known, n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise SceneError(f"unknown setting {name!r}{hint}; known: {', '.join(known)}")
+        return scene

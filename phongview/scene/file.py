@@ -4,7 +4,6 @@ turned back into text (tomli-w) in the same contract. Writing the file is io's
 
 from __future__ import annotations
 
-import dataclasses
 import difflib
 import os
 import tomllib
@@ -159,16 +158,20 @@ def scene_to_toml(scene: Scene, base_dir: Path) -> str:
     return tomli_w.dumps(document)
 
 
-def default_scene(mesh_path: str | os.PathLike[str] | None = None) -> Scene:
-    """The bundled default scene; with ``mesh_path``, its ambient light and render settings
-    around that mesh, shown with the mesh's own material and normals, the camera rig and an
-    automatic camera: what ``phongview render MESH`` draws."""
+def default_scene(mesh: Any = None) -> Scene:
+    """What ``phongview render`` draws: the bundled scene (Spot the cow) or, with ``mesh``
+    (a path or an in-memory mesh, as ``Scene.from_mesh`` takes), that mesh with its own
+    material and normals, the camera rig and an automatic camera."""
     from phongview.resources import default_scene_path
 
-    scene = load_scene(default_scene_path())
-    if mesh_path is None:
-        return scene
-    # The mesh's own normals (auto) and the camera rig: the default scene's normals setting,
-    # lights and camera are Spot's.
-    return dataclasses.replace(scene, mesh=MeshSource(Path(mesh_path)), material=Material(),
-                               camera=None, lights=CAMERA_RIG)
+    return load_scene(default_scene_path()) if mesh is None else Scene.from_mesh(mesh)
+
+
+def as_scene(obj: Any, **settings: Any) -> Scene:
+    """A ``Scene`` for ``obj``: a ``Scene``, a scene file (.toml), a mesh file or an
+    in-memory mesh (``Scene.from_mesh``), with ``settings`` applied (``Scene.with_settings``)."""
+    if isinstance(obj, Scene):
+        return obj.with_settings(**settings)
+    if isinstance(obj, (str, os.PathLike)) and Path(obj).suffix.lower() == ".toml":
+        return load_scene(obj).with_settings(**settings)
+    return Scene.from_mesh(obj, **settings)

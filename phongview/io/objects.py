@@ -1,0 +1,177 @@
+"""Meshes held in Python -> ``Mesh``: trimesh objects (loaded from files or made in Python)
+and (vertices, faces) arrays, through the same surface building as files, so they get the
+same normals and defaults. The only module that imports trimesh.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from phongview.errors import MeshError
+from phongview.geometry.mesh import Mesh, Texture
+from phongview.io import materials
+from phongview.io.surfaces import RawGeometry, build_surface, finish_mesh
+from phongview.scene.data import InMemoryMesh, Material, MeshSource
+
+
+def trimesh_module() -> Any:
+    import trimesh  # imported here so that a Scene can be built without it
+
+    logging.getLogger("trimesh").setLevel(logging.ERROR)
+    return trimesh
+
+
+def _instances(loaded: Any) -> list[tuple[np.ndarray, Any]]:
+    """(world_from_model (4, 4) float64, geometry) for every drawn node of a file."""
+    trimesh = trimesh_module()
+    if isinstance(loaded, trimesh.Scene):
+        out = []
+        for node in loaded.graph.nodes_geometry:
+            transform, geometry_name = loaded.graph[node]
+            geometry = loaded.geometry.get(geometry_name)
+            if geometry is not None:
+                out.append((np.asarray(transform, dtype=np.float64), geometry))
+        return out
+    return [(np.eye(4), loaded)]
+
+
+def _what(geometries: list[Any]) -> str:
+    names = {type(g).__name__ for g in geometries}
+    if not names:
+        return "nothing"
+    if names <= {"PointCloud"}:
+        return "only points (a point cloud)"
+    if names & {"Path2D", "Path3D"}:
+        return "only lines or 2D paths"
+    return "no triangles"
+
+
+def mesh_from_trimesh(loaded: Any, source: MeshSource, path: Path,
+                      mtl: dict[str, dict[str, Any]] | None = None,
+                      wraps: dict[str, tuple[str, str]] | None = None) -> Mesh:
+    """A ``Mesh`` from what trimesh loaded (a Trimesh or a Scene, from a file or made in
+    Python), with its materials: the one conversion every trimesh object goes through."""
+    trimesh = trimesh_module()
+    mtl, wraps = mtl or {}, wraps or {}
+    notes: list[str] = []
+    surfaces = []
+    all_geometry = []
+    for world_from_model, geometry in _instances(loaded):
+        all_geometry.append(geometry)
+        if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
+            continue
+        raw = RawGeometry(geometry.vertices, geometry.faces, _stored_normals(geometry),
+                          materials.from_visual(geometry, path, mtl, wraps, notes))
+        surface = build_surface(raw, world_from_model, source, path, notes)
+        if surface is not None:
+            surfaces.append(surface)
+    return finish_mesh(surfaces, path, notes, _what(all_geometry))
+
+
+def _stored_normals(geometry: Any) -> np.ndarray | None:
+    """The vertex normals trimesh read from the file or was given (not ones it would
+    compute)."""
+    normals = geometry._cache.cache.get("vertex_normals")
+    return None if normals is None else np.asarray(normals)
+
+
+
+def content_version(data: InMemoryMesh) -> object:
+    """What changes when an in-memory mesh is edited: trimesh tracks its own arrays (its
+    hash is cached until they change); plain arrays are hashed (BLAKE2, about 1 GB/s)."""
+    trimesh = trimesh_module()
+    if isinstance(data.obj, (trimesh.Trimesh, trimesh.Scene)):
+        return hash(data.obj)
+    digest = hashlib.blake2b(digest_size=16)
+    parts = list(data.obj) if isinstance(data.obj, (tuple, list)) else [data.obj]
+    for part in [*parts, data.normals, data.colors, data.uvs, data.texture]:
+        if part is not None:
+            array = np.ascontiguousarray(np.asarray(part))
+            digest.update(str((array.dtype, array.shape)).encode())
+            digest.update(array.tobytes())
+    return digest.hexdigest()
+
+
+def mesh_from_memory(source: MeshSource) -> Mesh:
+    """The ``Mesh`` of ``source.data`` (an ``InMemoryMesh``), or a one-line ``MeshError``
+    naming what was expected."""
+    data = source.data
+    assert data is not None
+    trimesh = trimesh_module()
+    if isinstance(data.obj, (trimesh.Trimesh, trimesh.Scene)):
+        return mesh_from_trimesh(data.obj, source, Path(source.path))
+    raw = _raw_arrays(data)
+    notes: list[str] = []
+    surface = build_surface(raw, np.eye(4), source, Path(source.path), notes)
+    return finish_mesh([surface] if surface is not None else [], Path(source.path), notes,
+                       "no triangles")
+
+
+def _array(name: str, value: Any, columns: tuple[int, ...], kind: str) -> np.ndarray:
+    try:
+        array = np.asarray(value)
+    except Exception:
+        raise MeshError(f"{name}: expected an array, got {type(value).__name__}") from None
+    if array.ndim != 2 or array.shape[1] not in columns or array.dtype.kind not in kind:
+        shape = " or ".join(f"(N, {c})" for c in columns)
+        raise MeshError(f"{name}: expected a {shape} array of numbers, got shape "
+                        f"{array.shape} of {array.dtype}")
+    return array
+
+
+def _raw_arrays(data: InMemoryMesh) -> RawGeometry:
+    """Check and convert a (vertices, faces) pair and its optional arrays."""
+    if not isinstance(data.obj, (tuple, list)) or len(data.obj) != 2:
+        raise MeshError("expected a mesh file's path, a trimesh.Trimesh or trimesh.Scene, or "
+                        f"a (vertices, faces) pair of arrays; got {type(data.obj).__name__}")
+    vertices = _array("vertices", data.obj[0], (3,), "iuf").astype(np.float64)
+    faces = _array("faces", data.obj[1], (3,), "iu").astype(np.int64)
+    if not np.isfinite(vertices).all():
+        bad = int((~np.isfinite(vertices).all(axis=1)).sum())
+        raise MeshError(f"vertices: {bad} rows are NaN or infinite (expected finite numbers)")
+    if len(faces) and (faces.min() < 0 or faces.max() >= len(vertices)):
+        raise MeshError(f"faces: indices must be in 0..{len(vertices) - 1}, got "
+                        f"{faces.min()}..{faces.max()}")
+    count = len(vertices)
+    normals = None if data.normals is None else _per_vertex("normals", data.normals, (3,), count)
+    look = _look(data, count)
+    return RawGeometry(vertices, faces, normals, look)
+
+
+def _per_vertex(name: str, value: Any, columns: tuple[int, ...], count: int) -> np.ndarray:
+    array = _array(name, value, columns, "iuf")
+    if len(array) != count:
+        raise MeshError(f"{name}: expected one row per vertex ({count}), got {len(array)}")
+    return array
+
+
+def _look(data: InMemoryMesh, count: int) -> materials.Look:
+    """The material of an arrays mesh: the defaults, vertex colours (sRGB, uint8 0..255 or
+    floats 0..1) and a texture with UVs."""
+    if data.colors is not None:
+        colors = _per_vertex("colors", data.colors, (3, 4), count)
+        rgb8 = colors[:, :3] if colors.dtype.kind in "iu" else np.round(
+            np.clip(colors[:, :3], 0.0, 1.0) * 255.0)
+        look = materials.vertex_color_look(rgb8.astype(np.uint8))
+    else:
+        look = materials.plain_look()
+    if (data.uvs is None) != (data.texture is None):
+        raise MeshError("uvs and texture go together: give both or neither")
+    if data.uvs is not None:
+        uvs = _per_vertex("uvs", data.uvs, (2,), count).astype(np.float32)
+        image = np.asarray(data.texture.convert("RGBA") if hasattr(data.texture, "convert")
+                           else data.texture)
+        if image.ndim != 3 or image.shape[2] not in (3, 4) or image.dtype != np.uint8:
+            raise MeshError(f"texture: expected an (H, W, 3 or 4) uint8 image, got shape "
+                            f"{image.shape} of {image.dtype}")
+        if image.shape[2] == 3:
+            image = np.concatenate([image, np.full(image.shape[:2] + (1,), 255, np.uint8)], 2)
+        material = look.material if data.colors is not None else Material(
+            diffuse=(1.0, 1.0, 1.0)).over(look.material)
+        look = materials.Look(material, Texture(np.ascontiguousarray(image)), uvs, look.colors)
+    return look
