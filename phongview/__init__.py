@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 from phongview.app.api import register_notebook_display, render
+from phongview.app.motion import turntable
 from phongview.errors import ContextError, MeshError, PhongviewError, SceneError
 from phongview.gl.renderer import Renderer
 from phongview.io.output import save_scene
@@ -30,7 +31,7 @@ __all__ = [
     "AmbientLight", "Camera", "ContextError", "DirectionalLight", "Framing", "Material",
     "MeshError", "MeshSource", "PhongviewError", "PointLight", "RenderSettings", "Renderer",
     "Scene", "SceneError", "load_scene", "render", "save_scene", "as_scene", "default_scene",
-    "InMemoryMesh",
+    "InMemoryMesh", "turntable",
 ]
 register_notebook_display()
 __version__ = "0.1.0"

@@ -75,7 +75,23 @@ def build_parser() -> argparse.ArgumentParser:
     render = sub.add_parser("render", help="render a scene or mesh to an image, headless")
     add_scene_options(render)
     render.add_argument("-o", "--output", help="image path: .png (default: <mesh name>.png "
-                        "here), .jpg, .webp or .tif, by its extension")
+                        "here), .jpg, .webp or .tif, by its extension; for a clip .gif, "
+                        ".webp, .mp4 or frames/%%04d.png (default: <mesh name>.gif)")
+    motion = render.add_argument_group("clips (a turntable or a camera path)")
+    motion.add_argument("--turntable", type=_count, metavar="N",
+                        help="N frames over a full turn about the up axis")
+    motion.add_argument("--duration", type=float, metavar="S",
+                        help="seconds of clip, instead of N (N = S x fps)")
+    motion.add_argument("--turns", type=float, default=1.0, help="turns over the clip (1)")
+    motion.add_argument("--fps", type=float, default=30.0, help="frames per second (30)")
+    motion.add_argument("--elevation", type=float, metavar="DEG",
+                        help="camera elevation above the horizon (default: the view's)")
+    motion.add_argument("--path", metavar="CAMERAS.json",
+                        help="a list of cameras: played as they are, or with N or --duration "
+                             "as keyframes of a smooth path")
+    motion.add_argument("--dither", action="store_true", help="dither a GIF's palette")
+    motion.add_argument("--cameras-out", metavar="PATH",
+                        help="write each frame's camera here (JSON, as --path reads)")
     view = sub.add_parser("view", help="open an interactive window")
     add_scene_options(view)
     view.add_argument("--save", help="where Ctrl+S writes the scene")
@@ -84,6 +100,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="a small run for CI (< 1 minute)")
     bench.add_argument("--json", help="write one record per configuration to this file")
     bench.add_argument("--plot", help="draw frame time against error to this PNG")
+    bench.add_argument("--clips", action="store_true",
+                       help="instead: a turntable's encoders against its render loop (1 min)")
     for command in (render, view, bench):
         loudness = command.add_mutually_exclusive_group()
         loudness.add_argument("-q", "--quiet", action="store_true",
@@ -93,11 +111,61 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a number of frames (1 or more), got {text!r}")
+    return value
+
+
+def _clip_frames(args: argparse.Namespace) -> int | None:
+    """The clip's frame count from --turntable or --duration (None for a plain image)."""
+    if args.duration is not None:
+        if not args.duration > 0 or not args.fps > 0:
+            raise PhongviewError("--duration and --fps must be positive")
+        return max(1, round(float(args.duration) * float(args.fps)))
+    return None if args.turntable is None else int(args.turntable)
+
+
+def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
+    """``render --turntable`` / ``--duration`` / ``--path``: a clip on one Renderer."""
+    from phongview.app.motion import read_camera_path, turntable_for, write_cameras, write_clip
+    from phongview.gl.renderer import Renderer
+    from phongview.io.loading import load_mesh
+    from phongview.io.video import open_clip
+
+    scene = resolve_scene(args)
+    assert scene.mesh is not None
+    output = Path(args.output) if args.output else Path.cwd() / f"{_stem(scene.mesh.path)}.gif"
+    open_clip(output, args.fps).abort()  # an unknown kind of clip is refused before any work
+    mesh = load_mesh(scene.mesh)
+    for note in mesh.warnings:
+        log.warning("%s", note)
+    if args.path:
+        cameras = read_camera_path(Path(args.path), frames)
+    else:
+        assert frames is not None
+        cameras = turntable_for(scene, mesh, frames, args.turns, args.elevation)
+    if args.cameras_out:
+        write_cameras(Path(args.cameras_out), cameras)
+    with Renderer() as renderer:
+        write_clip(renderer, scene, mesh, cameras, output, args.fps, args.dither)
+    log.log(SUCCESS, "wrote %s (%d frames)", output, len(cameras))
+    return 0
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     from phongview.gl.renderer import SOFTWARE_BATCH, Renderer
     from phongview.io.loading import load_mesh
     from phongview.io.output import image_format, write_image
+    from phongview.io.video import is_clip
 
+    frames = _clip_frames(args)
+    if frames is not None or args.path or (args.output and is_clip(args.output)):
+        return cmd_clip(args, frames or (None if args.path else 72))
     scene = resolve_scene(args)
     assert scene.mesh is not None
     output = Path(args.output) if args.output else Path.cwd() / f"{_stem(scene.mesh.path)}.png"
@@ -146,6 +214,11 @@ def cmd_view(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from phongview.bench.run import run_bench
 
+    if args.clips:
+        from phongview.bench.clips import report, run_clip_bench
+
+        print(report(run_clip_bench(runs=1 if args.quick else 3)))
+        return 0
     for destination in (args.json, args.plot):  # refused now, not after two minutes' run
         if destination:
             check_output(Path(destination))

@@ -1,0 +1,222 @@
+"""Clips: a sequence of (H, W, 4) uint8 frames to an animated GIF or WebP (Pillow), an MP4
+(H.264 through PyAV, the ``[video]`` extra) or numbered image files.
+
+Every writer is atomic: ``finish`` puts the complete clip in place, ``abort`` (or an exception
+inside ``with``) leaves nothing behind, not even the frames already written.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import tempfile
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import numpy as np
+
+from phongview.errors import PhongviewError
+from phongview.io.atomic import write_atomic_with
+from phongview.io.output import image_format, write_image
+
+#: Frames sampled (evenly) to build a GIF's one palette for the whole clip.
+PALETTE_SAMPLES = 16
+_FRAME_NUMBER = re.compile(r"%0?\d*d")
+
+
+class ClipWriter:
+    """Frames in, one clip out. Use as a context manager, or call ``finish``/``abort``."""
+
+    def __init__(self, path: Path, fps: float) -> None:
+        self.path, self.fps, self.count = Path(path), float(fps), 0
+
+    def add(self, rgba: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def finish(self) -> None:
+        raise NotImplementedError
+
+    def abort(self) -> None:
+        """Leave nothing behind."""
+
+    def __enter__(self) -> ClipWriter:
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        if kind is None:
+            self.finish()
+        else:
+            self.abort()
+
+
+class _Buffered(ClipWriter):
+    """GIF and WebP: Pillow writes them whole, so frames are kept until ``finish``."""
+
+    def __init__(self, path: Path, fps: float, dither: bool = False) -> None:
+        super().__init__(path, fps)
+        self.frames: list[np.ndarray] = []
+        self.dither = dither
+
+    def add(self, rgba: np.ndarray) -> None:
+        self.frames.append(np.ascontiguousarray(rgba[..., :3]))
+        self.count += 1
+
+    def abort(self) -> None:
+        self.frames.clear()
+
+    def finish(self) -> None:
+        if not self.frames:
+            raise PhongviewError(f"{self.path.name}: a clip needs at least one frame")
+        images = self._images()
+        duration = max(int(round(1000.0 / self.fps)), 1)  # ms per frame
+        fmt, options = self._format()
+        write_atomic_with(self.path, lambda f: images[0].save(
+            f, format=fmt, save_all=True, append_images=images[1:], duration=duration,
+            loop=0, **options))
+        self.frames.clear()
+
+    def _images(self) -> list[Any]:
+        from PIL import Image
+
+        return [Image.fromarray(frame, "RGB") for frame in self.frames]
+
+    def _format(self) -> tuple[str, dict[str, Any]]:
+        # Lossless; method 0 (the fastest: 30 ms a 512x512 frame, method 4 took 300) and
+        # quality 0 (least effort; lossless keeps every pixel whatever it is).
+        return "WEBP", {"lossless": True, "quality": 0, "method": 0}
+
+
+class _Gif(_Buffered):
+    """One adaptive palette for the whole clip (built from frames spread over it), so colours
+    do not flicker between frames; Floyd-Steinberg dithering on request."""
+
+    def _images(self) -> list[Any]:
+        from PIL import Image
+
+        step = max(1, len(self.frames) // PALETTE_SAMPLES)
+        sample = np.concatenate(self.frames[::step], axis=0)
+        palette = Image.fromarray(sample, "RGB").quantize(
+            colors=256, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+        dither = Image.Dither.FLOYDSTEINBERG if self.dither else Image.Dither.NONE
+        return [Image.fromarray(frame, "RGB").quantize(palette=palette, dither=dither)
+                for frame in self.frames]
+
+    def _format(self) -> tuple[str, dict[str, Any]]:
+        return "GIF", {"optimize": False, "disposal": 1}
+
+
+class _Mp4(ClipWriter):
+    """H.264 in yuv420p, streamed to a temporary file beside the output. yuv420p needs even
+    sizes: an odd last row or column is repeated."""
+
+    def __init__(self, path: Path, fps: float) -> None:
+        super().__init__(path, fps)
+        try:
+            import av
+        except ImportError:
+            raise PhongviewError("writing .mp4 needs PyAV: pip install 'phongview[video]'") \
+                from None
+        directory = self.path.parent if str(self.path.parent) else Path(".")
+        if not directory.is_dir():
+            raise PhongviewError(f"output directory does not exist: {directory}")
+        fd, self.tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".mp4",
+                                        dir=directory)
+        os.close(fd)
+        self.av = av
+        self.container = av.open(self.tmp, mode="w", format="mp4")
+        self.stream: Any = None
+
+    def add(self, rgba: np.ndarray) -> None:
+        rgb = np.ascontiguousarray(rgba[..., :3])
+        h, w = rgb.shape[:2]
+        rgb = np.pad(rgb, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+        if self.stream is None:
+            from fractions import Fraction
+
+            self.stream = self.container.add_stream(
+                "libx264", rate=Fraction(self.fps).limit_denominator(1001))
+            self.stream.width, self.stream.height = rgb.shape[1], rgb.shape[0]
+            self.stream.pix_fmt = "yuv420p"
+            # crf 18: visually lossless; veryfast: 3.6 against 4.4 ms a 512x512 frame
+            # (medium), for about the same size, so the encoder keeps up with the renderer.
+            self.stream.options = {"crf": "18", "preset": "veryfast"}
+        frame = self.av.VideoFrame.from_ndarray(rgb, format="rgb24")
+        for packet in self.stream.encode(frame):
+            self.container.mux(packet)
+        self.count += 1
+
+    def finish(self) -> None:
+        try:
+            if self.stream is None:
+                raise PhongviewError(f"{self.path.name}: a clip needs at least one frame")
+            for packet in self.stream.encode():
+                self.container.mux(packet)
+            self.container.close()
+            os.chmod(self.tmp, 0o644)
+            os.replace(self.tmp, self.path)
+        except BaseException:
+            self.abort()
+            raise
+
+    def abort(self) -> None:
+        try:
+            self.container.close()
+        except Exception:  # closing a half-written container may fail: the file goes anyway
+            pass
+        Path(self.tmp).unlink(missing_ok=True)
+
+
+class _Numbered(ClipWriter):
+    """``frames/%04d.png``: one image a frame (any image extension), each written atomically;
+    ``abort`` removes them, and the folder if this writer made it."""
+
+    def __init__(self, path: Path, fps: float) -> None:
+        super().__init__(path, fps)
+        image_format(Path(str(path) % 0))  # an unknown extension fails before any frame
+        self.made_folder = not self.path.parent.exists()
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.written: list[Path] = []
+
+    def add(self, rgba: np.ndarray) -> None:
+        out = Path(str(self.path) % self.count)
+        write_image(out, rgba)
+        self.written.append(out)
+        self.count += 1
+
+    def finish(self) -> None:
+        if not self.written:
+            raise PhongviewError(f"{self.path}: a clip needs at least one frame")
+
+    def abort(self) -> None:
+        for out in self.written:
+            out.unlink(missing_ok=True)
+        if self.made_folder:
+            shutil.rmtree(self.path.parent, ignore_errors=True)
+
+
+CLIP_SUFFIXES = (".gif", ".webp", ".mp4")
+
+
+def is_clip(path: str | Path) -> bool:
+    """Whether ``path`` names a clip: an animation, a video or a numbered frame pattern."""
+    return Path(path).suffix.lower() in CLIP_SUFFIXES or bool(_FRAME_NUMBER.search(str(path)))
+
+
+def open_clip(path: str | Path, fps: float = 30.0, dither: bool = False) -> ClipWriter:
+    """The writer for ``path``: .gif, .webp, .mp4, or a pattern with a frame number such
+    as ``frames/%04d.png``. One line for anything else."""
+    path = Path(path)
+    if _FRAME_NUMBER.search(str(path)):
+        return _Numbered(path, fps)
+    suffix = path.suffix.lower()
+    if suffix == ".gif":
+        return _Gif(path, fps, dither)
+    if suffix == ".webp":
+        return _Buffered(path, fps)
+    if suffix == ".mp4":
+        return _Mp4(path, fps)
+    raise PhongviewError(f"cannot write a clip to {path.name}: expected .gif, .webp, .mp4 or "
+                         "a numbered pattern such as frames/%04d.png")

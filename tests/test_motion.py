@@ -1,0 +1,152 @@
+"""Turntables and camera paths: frames equal single renders, clips decode to their frames,
+framing holds for the whole turn, and a failed encode leaves nothing behind."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image, ImageSequence
+
+import phongview
+from phongview.app.motion import render_frames, turntable_for, write_clip
+from phongview.io.loading import load_mesh
+from phongview.model.motion import keyframe_cameras
+
+MODELS = Path(__file__).parent / "models"
+MESH = MODELS / "featuretype.STL"
+FRAMES = 8
+SIZE = (96, 72)
+#: The widest frame of a turntable fills at least this share of the width or height.
+MIN_TURN_COVERAGE = 0.6
+
+
+def _scene(**extra) -> phongview.Scene:
+    return phongview.Scene.from_mesh(MESH, width=SIZE[0], height=SIZE[1], msaa=0,
+                                     background=(0.0, 0.0, 0.0), **extra)
+
+
+def cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "phongview", *args], capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_png_frames_equal_single_renders(needs_gl, gl, tmp_path):
+    cams = tmp_path / "cams.json"
+    proc = cli("render", str(MESH), "--turntable", str(FRAMES), "--size", "96x72", "--msaa",
+               "0", "-o", str(tmp_path / "f" / "%03d.png"), "--cameras-out", str(cams), "-q")
+    assert proc.returncode == 0, proc.stderr
+    cameras = json.loads(cams.read_text())
+    assert len(cameras) == FRAMES and len(list((tmp_path / "f").iterdir())) == FRAMES
+    scene = phongview.Scene.from_mesh(MESH, width=96, height=72, msaa=0)
+    for k, camera in enumerate(cameras):
+        frame = np.asarray(Image.open(tmp_path / "f" / f"{k:03d}.png").convert("RGBA"))
+        single = gl.render(scene, camera=phongview.Camera(**camera))
+        assert np.array_equal(frame, single), f"frame {k}"
+
+
+def test_every_frame_holds_the_model_and_the_widest_fills(gl):
+    scene = _scene()
+    mesh = load_mesh(scene.mesh)
+    fills = []
+    for view in ("iso", "front", "top"):
+        for camera in turntable_for(scene.with_settings(view=view), mesh, 12):
+            covered = np.any(gl.render(scene, mesh, camera=camera)[..., :3] != 0, axis=-1)
+            assert not np.r_[covered[0], covered[-1], covered[:, 0], covered[:, -1]].any()
+            rows, cols = np.nonzero(covered)
+            fills.append(max((np.ptp(cols) + 1) / SIZE[0], (np.ptp(rows) + 1) / SIZE[1]))
+        assert max(fills[-12:]) >= MIN_TURN_COVERAGE, (view, max(fills[-12:]))
+    distances = {round(float(np.linalg.norm(np.subtract(c.position, c.target))), 9)
+                 for c in turntable_for(scene, mesh, 12)}
+    assert len(distances) == 1  # one distance for the whole turn
+
+
+@pytest.mark.parametrize("suffix", [".gif", ".webp", ".mp4"])
+def test_clips_decode_to_their_frames(gl, tmp_path, suffix):
+    scene = _scene()
+    mesh = load_mesh(scene.mesh)
+    cameras = turntable_for(scene, mesh, FRAMES)
+    out = tmp_path / f"spin{suffix}"
+    write_clip(gl, scene, mesh, cameras, out, fps=24)
+    if suffix == ".mp4":
+        av = pytest.importorskip("av")
+        with av.open(str(out)) as container:
+            decoded = [f.to_ndarray(format="rgb24") for f in container.decode(video=0)]
+        assert len(decoded) == FRAMES and decoded[0].shape == (72, 96, 3)
+        return
+    image = Image.open(out)
+    decoded = [np.asarray(f.convert("RGB")) for f in ImageSequence.Iterator(image)]
+    assert len(decoded) == FRAMES and decoded[0].shape == (72, 96, 3)
+    assert image.info.get("loop") == 0  # loops forever
+    if suffix == ".webp":  # lossless: frame k is the render
+        frames: list[np.ndarray] = []
+        render_frames(gl, scene, mesh, cameras, frames.append)
+        for k in range(FRAMES):
+            assert np.array_equal(decoded[k], frames[k][..., :3]), k
+
+
+@pytest.mark.parametrize("suffix", [".gif", ".webp", ".mp4", "/%04d.png"])
+def test_a_failed_encode_leaves_nothing(gl, tmp_path, suffix, monkeypatch):
+    if suffix == ".mp4":
+        pytest.importorskip("av")
+    scene = _scene()
+    mesh = load_mesh(scene.mesh)
+    calls = {"n": 0}
+    original = gl.render
+
+    def flaky(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt  # Ctrl+C in the middle of the clip
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(gl, "render", flaky)
+    out = tmp_path / "clip" / f"spin{suffix}" if suffix[0] != "/" else tmp_path / "fr" / "%04d.png"
+    if suffix[0] != "/":
+        out.parent.mkdir()
+    with pytest.raises(KeyboardInterrupt):
+        write_clip(gl, scene, mesh, turntable_for(scene, mesh, FRAMES), out)
+    assert calls["n"] == 4
+    leftovers = list(tmp_path.rglob("*"))
+    assert all(p.is_dir() for p in leftovers), leftovers  # no file, partial or temporary
+
+
+def test_mp4_without_pyav_is_one_line(tmp_path, monkeypatch, capsys):
+    from phongview.app.cli import main
+
+    monkeypatch.setitem(sys.modules, "av", None)
+    assert main(["render", str(MESH), "--turntable", "4", "-o", str(tmp_path / "s.mp4")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "phongview[video]" in err[0]
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_camera_path_passes_through_its_keyframes(tmp_path, needs_gl):
+    keys = [phongview.Camera(position=(3.0, 0.0, 0.0)), phongview.Camera(position=(0.0, 1.0, 3.0)),
+            phongview.Camera(position=(-3.0, 2.0, 0.0))]
+    path = keyframe_cameras(keys, 9)  # frames 0, 4, 8 are the keys
+    for frame, key in ((0, 0), (4, 1), (8, 2)):
+        assert np.allclose(path[frame].position, keys[key].position)
+    steps = np.linalg.norm(np.diff([c.position for c in path], axis=0), axis=1)
+    assert steps.max() < 2.5 * steps.min()  # smooth: no jumps
+    cams = tmp_path / "keys.json"
+    cams.write_text(json.dumps([{"phongview": {"position": list(k.position),
+                                               "target": [0, 0, 0]}} for k in keys]))
+    out = tmp_path / "fly.webp"
+    proc = cli("render", str(MESH), "--path", str(cams), "--turntable", "6", "--size", "64x48",
+               "-o", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert len(list(ImageSequence.Iterator(Image.open(out)))) == 6
+
+
+def test_the_api_turntable(needs_gl, tmp_path):
+    frames = phongview.turntable(MESH, frames=5, width=40, height=30)
+    assert len(frames) == 5 and frames[0].shape == (30, 40, 4)
+    assert not np.array_equal(frames[0], frames[2])
+    out = tmp_path / "t.gif"
+    assert phongview.turntable(MESH, frames=3, output=out, width=40, height=30) is None
+    assert len(list(ImageSequence.Iterator(Image.open(out)))) == 3
