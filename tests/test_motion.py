@@ -13,7 +13,7 @@ import pytest
 from PIL import Image, ImageSequence
 
 import phongview
-from phongview.app.motion import render_frames, turntable_for, write_clip
+from phongview.gl.clips import render_frames, turntable_for, write_clip
 from phongview.io.loading import load_mesh
 from phongview.model.motion import keyframe_cameras
 

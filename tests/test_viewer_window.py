@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from helpers import BOUND_LSB, interior
-from PIL import Image, ImageGrab
+from PIL import Image, ImageGrab, ImageSequence
 
 import phongview
 from phongview.resources import asset_dir
@@ -315,3 +315,28 @@ def test_a_renderer_made_first_does_not_kill_a_window(needs_gl, display, scene_f
     proc = subprocess.run([sys.executable, "-c", code, str(scene_file)], capture_output=True,
                           text=True, timeout=120, env={**os.environ, "DISPLAY": display})
     assert proc.returncode == 0 and proc.stdout.strip() == "ok", proc.stderr
+
+
+def test_record_writes_a_turntable_a_frame_a_turn(display, scene_file, tmp_path, monkeypatch):
+    """T records the window's scene: one frame per loop turn (the window keeps drawing in
+    between), a progress line, then the GIF in the current folder."""
+    monkeypatch.chdir(tmp_path)
+    viewer = _viewer(display, monkeypatch, scene_file, size=(160, 120))
+    try:
+        viewer.record()
+        job = viewer.recording
+        assert job is not None and len(job.cameras) == 72
+        steps = 0
+        while viewer.recording is not None:
+            viewer._record_step()
+            viewer.draw()  # the window still draws between frames
+            steps += 1
+            if steps == 10:
+                assert "recording 10/72" in viewer.state.message
+        assert steps == 72 and "wrote" in viewer.state.message
+        out = tmp_path / "cow-turntable.gif"
+        frames = list(ImageSequence.Iterator(Image.open(out)))
+        render = viewer.frame_scene().render
+        assert len(frames) == 72 and frames[0].size == (render.width, render.height)
+    finally:
+        viewer.close()

@@ -132,7 +132,8 @@ def _clip_frames(args: argparse.Namespace) -> int | None:
 
 def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
     """``render --turntable`` / ``--duration`` / ``--path``: a clip on one Renderer."""
-    from phongview.app.motion import read_camera_path, turntable_for, write_cameras, write_clip
+    from phongview.app.motion import read_camera_path, write_cameras
+    from phongview.gl.clips import turntable_for, write_clip
     from phongview.gl.renderer import Renderer
     from phongview.io.loading import load_mesh
     from phongview.io.video import open_clip

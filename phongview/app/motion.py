@@ -1,5 +1,4 @@
-"""Turntables and camera paths: frames rendered in a loop on one ``Renderer`` (one upload,
-one program), encoded on a second thread while the next frame renders.
+"""Turntables and camera paths for the CLI and the API (the frame loop: ``gl.clips``).
 
     phongview render MESH --turntable 72 -o spin.gif      # or .webp, .mp4, frames/%04d.png
     phongview.turntable(mesh, frames=72)                  # a list of (H, W, 4) arrays
@@ -8,34 +7,17 @@ one program), encoded on a second thread while the next frame renders.
 from __future__ import annotations
 
 import json
-import queue
-import sys
-import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from phongview.errors import PhongviewError
-from phongview.geometry.mesh import Mesh
+from phongview.gl.clips import render_frames, turntable_for, write_clip
 from phongview.io.atomic import write_atomic
-from phongview.io.video import ClipWriter, open_clip
-from phongview.model.motion import keyframe_cameras, turntable_cameras
-from phongview.scene.data import Camera, Scene
-
-#: Frames rendered ahead of the encoder at most: bounds the memory a slow encoder can hold.
-QUEUE_FRAMES = 8
-
-
-def turntable_for(scene: Scene, mesh: Mesh, frames: int, turns: float = 1.0,
-                  elevation_deg: float | None = None) -> list[Camera]:
-    """The turntable of ``scene``'s mesh, from its framing's view (one distance for all)."""
-    if frames < 1:
-        raise PhongviewError(f"a turntable needs at least one frame, got {frames}")
-    return turntable_cameras(mesh.view_points, frames, turns=turns, elevation_deg=elevation_deg,
-                             view=scene.framing.view, up=scene.framing.up,
-                             aspect=scene.render.width / scene.render.height)
+from phongview.model.motion import keyframe_cameras
+from phongview.scene.data import Camera
 
 
 def read_camera_path(path: Path, frames: int | None = None) -> list[Camera]:
@@ -72,55 +54,6 @@ def cameras_json(cameras: Sequence[Camera]) -> bytes:
     records = [{"position": list(c.position), "target": list(c.target), "up": list(c.up),
                 "fov_y": c.fov_y} for c in cameras]
     return json.dumps(records, indent=1).encode()
-
-
-def _progress(total: int) -> Any:
-    """A progress bar on a terminal (tqdm), nothing elsewhere."""
-    from tqdm import tqdm
-
-    return tqdm(total=total, unit="frame", disable=not sys.stderr.isatty(), leave=False)
-
-
-def render_frames(renderer: Any, scene: Scene, mesh: Mesh, cameras: Sequence[Camera],
-                  sink: Callable[[np.ndarray], None]) -> None:
-    """Render each camera's frame on ``renderer`` and hand it to ``sink`` on a second
-    thread, so encoding overlaps the next frame's GL work. An error on either side stops
-    both and is raised here."""
-    frames: queue.Queue[np.ndarray | None] = queue.Queue(maxsize=QUEUE_FRAMES)
-    failure: list[BaseException] = []
-
-    def encode() -> None:
-        while (frame := frames.get()) is not None:
-            if not failure:
-                try:
-                    sink(frame)
-                except BaseException as exc:  # reported by the rendering thread
-                    failure.append(exc)
-
-    worker = threading.Thread(target=encode, name="phongview-encoder", daemon=True)
-    worker.start()
-    bar = _progress(len(cameras))
-    try:
-        for camera in cameras:
-            if failure:
-                break
-            frames.put(renderer.render(scene.with_settings(camera=camera), mesh))
-            bar.update(1)
-    finally:
-        frames.put(None)
-        worker.join()
-        bar.close()
-    if failure:
-        raise failure[0]
-
-
-def write_clip(renderer: Any, scene: Scene, mesh: Mesh, cameras: Sequence[Camera],
-               output: Path, fps: float = 30.0, dither: bool = False) -> None:
-    """Render ``cameras`` and write them to ``output`` as a clip, atomically: an error or
-    Ctrl+C leaves no file, and no frames, behind."""
-    writer: ClipWriter = open_clip(output, fps, dither)
-    with writer:
-        render_frames(renderer, scene, mesh, cameras, writer.add)
 
 
 def turntable(obj: Any, frames: int = 72, *, turns: float = 1.0,

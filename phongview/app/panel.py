@@ -44,6 +44,7 @@ class PanelState:
     file_material: Material = field(default_factory=lambda: DEFAULT_MATERIAL)
     crease_edit: float | None = None  # the crease angle while its slider is dragged
     warnings: tuple[str, ...] = ()    # the loaded mesh's (skipped faces, missing textures)
+    record_requested: bool = False    # the "record turntable" button was pressed
     #: Screen rectangles (x0, y0, x1, y1) of the last frame's widgets, by label: for tests
     #: that drive the panel with mouse events, and for nothing else.
     rects: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
@@ -227,8 +228,11 @@ def draw_panel(scene: Scene, state: PanelState, height: float) -> Scene:
         imgui.text_colored((1.0, 0.75, 0.3, 1.0), f"warning: {note}")
     imgui.push_text_wrap_pos(0.0)
     imgui.text_disabled("Tab: panel  Ctrl+S: save  F12: screenshot  F: frame  R: reset  "
-                        "U: up axis  drag: orbit  right/shift-drag: pan  wheel: zoom")
+                        "U: up axis  T: turntable  drag: orbit  right/shift-drag: pan  "
+                        "wheel: zoom")
     imgui.pop_text_wrap_pos()
+    if imgui.button("Record turntable (T)"):
+        state.record_requested = True
     for section in (lambda s: _material(s, state), _ambient, _lights,
                     lambda s: _render(s, state)):
         scene = section(scene)

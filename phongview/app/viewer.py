@@ -18,6 +18,7 @@ from typing import Any
 
 import glfw  # noqa: I001
 import imgui_bundle  # noqa: F401  -- first: it points pyGLFW at its bundled GLFW library
+import numpy as np
 from imgui_bundle import imgui
 
 from phongview.app.options import resolve_scene
@@ -25,16 +26,19 @@ from phongview.app.orbit import Orbit, nearest_axis
 from phongview.app.panel import PANEL_WIDTH, PanelState, draw_panel
 from phongview.errors import PhongviewError
 from phongview.geometry.mesh import Mesh
+from phongview.gl.clips import ClipJob
 from phongview.gl.context import attach_to_current_context
 from phongview.gl.renderer import Renderer
 from phongview.io.loading import load_mesh
 from phongview.io.output import save_scene, write_png
 from phongview.model.framing import frame_points, view_axes
+from phongview.model.motion import turntable_cameras
 from phongview.scene.data import UP_AXIS_NAMES, Camera, Scene
 from phongview.scene.file import load_scene
 
 FRAMES_AFTER_INPUT = 3
 QUIT_CONFIRM_S = 5.0  # a second Esc within this many seconds quits with unsaved changes
+RECORD_FRAMES = 72  # a turntable from the viewer: 72 frames, 2.4 s at 30 fps
 NO_DISPLAY = ("no display to open a window on: use 'phongview render' to write images "
               "headless, or run the viewer under Xvfb (xvfb-run phongview view) for testing")
 
@@ -59,6 +63,7 @@ class Viewer:
         self.up_axis = nearest_axis(self.camera.up)  # the orbit's turntable axis
         self.saved = self.frame_scene()  # what a save or load last matched: for "unsaved"
         self.quit_asked = 0.0  # when Esc last asked to quit with unsaved changes
+        self.recording: ClipJob | None = None  # a turntable being written, a frame a turn
         self._install_callbacks()
         imgui.create_context()
         imgui.get_io().set_ini_filename("")
@@ -177,6 +182,37 @@ class Viewer:
         self.camera = self._orbit().fit(self.mesh.view_points, self._aspect(),
                                         self._free_region()).camera()
 
+    def record(self) -> None:
+        """T, or the panel's button: a turntable of the scene as the window shows it (the
+        panel's settings, the window's size), from the current camera's direction and
+        elevation, to <mesh>-turntable.gif in the current folder."""
+        if self.recording is not None:
+            return
+        scene = self.frame_scene()
+        direction = tuple(np.subtract(self.camera.position, self.camera.target))
+        cameras = turntable_cameras(self.mesh.view_points, RECORD_FRAMES, up=self.up_axis,
+                                    aspect=scene.render.width / scene.render.height,
+                                    fov_y_deg=self.camera.fov_y, direction=direction)
+        output = (Path.cwd() / f"{_beside_mesh(self.scene, '').name}-turntable.gif").resolve()
+        try:
+            self.recording = ClipJob(scene, self.mesh, cameras, output)
+        except PhongviewError as exc:
+            self.state.message = f"error: {exc}"
+
+    def _record_step(self) -> None:
+        job = self.recording
+        assert job is not None
+        try:
+            finished = job.step(self.renderer)
+        except PhongviewError as exc:
+            self.recording, self.state.message = None, f"error: {exc}"
+            return
+        total = len(job.cameras)
+        self.state.message = (f"wrote {job.output}" if finished
+                              else f"recording {job.done}/{total} to {job.output.name}")
+        if finished:
+            self.recording = None
+
     def _keys(self) -> dict[tuple[int, bool], Callable[[], None]]:
         return {
             (glfw.KEY_F, False): self.frame_model,
@@ -184,6 +220,7 @@ class Viewer:
             (glfw.KEY_U, False): self.cycle_up,
             (glfw.KEY_TAB, False): lambda: setattr(self, "show_panel", not self.show_panel),
             (glfw.KEY_F12, False): self.screenshot,
+            (glfw.KEY_T, False): self.record,
             (glfw.KEY_S, True): self.save,
             (glfw.KEY_ESCAPE, False): self.request_quit,
         }
@@ -291,13 +328,21 @@ class Viewer:
 
     def run(self) -> int:
         while not glfw.window_should_close(self.window):
-            if self.pending > 0:
+            if self.pending > 0 or self.recording is not None:
                 glfw.poll_events()
             else:
                 glfw.wait_events()  # idle: block until input, draw nothing
+            if self.recording is not None:  # one frame of the clip a turn: still responsive
+                self._record_step()
+                self.pending = max(self.pending, 1)
             if self.pending > 0:
                 self.draw()
                 self.pending -= 1
+            if self.state.record_requested:
+                self.state.record_requested = False
+                self.record()
+        if self.recording is not None:
+            self.recording.abort()  # quit mid-clip: nothing half-written
         return 0
 
     def close(self) -> None:

@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from phongview.app.motion import render_frames, turntable_for, write_clip
+from phongview.gl.clips import render_frames, turntable_for, write_clip
 from phongview.gl.renderer import Renderer
 from phongview.io.loading import load_mesh
 from phongview.resources import asset_dir

@@ -48,13 +48,20 @@ def _direction(azimuth: float, elevation: float, start: np.ndarray,
 def turntable_cameras(points: np.ndarray, frames: int, *, turns: float = 1.0,
                       elevation_deg: float | None = None, view: str = "iso",
                       up: str | None = None, aspect: float = 1.0,
-                      fov_y_deg: float = DEFAULT_FOV_Y, fill: float = FILL) -> list[Camera]:
+                      fov_y_deg: float = DEFAULT_FOV_Y, fill: float = FILL,
+                      direction: Sequence[float] | None = None) -> list[Camera]:
     """``frames`` cameras over ``turns`` full turns about the up axis through the centre of
-    ``points`` (K, 3), starting from ``view`` at ``elevation_deg`` (default: the view's own),
-    all at the one distance that fits every frame."""
-    d0, _ = view_axes(view, up)
+    ``points`` (K, 3), starting from ``view`` (or from ``direction``, target to camera) at
+    ``elevation_deg`` (default: the start's own), all at the one distance that fits every
+    frame."""
     up_vec = _world_up(up)  # the turn is about the world's up axis
-    chosen = view_elevation(view, up) if elevation_deg is None else elevation_deg
+    if direction is None:
+        d0, _ = view_axes(view, up)
+        chosen = view_elevation(view, up) if elevation_deg is None else elevation_deg
+    else:
+        d0 = np.asarray(direction, dtype=np.float64) / np.linalg.norm(direction)
+        own = math.degrees(math.asin(float(np.clip(np.dot(d0, up_vec), -1.0, 1.0))))
+        chosen = own if elevation_deg is None else elevation_deg
     elevation = math.radians(float(np.clip(chosen, -MAX_ELEVATION_DEG, MAX_ELEVATION_DEG)))
     lo, hi = extent(np.asarray(points, dtype=np.float64))
     centre = (lo + hi) / 2.0

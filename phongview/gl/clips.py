@@ -1,0 +1,111 @@
+"""Clips on one ``Renderer``: frames rendered in a loop (one upload, one program) and
+encoded on a second thread while the next frame renders; or a frame at a time for a caller
+with a loop of its own (the viewer)."""
+
+from __future__ import annotations
+
+import queue
+import sys
+import threading
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from phongview.errors import PhongviewError
+from phongview.geometry.mesh import Mesh
+from phongview.gl.renderer import Renderer
+from phongview.io.video import ClipWriter, open_clip
+from phongview.model.motion import turntable_cameras
+from phongview.scene.data import Camera, Scene
+
+#: Frames rendered ahead of the encoder at most: bounds the memory a slow encoder can hold.
+QUEUE_FRAMES = 8
+
+
+def turntable_for(scene: Scene, mesh: Mesh, frames: int, turns: float = 1.0,
+                  elevation_deg: float | None = None) -> list[Camera]:
+    """The turntable of ``scene``'s mesh, from its framing's view (one distance for all)."""
+    if frames < 1:
+        raise PhongviewError(f"a turntable needs at least one frame, got {frames}")
+    return turntable_cameras(mesh.view_points, frames, turns=turns, elevation_deg=elevation_deg,
+                             view=scene.framing.view, up=scene.framing.up,
+                             aspect=scene.render.width / scene.render.height)
+
+
+def _progress(total: int) -> Any:
+    """A progress bar on a terminal (tqdm), nothing elsewhere."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="frame", disable=not sys.stderr.isatty(), leave=False)
+
+
+def render_frames(renderer: Renderer, scene: Scene, mesh: Mesh, cameras: Sequence[Camera],
+                  sink: Callable[[np.ndarray], None]) -> None:
+    """Render each camera's frame on ``renderer`` and hand it to ``sink`` on a second
+    thread, so encoding overlaps the next frame's GL work. An error on either side stops
+    both and is raised here."""
+    frames: queue.Queue[np.ndarray | None] = queue.Queue(maxsize=QUEUE_FRAMES)
+    failure: list[BaseException] = []
+
+    def encode() -> None:
+        while (frame := frames.get()) is not None:
+            if not failure:
+                try:
+                    sink(frame)
+                except BaseException as exc:  # reported by the rendering thread
+                    failure.append(exc)
+
+    worker = threading.Thread(target=encode, name="phongview-encoder", daemon=True)
+    worker.start()
+    bar = _progress(len(cameras))
+    try:
+        for camera in cameras:
+            if failure:
+                break
+            frames.put(renderer.render(scene.with_settings(camera=camera), mesh))
+            bar.update(1)
+    finally:
+        frames.put(None)
+        worker.join()
+        bar.close()
+    if failure:
+        raise failure[0]
+
+
+def write_clip(renderer: Renderer, scene: Scene, mesh: Mesh, cameras: Sequence[Camera],
+               output: Path, fps: float = 30.0, dither: bool = False) -> None:
+    """Render ``cameras`` and write them to ``output`` as a clip, atomically: an error or
+    Ctrl+C leaves no file, and no frames, behind."""
+    writer: ClipWriter = open_clip(output, fps, dither)
+    with writer:
+        render_frames(renderer, scene, mesh, cameras, writer.add)
+
+
+class ClipJob:
+    """A clip rendered one frame at a time, for a caller with a loop of its own (the viewer
+    renders a frame per turn of its event loop, so its window stays responsive)."""
+
+    def __init__(self, scene: Scene, mesh: Mesh, cameras: Sequence[Camera], output: Path,
+                 fps: float = 30.0) -> None:
+        self.scene, self.mesh, self.cameras, self.output = scene, mesh, list(cameras), output
+        self.writer = open_clip(output, fps)
+        self.done = 0
+
+    def step(self, renderer: Renderer) -> bool:
+        """Render and add the next frame; True once the clip is written."""
+        try:
+            camera = self.cameras[self.done]
+            self.writer.add(renderer.render(self.scene.with_settings(camera=camera), self.mesh))
+            self.done += 1
+            if self.done == len(self.cameras):
+                self.writer.finish()
+                return True
+            return False
+        except BaseException:
+            self.writer.abort()
+            raise
+
+    def abort(self) -> None:
+        self.writer.abort()
