@@ -9,7 +9,6 @@
 from __future__ import annotations
 
 from phongview.app.api import register_notebook_display, render
-from phongview.app.motion import turntable
 from phongview.errors import ContextError, MeshError, PhongviewError, SceneError
 from phongview.gl.renderer import Renderer
 from phongview.io.output import save_scene
@@ -35,3 +34,13 @@ __all__ = [
 ]
 register_notebook_display()
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str) -> object:
+    # The clip machinery (threads, encoders) loads only when asked for: a one-shot render
+    # does not pay for it.
+    if name == "turntable":
+        from phongview.app.motion import turntable
+
+        return turntable
+    raise AttributeError(f"module 'phongview' has no attribute {name!r}")

@@ -5,7 +5,6 @@ same normals and defaults. The only module that imports trimesh.
 
 from __future__ import annotations
 
-import hashlib
 import logging
 from pathlib import Path
 from typing import Any
@@ -84,6 +83,8 @@ def _stored_normals(geometry: Any) -> np.ndarray | None:
 def content_version(data: InMemoryMesh) -> object:
     """What changes when an in-memory mesh is edited: trimesh tracks its own arrays (its
     hash is cached until they change); plain arrays are hashed (BLAKE2, about 1 GB/s)."""
+    import hashlib
+
     trimesh = trimesh_module()
     if isinstance(data.obj, (trimesh.Trimesh, trimesh.Scene)):
         return hash(data.obj)
