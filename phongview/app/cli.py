@@ -100,6 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="a small run for CI (< 1 minute)")
     bench.add_argument("--json", help="write one record per configuration to this file")
     bench.add_argument("--plot", help="draw frame time against error to this PNG")
+    bench.add_argument("--only", action="append", choices=("goal", "accuracy", "scaling",
+                                                            "skips"),
+                       help="run only this part (repeatable); the goal alone takes ~20 s")
     bench.add_argument("--clips", action="store_true",
                        help="instead: a turntable's encoders against its render loop (1 min)")
     for command in (render, view, bench):
@@ -223,7 +226,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     for destination in (args.json, args.plot):  # refused now, not after two minutes' run
         if destination:
             check_output(Path(destination))
-    return run_bench(quick=args.quick, json_path=args.json, plot_path=args.plot)
+    only = tuple(args.only) if args.only else ("goal", "accuracy", "scaling", "skips")
+    return run_bench(quick=args.quick, json_path=args.json, plot_path=args.plot, only=only)
 
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {

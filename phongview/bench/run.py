@@ -282,30 +282,33 @@ x floor: frame time / the flat-colour floor (the same triangles in the same orde
 
 def render_table(records: list[Record]) -> str:
     """The records as a table 100 columns wide; a row's note follows it, indented."""
-    head = (f"{'case':<11}{'mode':<11}{'msaa':>4}{'faces':>9}{'size':>10}{'lights':>7}"
-            f"{'ms':>7}{'(min-max) ms':>13}{'err max':>8}{'mean':>6}{'p99.9':>6}{'x floor':>8}")
+    head = (f"{'case':<13}{'mode':<11}{'msaa':>4}{'faces':>8}{'size':>10}{'lights':>7}"
+            f"{'ms (min-max)':>20}{'err max':>8}{'mean':>6}{'p99.9':>6}{'x floor':>7}")
     lines = [head, "-" * len(head)]
     for r in records:
         err = (f"{r.error_max_lsb:>8.0f}{r.error_mean_lsb or 0.0:>6.2f}"
                f"{r.error_p999_lsb or 0.0:>6.1f}" if r.error_max_lsb is not None else " " * 20)
-        ratio = f"{r.ratio_to_floor:>8.2f}" if r.ratio_to_floor is not None else ""
-        spread = f"({r.frame_ms_min:.1f}-{r.frame_ms_max:.1f})"
-        lines.append(f"{r.case:<11}{r.mode:<11}{r.msaa:>4}{r.faces:>9}"
-                     f"{f'{r.width}x{r.height}':>10}{r.lights:>7}{r.frame_ms_median:>7.1f}"
-                     f"{spread:>13}{err}{ratio}".rstrip())
+        ratio = f"{r.ratio_to_floor:>7.2f}" if r.ratio_to_floor is not None else ""
+        timing = f"{r.frame_ms_median:.1f} ({r.frame_ms_min:.1f}-{r.frame_ms_max:.1f})"
+        lines.append(f"{r.case:<13}{r.mode:<11}{r.msaa:>4}{r.faces:>8}"
+                     f"{f'{r.width}x{r.height}':>10}{r.lights:>7}{timing:>20}{err}{ratio}"
+                     .rstrip())
         if r.note:
             lines.append(f"    {r.note}"[:100])
     return "\n".join(lines)
 
 
+STEPS = ("goal", "accuracy", "scaling", "skips")
+
+
 def run_bench(quick: bool = False, json_path: str | None = None,
-              plot_path: str | None = None) -> int:
+              plot_path: str | None = None, only: tuple[str, ...] = STEPS) -> int:
     from phongview.io.atomic import write_atomic
 
     start = time.perf_counter()
     with BenchRenderer() as renderer:
         bench = Bench(renderer, quick)
-        for step in (bench.goal, bench.accuracy, bench.scaling, bench.skips):
+        for step in (getattr(bench, name) for name in STEPS if name in only):
             step()
             print(f"phongview bench: {step.__name__} done ({time.perf_counter() - start:.0f} s)",
                   file=sys.stderr)
