@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Cold start, side by side: `phongview render` of the bundled scene against the floor process
+# (tools/floor_process.py), interleaved, N runs each (default 7); prints the medians and
+# their ratio. Run from a checkout with phongview installed in the active Python.
+set -euo pipefail
+n=${1:-7}
+here=$(cd "$(dirname "$0")" && pwd)
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+python3=${PYTHON:-python3}
+for _ in $(seq "$n"); do
+  for job in floor phongview; do
+    start=$(date +%s.%N)
+    if [ "$job" = floor ]; then "$python3" "$here/floor_process.py" "$out/f.png"
+    else "$python3" -m phongview render -q -o "$out/p.png"; fi
+    echo "$job $(echo "$(date +%s.%N) - $start" | bc)"
+  done
+done | "$python3" -c '
+import statistics, sys
+times = {}
+for line in sys.stdin:
+    job, seconds = line.split()
+    times.setdefault(job, []).append(float(seconds))
+f, p = (statistics.median(times[k]) for k in ("floor", "phongview"))
+runs = len(times["floor"])
+print(f"floor process {f:.2f} s, phongview render {p:.2f} s (medians of {runs}): {p / f:.2f}x")
+'
