@@ -96,6 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_scene_options(view)
     view.add_argument("--save", help="where Ctrl+S writes the scene")
     view.add_argument("--hide-panel", action="store_true", help="start with the panel hidden")
+    _batch_options(sub.add_parser("batch", help="render many meshes from many views (a "
+                                  "dataset), on a pool of worker processes"))
     bench = sub.add_parser("bench", help="benchmark run time against error (about 2 minutes)")
     bench.add_argument("--quick", action="store_true", help="a small run for CI (< 1 minute)")
     bench.add_argument("--json", help="write one record per configuration to this file")
@@ -105,13 +107,117 @@ def build_parser() -> argparse.ArgumentParser:
                        help="run only this part (repeatable); the goal alone takes ~20 s")
     bench.add_argument("--clips", action="store_true",
                        help="instead: a turntable's encoders against its render loop (1 min)")
-    for command in (render, view, bench):
+    for command in (render, view, bench, sub.choices["batch"]):
         loudness = command.add_mutually_exclusive_group()
         loudness.add_argument("-q", "--quiet", action="store_true",
                               help="print errors only (no warnings, no path written)")
         loudness.add_argument("-v", "--verbose", action="store_true",
                               help="also print what is loaded and how long each step takes")
     return parser
+
+
+def _batch_options(p: argparse.ArgumentParser) -> None:
+    from phongview.app.options import _samples, _size
+
+    p.add_argument("inputs", nargs="+", metavar="INPUT",
+                   help="mesh files, folders (searched recursively) or manifests (.txt, .jsonl)")
+    p.add_argument("-o", "--output", required=True, metavar="OUT_DIR",
+                   help="OUT_DIR/<id>/<view>.png, cameras.json, transforms.json; index.jsonl")
+    p.add_argument("--scene", help="a scene file whose settings every item gets (not its mesh)")
+    p.add_argument("--size", type=_size, help="WIDTHxHEIGHT in pixels")
+    p.add_argument("--msaa", type=_samples, help="MSAA samples (0 or 1 = off)")
+    p.add_argument("--color-space", choices=("srgb", "linear"))
+    p.add_argument("--background", type=_colour, metavar="R,G,B", help="linear RGB, 0..1")
+    p.add_argument("--normals", choices=("auto", "smooth", "flat"))
+    p.add_argument("--views", default="front,side,top,iso",
+                   help="names (front,side,top,iso), N (spread evenly over the sphere) or "
+                        "random:N (see --seed); default front,side,top,iso")
+    p.add_argument("--orbit", type=_count, metavar="N", help="instead: a ring of N views")
+    p.add_argument("--elevation", type=float, default=20.0, metavar="DEG",
+                   help="the ring's elevation (20)")
+    p.add_argument("--seed", type=int, default=0, help="for --views random:N (0)")
+    p.add_argument("--workers", type=_count, default=os.cpu_count() or 1,
+                   help="worker processes (default: one per core)")
+    p.add_argument("--max-items-per-worker", type=_count, default=200, metavar="M",
+                   help="a worker is replaced after M items, bounding its memory (200)")
+    p.add_argument("--timeout", type=float, default=300.0, metavar="S",
+                   help="an item running longer is stopped and tried again once (300)")
+    p.add_argument("--overwrite", action="store_true", help="render finished items again")
+
+
+def _colour(text: str) -> tuple[float, float, float]:
+    try:
+        r, g, b = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected R,G,B such as 0,0,0, got {text!r}") from None
+    return r, g, b
+
+
+def cmd_batch(args: argparse.Namespace) -> int:
+    from phongview.app.batch import (
+        Job,
+        collect,
+        is_done,
+        previous_records,
+        template_scene,
+        write_index,
+    )
+    from phongview.app.pool import run_pool
+    from phongview.model.views import orbit_views, parse_views, turned
+
+    start = time.perf_counter()
+    try:  # what the command line asked for: a mistake here is a usage error (exit 2)
+        items = collect(args.inputs)
+        template = template_scene(args.scene, args.size, args.msaa, args.color_space,
+                                  args.background, args.normals)
+        up = template.framing.up
+        views = turned(orbit_views(args.orbit, args.elevation), up) if args.orbit else \
+            parse_views(args.views, args.seed, up)
+    except PhongviewError as exc:
+        print(f"phongview: error: {exc}", file=sys.stderr)
+        return 2
+    out_dir = Path(args.output)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    job = Job(template, [(name, list(map(float, d))) for name, d in views], out_dir,
+              args.overwrite)
+    earlier = previous_records(out_dir)
+    records: list[dict[str, object] | None] = [None] * len(items)
+    todo = []
+    for i, item in enumerate(items):
+        if is_done(job, item):
+            records[i] = {**earlier.get(item.id, {"id": item.id, "input": str(item.path),
+                                                   "status": "ok", "error": None}),
+                          "skipped": True}
+        else:
+            todo.append(i)
+    workers = max(1, min(args.workers, len(todo) or 1))
+    threads = max(1, (os.cpu_count() or 1) // workers)  # workers x threads = the cores
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(todo), unit="item", disable=not sys.stderr.isatty(), leave=False)
+
+    def done(index: int, record: dict[str, object]) -> None:
+        records[todo[index]] = record
+        bar.update(1)
+        if record["status"] != "ok":
+            bar.set_postfix(failed=sum(1 for r in records if r and r["status"] != "ok"))
+            log.warning("%s: %s", record["id"], record["error"])
+
+    try:
+        run_pool(job, [items[i] for i in todo], workers, threads, args.max_items_per_worker,
+                 args.timeout, done)
+    finally:
+        bar.close()
+        write_index(out_dir, [r for r in records if r is not None])
+    ok = sum(1 for r in records if r and r["status"] == "ok")
+    failed = sum(1 for r in records if r and r["status"] != "ok")
+    wall = time.perf_counter() - start
+    images = sum(int(str(r.get("views") or 0)) for i, r in enumerate(records)
+                 if r and i in set(todo) and r["status"] == "ok")
+    log.log(SUCCESS, "%d items ok, %d failed, %d skipped; %.1f images/s, %.1f s", ok, failed,
+            len(items) - len(todo), images / wall if wall > 0 else 0.0, wall)
+    return 0 if failed == 0 else EXIT_ERROR
 
 
 def _count(text: str) -> int:
@@ -231,7 +337,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
-    "render": cmd_render, "view": cmd_view, "bench": cmd_bench,
+    "render": cmd_render, "view": cmd_view, "bench": cmd_bench, "batch": cmd_batch,
 }
 
 

@@ -63,17 +63,35 @@ def turntable_cameras(points: np.ndarray, frames: int, *, turns: float = 1.0,
         own = math.degrees(math.asin(float(np.clip(np.dot(d0, up_vec), -1.0, 1.0))))
         chosen = own if elevation_deg is None else elevation_deg
     elevation = math.radians(float(np.clip(chosen, -MAX_ELEVATION_DEG, MAX_ELEVATION_DEG)))
+    directions = [_direction(2.0 * math.pi * turns * k / frames, elevation, d0, up_vec)
+                  for k in range(frames)]
+    return shared_distance_cameras(points, directions, up_vec, aspect, fov_y_deg, fill)
+
+
+def _up_for(d: np.ndarray, up_vec: np.ndarray) -> np.ndarray:
+    """``up_vec``, or another axis where the view looks along it (no image "up" there)."""
+    if abs(float(np.dot(d, up_vec))) < 0.999:
+        return up_vec
+    return np.array([0.0, 0.0, -1.0]) if abs(up_vec[2]) < 0.5 else np.array([0.0, 1.0, 0.0])
+
+
+def shared_distance_cameras(points: np.ndarray, directions: Sequence[np.ndarray],
+                            up_vec: np.ndarray, aspect: float = 1.0,
+                            fov_y_deg: float = DEFAULT_FOV_Y,
+                            fill: float = FILL) -> list[Camera]:
+    """Cameras looking at the centre of ``points`` (K, 3) from each unit ``direction``
+    (target to camera), all at the one distance that fits every view with the framing's
+    margin: so their depths compare, and no view cuts the model off."""
     lo, hi = extent(np.asarray(points, dtype=np.float64))
     centre = (lo + hi) / 2.0
     rel = np.asarray(points, dtype=np.float64) - centre
     size = float(np.linalg.norm(hi - lo)) or 1.0
     slope_y = math.tan(math.radians(fov_y_deg) / 2.0) * fill
     slope_x = slope_y * aspect
-    directions = [_direction(2.0 * math.pi * turns * k / frames, elevation, d0, up_vec)
-                  for k in range(frames)]
-    distance = 0.0
+    distance, ups = 0.0, []
     for d in directions:
-        right = np.cross(-d, up_vec)
+        ups.append(_up_for(d, up_vec))
+        right = np.cross(-d, ups[-1])
         right /= np.linalg.norm(right)
         image_up = np.cross(right, -d)
         depth = rel @ d
@@ -81,7 +99,7 @@ def turntable_cameras(points: np.ndarray, frames: int, *, turns: float = 1.0,
         need = np.maximum(np.abs(rel @ right) / slope_x, np.abs(rel @ image_up) / slope_y)
         distance = max(distance, float(np.max(depth + need)), float(depth.max()) + 1e-3 * size)
     return [Camera(position=tuple(centre + distance * d), target=tuple(centre),
-                   up=tuple(up_vec), fov_y=fov_y_deg) for d in directions]
+                   up=tuple(u), fov_y=fov_y_deg) for d, u in zip(directions, ups, strict=True)]
 
 
 def _catmull_rom(points: np.ndarray, t: np.ndarray) -> np.ndarray:

@@ -1,0 +1,212 @@
+"""``phongview batch``: many meshes, many views each, on a pool of worker processes.
+
+Each worker is started with ``spawn`` (never ``fork`` after GL), holds one ``Renderer`` for
+all its items and is replaced after ``max_items`` items (bounded memory), or when it crashes
+or hangs past the timeout; its item is then tried once more, then marked failed. Outputs are
+written atomically and ``cameras.json`` last: an item is done when that exists, so a rerun
+skips finished items (``--overwrite`` renders them again).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import tomllib
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from phongview.errors import PhongviewError, first_line
+from phongview.io.atomic import write_atomic
+from phongview.scene.data import MeshSource, Scene
+from phongview.scene.file import MESH_SUFFIXES, parse_scene, scene_to_toml
+
+DONE_MARKER = "cameras.json"  # written last: its presence means every output exists
+
+
+@dataclass(frozen=True)
+class Item:
+    id: str
+    path: Path
+    scene: dict[str, Any] = field(default_factory=dict)  # per-item scene-file overrides
+
+
+@dataclass(frozen=True)
+class Job:
+    """What every worker needs: picklable, sent once per worker."""
+
+    template: Scene
+    views: list[tuple[str, list[float]]]  # (name, unit direction target -> camera)
+    out_dir: Path
+    overwrite: bool = False
+
+
+def collect(inputs: Sequence[str]) -> list[Item]:
+    """Items from mesh files, folders (searched recursively for mesh files) and manifests
+    (``.txt``: a path a line; ``.jsonl``: ``{"path", "id", "scene"}`` a line), paths
+    relative to the manifest. One line for a missing input or a bad manifest line."""
+    items: list[Item] = []
+    for text in inputs:
+        path = Path(text)
+        if path.is_dir():
+            found = sorted(p for p in path.rglob("*") if p.is_file()
+                           and p.suffix.lower() in MESH_SUFFIXES - {".gz", ".zip", ".bz2"})
+            items += [Item(p.relative_to(path).as_posix(), p) for p in found]
+        elif path.suffix.lower() in (".txt", ".jsonl"):
+            items += list(_manifest(path))
+        elif path.is_file():
+            items.append(Item(path.name, path))
+        else:
+            raise PhongviewError(f"batch input not found: {path}")
+    ids = [item.id for item in items]
+    if len(set(ids)) != len(ids):
+        twice = next(i for i in ids if ids.count(i) > 1)
+        raise PhongviewError(f"two items have the id {twice!r}: give manifest ids")
+    return items
+
+
+def _manifest(path: Path) -> Iterator[Item]:
+    try:
+        lines = path.read_text("utf-8").splitlines()
+    except OSError as exc:
+        raise PhongviewError(f"cannot read manifest {path}: {exc.strerror}") from None
+    for number, line in enumerate(lines, 1):
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        if path.suffix.lower() == ".txt":
+            mesh = path.parent / line.strip()
+            yield Item(Path(line.strip()).as_posix(), mesh)
+            continue
+        try:
+            record = json.loads(line)
+            mesh = path.parent / record["path"]
+            yield Item(str(record.get("id", record["path"])), mesh, record.get("scene", {}))
+        except (ValueError, KeyError, TypeError):
+            raise PhongviewError(f"{path.name}:{number}: expected a JSON object with a "
+                                 '"path"') from None
+
+
+def item_scene(job: Job, item: Item) -> Scene:
+    """The template with the item's mesh and its overrides (scene-file keys)."""
+    document = tomllib.loads(scene_to_toml(job.template, Path.cwd()))
+    document["mesh"] = {**document.get("mesh", {}), "path": str(item.path.resolve())}
+    for key, value in item.scene.items():
+        merged = {**document.get(key, {}), **value} if isinstance(value, dict) else value
+        document[key] = merged
+    return parse_scene(document, Path.cwd())
+
+
+def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
+    """Render one item's views and write its outputs; its index record."""
+    from phongview.io.loading import load_mesh
+    from phongview.io.output import write_image
+    from phongview.model.cameras import camera_record, nerf_transforms
+    from phongview.model.framing import UP_AXES
+    from phongview.model.motion import shared_distance_cameras
+
+    start = time.perf_counter()
+    scene = item_scene(job, item)
+    assert scene.mesh is not None
+    mesh = load_mesh(scene.mesh)
+    w, h = scene.render.width, scene.render.height
+    cameras = shared_distance_cameras(mesh.view_points, [np.asarray(d) for _, d in job.views],
+                                      np.asarray(UP_AXES[scene.framing.up]), w / h)
+    folder = job.out_dir / item.id
+    folder.mkdir(parents=True, exist_ok=True)
+    records, files = [], []
+    for (name, _), camera in zip(job.views, cameras, strict=True):
+        image = renderer.render(scene, mesh, camera=camera)
+        write_image(folder / f"{name}.png", image, scene.render.color_space)
+        records.append({"view": name, **camera_record(camera, mesh.view_bounds, w, h)})
+        files.append(f"{name}.png")
+    write_atomic(folder / "transforms.json",
+                 json.dumps(nerf_transforms(records, files), indent=1).encode())
+    write_atomic(folder / DONE_MARKER, json.dumps(records, indent=1).encode())
+    return {"id": item.id, "input": str(item.path), "status": "ok", "error": None,
+            "faces": mesh.triangle_count, "views": len(records),
+            "seconds": round(time.perf_counter() - start, 3)}
+
+
+def is_done(job: Job, item: Item) -> bool:
+    return not job.overwrite and (job.out_dir / item.id / DONE_MARKER).is_file()
+
+
+def _worker(job: Job, tasks: Any, results: Any, threads: int, max_items: int) -> None:
+    """A worker process: one Renderer for up to ``max_items`` items."""
+    os.environ.setdefault("LP_NUM_THREADS", str(threads))  # before the context is made
+    from phongview.gl.renderer import Renderer
+
+    renderer = Renderer()
+    for _ in range(max_items):
+        task = tasks.get()
+        if task is None:
+            break
+        index, item = task
+        try:
+            record = render_item(renderer, job, item)
+        except PhongviewError as exc:
+            record = _failed(item, str(exc))
+        except Exception as exc:  # a bug of ours, or a library's: one line in the report
+            record = _failed(item, f"internal error ({type(exc).__name__}: {first_line(exc)})")
+        results.put((index, {**record, "worker": os.getpid()}))
+    renderer.release()
+
+
+def _failed(item: Item, error: str) -> dict[str, Any]:
+    return {"id": item.id, "input": str(item.path), "status": "error", "error": error,
+            "faces": None, "views": 0, "seconds": None}
+
+
+def template_scene(scene_path: str | None, size: tuple[int, int] | None, msaa: int | None,
+                   color_space: str | None, background: tuple[float, float, float] | None,
+                   normals: str | None) -> Scene:
+    """The settings every item shares: a scene file's (its mesh replaced by each item's),
+    or what a mesh alone gets, with the flags applied."""
+    from phongview.scene.data import MESH_AMBIENT, MESH_RENDER, AmbientLight, RenderSettings
+    from phongview.scene.file import load_scene
+
+    if scene_path:
+        scene = load_scene(scene_path)
+    else:
+        scene = Scene(ambient=AmbientLight(MESH_AMBIENT), render=RenderSettings(**MESH_RENDER))
+    settings: dict[str, Any] = {}
+    if size:
+        settings["width"], settings["height"] = size
+    for key, value in (("msaa", msaa), ("color_space", color_space),
+                       ("background", background)):
+        if value is not None:
+            settings[key] = value
+    scene = scene.with_settings(**settings)
+    if normals:
+        import dataclasses
+
+        mesh = scene.mesh or MeshSource(Path("<each item>"))
+        scene = dataclasses.replace(scene, mesh=dataclasses.replace(mesh, normals=normals))
+    return scene
+
+
+def write_index(out_dir: Path, records: list[dict[str, Any]]) -> None:
+    """``index.jsonl``: one line per item, in input order."""
+    lines = "".join(json.dumps(r) + "\n" for r in records)
+    write_atomic(out_dir / "index.jsonl", lines.encode())
+
+
+def previous_records(out_dir: Path) -> dict[str, dict[str, Any]]:
+    """The last run's index records by id, for the items a rerun skips."""
+    try:
+        lines = (out_dir / "index.jsonl").read_text("utf-8").splitlines()
+    except OSError:
+        return {}
+    out = {}
+    for line in lines:
+        try:
+            record = json.loads(line)
+            out[str(record["id"])] = record
+        except (ValueError, KeyError, TypeError):
+            continue
+    return out
+

@@ -1,0 +1,169 @@
+"""``phongview batch``: outputs per item and view, cameras other tools read, resume, bad
+items, and workers that die or hang."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import phongview
+from phongview.model.views import fibonacci_views, parse_views
+
+MODELS = Path(__file__).parent / "models"
+SIZE = "96x72"
+
+
+def batch(*args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "phongview", "batch", *args, "--size", SIZE,
+                           "--msaa", "0", "--workers", "2"], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def _index(out: Path) -> dict[str, dict]:
+    return {r["id"]: r for r in map(json.loads, (out / "index.jsonl").read_text().splitlines())}
+
+
+def test_each_view_is_its_cameras_render(needs_gl, gl, tmp_path):
+    out = tmp_path / "out"
+    proc = batch(str(MODELS / "featuretype.STL"), str(MODELS / "sphere.obj"), "-o", str(out))
+    assert proc.returncode == 0, proc.stderr
+    index = _index(out)
+    assert set(index) == {"featuretype.STL", "sphere.obj"}
+    assert all(r["status"] == "ok" and r["views"] == 4 and r["worker"] for r in index.values())
+    records = json.loads((out / "featuretype.STL" / "cameras.json").read_text())
+    scene = phongview.Scene.from_mesh(MODELS / "featuretype.STL", width=96, height=72, msaa=0)
+    distances = set()
+    for record in records:
+        image = np.asarray(Image.open(out / "featuretype.STL" / f"{record['view']}.png")
+                           .convert("RGBA"))
+        camera = phongview.Camera(**record["phongview"])
+        assert np.array_equal(image, gl.render(scene, camera=camera)), record["view"]
+        distances.add(round(float(np.linalg.norm(np.subtract(camera.position,
+                                                            camera.target))), 9))
+    assert len(distances) == 1  # one distance for all views: depths compare
+    nerf = json.loads((out / "featuretype.STL" / "transforms.json").read_text())
+    assert len(nerf["frames"]) == 4 and nerf["frames"][0]["file_path"] == "front.png"
+
+
+def test_the_camera_conventions_agree(tmp_path, needs_gl):
+    """OpenCV K and world_from_camera, and the OpenGL matrix, put a world point on the same
+    pixel as phongview's own projection."""
+    from phongview.model.cameras import camera_record
+    from phongview.model.transforms import clip_from_world
+
+    camera = phongview.Camera(position=(2.0, 1.0, 3.0), target=(0.1, -0.2, 0.0))
+    bounds = np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]])
+    record = camera_record(camera, bounds, 160, 120)
+    point = np.array([0.3, 0.4, -0.2, 1.0])
+    clip = clip_from_world(camera, bounds, 160, 120) @ point
+    col, row_up = (clip[:2] / clip[3] + 1.0) / 2.0 * (160, 120)  # edge-based, row 0 at bottom
+    in_cv = np.linalg.inv(np.array(record["world_from_camera_opencv"])) @ point
+    u, v, w = np.array(record["K"]) @ in_cv[:3]
+    assert in_cv[2] > 0 and np.allclose((u / w + 0.5, v / w + 0.5), (col, 120 - row_up))
+    in_gl = np.linalg.inv(np.array(record["world_from_camera_opengl"])) @ point
+    assert in_gl[2] < 0 and np.allclose(in_gl[:3] * (1, -1, -1), in_cv[:3])
+
+
+def test_resume_skips_finished_items_and_overwrite_redoes_them(needs_gl, tmp_path):
+    out = tmp_path / "out"
+    assert batch(str(MODELS / "featuretype.STL"), "-o", str(out)).returncode == 0
+    marker = out / "featuretype.STL" / "cameras.json"
+    first = marker.stat().st_mtime_ns
+    (out / "fuze.obj").mkdir()  # a half-done item: images, but no cameras.json
+    Image.new("RGB", (4, 4)).save(out / "fuze.obj" / "front.png")
+    proc = batch(str(MODELS / "featuretype.STL"), str(MODELS / "fuze.obj"), "-o", str(out))
+    assert proc.returncode == 0 and "1 skipped" in proc.stderr
+    assert marker.stat().st_mtime_ns == first and _index(out)["featuretype.STL"]["skipped"]
+    assert Image.open(out / "fuze.obj" / "front.png").size == (96, 72)  # rendered again
+    assert batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--overwrite").returncode == 0
+    assert marker.stat().st_mtime_ns != first
+
+
+def test_a_bad_item_does_not_stop_the_batch(needs_gl, tmp_path):
+    bad = tmp_path / "in" / "bad.obj"
+    bad.parent.mkdir()
+    bad.write_text("v 0 0 0\nf 1 2 3\n")
+    (tmp_path / "in" / "good.stl").write_bytes((MODELS / "featuretype.STL").read_bytes())
+    out = tmp_path / "out"
+    proc = batch(str(tmp_path / "in"), "-o", str(out))
+    assert proc.returncode == 1
+    index = _index(out)
+    assert index["good.stl"]["status"] == "ok" and index["bad.obj"]["status"] == "error"
+    assert "\n" not in index["bad.obj"]["error"] and "bad.obj" in proc.stderr
+
+
+def test_usage_errors_exit_2(tmp_path):
+    assert batch(str(tmp_path / "missing.obj"), "-o", str(tmp_path / "o")).returncode == 2
+    proc = batch(str(MODELS / "sphere.obj"), "-o", str(tmp_path / "o"), "--views", "sideways")
+    assert proc.returncode == 2 and "--views" in proc.stderr
+
+
+def _workers(pid: int) -> list[int]:
+    """The batch's spawned workers (not multiprocessing's resource tracker)."""
+    children = Path(f"/proc/{pid}/task/{pid}/children").read_text().split()
+    out = []
+    for child in map(int, children):
+        try:
+            cmdline = Path(f"/proc/{child}/cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"spawn_main" in cmdline:
+            out.append(child)
+    return out
+
+
+def test_a_killed_worker_is_replaced_and_every_item_completes(needs_gl, tmp_path):
+    manifest = tmp_path / "items.jsonl"
+    manifest.write_text("".join(json.dumps({"path": str(MODELS / "featuretype.STL"),
+                                            "id": f"item{i:02d}"}) + "\n" for i in range(30)))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "phongview", "batch", str(manifest), "-o",
+                             str(out), "--size", SIZE, "--msaa", "0", "--workers", "2"],
+                            stderr=subprocess.PIPE, text=True)
+    killed = None
+    deadline = time.time() + 120
+    while time.time() < deadline and killed is None and proc.poll() is None:
+        done = len(list(out.glob("*/cameras.json"))) if out.exists() else 0
+        workers = _workers(proc.pid) if done >= 2 else []
+        if workers:
+            killed = workers[0]
+            os.kill(killed, signal.SIGKILL)
+        time.sleep(0.05)
+    _, err = proc.communicate(timeout=300)
+    assert killed is not None, "the batch ended before a worker could be killed"
+    assert proc.returncode == 0, err
+    index = _index(out)
+    assert len(index) == 30 and all(r["status"] == "ok" for r in index.values())
+    for i in range(30):
+        assert (out / f"item{i:02d}" / "cameras.json").is_file()
+
+
+def test_an_item_past_the_timeout_is_tried_again_then_failed(needs_gl, tmp_path):
+    out = tmp_path / "out"
+    proc = batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--timeout", "0.001")
+    assert proc.returncode == 1
+    record = _index(out)["featuretype.STL"]
+    assert record["status"] == "error" and "timed out" in record["error"]
+
+
+def test_view_sets_are_deterministic():
+    a, b = fibonacci_views(20), fibonacci_views(20)
+    assert all(np.array_equal(x[1], y[1]) for x, y in zip(a, b, strict=True))
+    dots = np.array([d for _, d in a]) @ np.array([d for _, d in a]).T
+    np.fill_diagonal(dots, -1)
+    assert dots.max() < np.cos(3.0 / np.sqrt(20))  # evenly spread: no two views close
+    r1, r2 = parse_views("random:5", seed=3), parse_views("random:5", seed=3)
+    assert all(np.array_equal(x[1], y[1]) for x, y in zip(r1, r2, strict=True))
+    assert not np.array_equal(parse_views("random:5", seed=4)[0][1], r1[0][1])
+    assert [n for n, _ in parse_views("front,top")] == ["front", "top"]
+    with pytest.raises(phongview.PhongviewError):
+        parse_views("0")
