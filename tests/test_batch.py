@@ -167,3 +167,88 @@ def test_view_sets_are_deterministic():
     assert [n for n, _ in parse_views("front,top")] == ["front", "top"]
     with pytest.raises(phongview.PhongviewError):
         parse_views("0")
+
+
+#: AOV bounds: depth within 1e-4 of the sphere's radius (float32 on the GPU, and the
+#: tessellation of a 5-times subdivided icosphere against the exact sphere: sagitta ~3e-5);
+#: normals within one 8-bit level of (n + 1) / 2.
+DEPTH_TOLERANCE = 1e-4
+NORMAL_LEVELS = 1
+
+
+def _exact_sphere_aovs(scene: phongview.Scene, bounds: np.ndarray):
+    """Ray-cast depth and normal of the unit sphere at the origin, per pixel centre."""
+    from phongview.model.framing import scene_camera
+    from phongview.model.transforms import clip_from_world
+
+    w, h = scene.render.width, scene.render.height
+    camera = scene_camera(scene, bounds)
+    world_from_clip = np.linalg.inv(clip_from_world(camera, bounds, w, h))
+    ys, xs = np.mgrid[0:h, 0:w]
+    ndc = np.stack([(xs + 0.5) / w * 2 - 1, 1 - (ys + 0.5) / h * 2, np.ones((h, w)),
+                    np.ones((h, w))], -1) @ world_from_clip.T
+    eye = np.asarray(camera.position)
+    d = ndc[..., :3] / ndc[..., 3:] - eye
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    b = d @ eye
+    disc = b * b - (eye @ eye - 1.0)
+    t = -b - np.sqrt(np.where(disc >= 0, disc, np.nan))
+    point = eye + t[..., None] * d
+    forward = -eye / np.linalg.norm(eye)
+    return (point - eye) @ forward, point
+
+
+def test_depth_and_normals_against_the_reference_and_the_exact_sphere(gl):
+    from helpers import interior
+
+    from phongview.geometry import shapes
+    from phongview.model.reference import render_reference_aovs
+
+    sphere = shapes.icosphere(6)
+    scene = phongview.Scene(camera=phongview.Camera(position=(0.3, 0.2, 3.0)),
+                            render=phongview.RenderSettings(width=120, height=90, msaa=0))
+    depth, normal = gl.render_aovs(scene, sphere)
+    ref_depth, ref_normal = render_reference_aovs(scene, sphere)
+    inside = interior(np.isfinite(ref_depth), margin=1)
+    assert inside.sum() > 2000 and np.isinf(depth[~np.isfinite(ref_depth)]).mean() > 0.99
+    assert np.abs(depth[inside] - ref_depth[inside]).max() <= DEPTH_TOLERANCE
+
+    def levels(n):
+        return np.round((n + 1.0) * 127.5)
+
+    assert np.abs(levels(normal[inside]) - levels(ref_normal[inside])).max() <= NORMAL_LEVELS
+    exact_depth, exact_point = _exact_sphere_aovs(scene, sphere.view_bounds)
+    # Against the exact sphere where it faces the camera (cos > 0.7 to the eye's direction,
+    # so > 0.5 to every pixel's ray): at grazing angles a ray's distance to the flat
+    # triangles grows as 1 / cos, and that is the tessellation's, not the sphere's.
+    facing = (exact_point @ np.array([0.3, 0.2, 3.0]) / np.linalg.norm([0.3, 0.2, 3.0])) > 0.7
+    hit = inside & np.isfinite(exact_depth) & facing
+    # The tessellation's own error: a face's plane lies up to `sagitta` inside the sphere, so
+    # a ray at cos > 0.5 to the normal meets it at most 2 sagitta later.
+    s = sphere.surfaces[0]
+    corners = s.positions[s.indices]
+    plane_normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    plane_normal /= np.linalg.norm(plane_normal, axis=1, keepdims=True)
+    sagitta = 1.0 - np.einsum("ij,ij->i", plane_normal, corners[:, 0]).min()
+    for measured in (depth, ref_depth):
+        assert np.abs(measured[hit] - exact_depth[hit]).max() <= 2 * sagitta + DEPTH_TOLERANCE
+    assert np.abs(levels(ref_normal[hit]) - levels(exact_point[hit])).max() <= NORMAL_LEVELS
+
+
+def test_batch_writes_the_aovs(needs_gl, tmp_path):
+    out = tmp_path / "out"
+    proc = batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--aov",
+                 "depth,normal,mask,normal.npy", "--views", "front")
+    assert proc.returncode == 0, proc.stderr
+    folder = out / "featuretype.STL"
+    depth = np.load(folder / "front.depth.npy")
+    normal = np.load(folder / "front.normal.npy")
+    mask = np.asarray(Image.open(folder / "front.mask.png").convert("L"))
+    assert depth.dtype == np.float32 and depth.shape == (72, 96)
+    assert np.array_equal(mask == 255, np.isfinite(depth)) and 0.05 < (mask == 255).mean()
+    covered = np.isfinite(depth)
+    assert np.allclose(np.linalg.norm(normal[covered], axis=-1), 1.0, atol=1e-4)
+    png = np.asarray(Image.open(folder / "front.normal.png").convert("RGB")).astype(float)
+    assert np.abs(png[covered] / 127.5 - 1.0 - normal[covered]).max() <= 1 / 127.5 + 1e-6
+    assert batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--aov", "albedo"
+                 ).returncode == 2

@@ -43,6 +43,19 @@ class Job:
     views: list[tuple[str, list[float]]]  # (name, unit direction target -> camera)
     out_dir: Path
     overwrite: bool = False
+    aovs: tuple[str, ...] = ()  # of AOVS
+
+
+#: Outputs besides the image (``--aov``), each a file per view: <view>.<name>.
+AOVS = ("depth", "normal", "normal.npy", "mask")
+
+
+def parse_aovs(text: str | None) -> tuple[str, ...]:
+    names = tuple(n.strip() for n in text.split(",")) if text else ()
+    for name in names:
+        if name not in AOVS:
+            raise PhongviewError(f"--aov: expected some of {', '.join(AOVS)}, got {name!r}")
+    return names
 
 
 def collect(inputs: Sequence[str]) -> list[Item]:
@@ -121,6 +134,8 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     for (name, _), camera in zip(job.views, cameras, strict=True):
         image = renderer.render(scene, mesh, camera=camera)
         write_image(folder / f"{name}.png", image, scene.render.color_space)
+        if job.aovs:
+            write_aovs(folder, name, job.aovs, *renderer.render_aovs(scene, mesh, camera=camera))
         records.append({"view": name, **camera_record(camera, mesh.view_bounds, w, h)})
         files.append(f"{name}.png")
     write_atomic(folder / "transforms.json",
@@ -129,6 +144,32 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     return {"id": item.id, "input": str(item.path), "status": "ok", "error": None,
             "faces": mesh.triangle_count, "views": len(records),
             "seconds": round(time.perf_counter() - start, 3)}
+
+
+def write_aovs(folder: Path, view: str, names: Sequence[str], depth: np.ndarray,
+               normal: np.ndarray) -> None:
+    """The AOV files of one view: <view>.depth.npy (float32, +inf on the background),
+    <view>.normal.png ((n + 1) / 2, 8-bit), <view>.normal.npy (float32), <view>.mask.png
+    (8-bit coverage), each written atomically."""
+    from phongview.io.atomic import write_atomic_with
+    from phongview.io.output import write_image
+
+    def npy(path: Path, array: np.ndarray) -> None:
+        write_atomic_with(path, lambda f: np.save(f, array.astype(np.float32)))
+
+    covered = np.isfinite(depth)
+    if "depth" in names:
+        npy(folder / f"{view}.depth.npy", depth)
+    if "normal" in names:
+        rgb = np.where(covered[..., None], np.round((normal + 1.0) * 127.5), 0).astype(np.uint8)
+        rgba = np.concatenate([rgb, np.full(rgb.shape[:2] + (1,), 255, np.uint8)], axis=2)
+        write_image(folder / f"{view}.normal.png", rgba, "linear")
+    if "normal.npy" in names:
+        npy(folder / f"{view}.normal.npy", normal)
+    if "mask" in names:
+        mask = np.repeat((covered * 255).astype(np.uint8)[..., None], 3, axis=2)
+        alpha = np.full(mask.shape[:2] + (1,), 255, np.uint8)
+        write_image(folder / f"{view}.mask.png", np.concatenate([mask, alpha], 2), "linear")
 
 
 def is_done(job: Job, item: Item) -> bool:

@@ -142,6 +142,9 @@ def _batch_options(p: argparse.ArgumentParser) -> None:
                    help="a worker is replaced after M items, bounding its memory (200)")
     p.add_argument("--timeout", type=float, default=300.0, metavar="S",
                    help="an item running longer is stopped and tried again once (300)")
+    p.add_argument("--aov", metavar="LIST",
+                   help="also per view: depth (.npy, float32, camera-space, inf background), "
+                        "normal (.png, (n+1)/2), normal.npy, mask (.png)")
     p.add_argument("--overwrite", action="store_true", help="render finished items again")
 
 
@@ -158,6 +161,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
         Job,
         collect,
         is_done,
+        parse_aovs,
         previous_records,
         template_scene,
         write_index,
@@ -173,13 +177,14 @@ def cmd_batch(args: argparse.Namespace) -> int:
         up = template.framing.up
         views = turned(orbit_views(args.orbit, args.elevation), up) if args.orbit else \
             parse_views(args.views, args.seed, up)
+        aovs = parse_aovs(args.aov)
     except PhongviewError as exc:
         print(f"phongview: error: {exc}", file=sys.stderr)
         return 2
     out_dir = Path(args.output)
     out_dir.mkdir(parents=True, exist_ok=True)
     job = Job(template, [(name, list(map(float, d))) for name, d in views], out_dir,
-              args.overwrite)
+              args.overwrite, aovs)
     earlier = previous_records(out_dir)
     records: list[dict[str, object] | None] = [None] * len(items)
     todo = []

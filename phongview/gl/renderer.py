@@ -22,7 +22,7 @@ from phongview.gl.shaders import name_sources, shader_source
 from phongview.io.loading import LoadedMeshes
 from phongview.model.color import linear_to_srgb
 from phongview.model.framing import scene_camera
-from phongview.model.transforms import clip_from_world, with_world_lights
+from phongview.model.transforms import clip_from_world, view_from_world, with_world_lights
 from phongview.model.variant import Variant, active_lights, variant_for
 from phongview.scene.data import Camera, DirectionalLight, Light, Material, Scene
 from phongview.scene.file import as_scene
@@ -133,7 +133,8 @@ class Renderer:
     # -- caches -----------------------------------------------------------------------------
     #: Program kinds: (vertex shader, fragment shader) in shaders/.
     PROGRAMS: dict[str, tuple[str, str]] = {"phong": ("phong.vert", "phong.frag"),
-                                            "resolve": ("resolve.vert", "resolve.frag")}
+                                            "resolve": ("resolve.vert", "resolve.frag"),
+                                            "aov": ("aov.vert", "aov.frag")}
 
     def _program_for(self, kind: str, defines: dict[str, int]) -> moderngl.Program:
         key = (kind, tuple(sorted(defines.items())))
@@ -218,6 +219,45 @@ class Renderer:
             data = target.output.read(components=4, dtype="f4")
             image = np.frombuffer(data, dtype=np.float32).reshape(h, w, 4)[::-1, :, :3]
             return np.ascontiguousarray(image)
+
+    def render_aovs(self, scene: Any, mesh: Mesh | None = None,
+                    **settings: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(depth (H, W) float32, normal (H, W, 3) float32), row 0 at the top, as
+        ``model.reference`` defines them: the camera-space distance along the view axis in
+        the mesh's units (+inf on the background) and the world-space unit normal the shading
+        uses (zero on the background). Drawn without MSAA: each pixel is one surface."""
+        import moderngl
+
+        if settings or not isinstance(scene, Scene):
+            scene = as_scene(scene, **settings)
+        with self.ctx:
+            if mesh is None:
+                if scene.mesh is None:
+                    raise PhongviewError("the scene has no mesh")
+                mesh = self.meshes.get(scene.mesh)
+            w, h = scene.render.width, scene.render.height
+            key = (w, h, 1, "aov")
+            if key not in self._targets:
+                self._targets[key] = gpu.create_target(self.ctx, (w, h), 1, False, "f4")
+            target, uploaded = self._targets[key], self.upload(mesh)
+            program = self._program_for("aov", {"TWO_SIDED": int(scene.render.two_sided)})
+            clip_from_render, _, camera = self._frame(scene, mesh, uploaded)
+            world_from_render = np.eye(4)
+            world_from_render[:3, :3] *= uploaded.radius
+            world_from_render[:3, 3] = uploaded.centre
+            view = view_from_world(camera) @ world_from_render
+            uniform(program, "u_clip_from_world").write(clip_from_render.T.astype("f4").tobytes())
+            uniform(program, "u_view_from_world").write(view.T.astype("f4").tobytes())
+            target.output.use()
+            self.ctx.viewport = (0, 0, w, h)
+            target.output.clear(0.0, 0.0, 0.0, float("inf"), depth=1.0)
+            self.ctx.enable(moderngl.DEPTH_TEST)
+            self._set_culling(False)  # every surface a pixel shows, from either side
+            for gpu_surface in uploaded.surfaces:
+                gpu_surface.vao(self.ctx, program).render()
+            data = target.output.read(components=4, dtype="f4")
+        image = np.frombuffer(data, dtype=np.float32).reshape(h, w, 4)[::-1]
+        return np.ascontiguousarray(image[..., 3]), np.ascontiguousarray(image[..., :3])
 
     def _render(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
         settings = scene.render

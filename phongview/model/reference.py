@@ -258,10 +258,8 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     bounds = mesh.view_bounds
     camera = scene_camera(scene, bounds, mesh.view_points)
     scene = with_world_lights(scene, camera)
-    clip_from = clip_from_world(camera, bounds, width, height)
     stacked = _stack(mesh)
-    homogeneous = np.concatenate([stacked.corners, np.ones((*stacked.corners.shape[:2], 1))], 2)
-    clip = homogeneous @ clip_from.T  # (T, 3, 4)
+    clip = _clip_corners(stacked, clip_from_world(camera, bounds, width, height))  # (T, 3, 4)
     frags = _nearest(_rasterise(clip, width, height))
     xyw = clip[frags.tri][..., [0, 1, 3]]
     front = np.linalg.det(xyw.transpose(0, 2, 1)) > 0  # counter-clockwise on screen
@@ -290,6 +288,38 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     return ReferenceImage(np.ascontiguousarray(rgba), np.ascontiguousarray(linear),
                           covered.reshape(height, width)[::-1].copy(),
                           triangle.reshape(height, width)[::-1].copy())
+
+
+def render_reference_aovs(scene: Scene, mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
+    """The dataset outputs, defined: (depth (H, W), normal (H, W, 3)) float64, row 0 at the
+    top. depth: the camera-space distance along the view axis of the nearest surface at each
+    pixel centre, in the mesh's units, +inf where none; normal: the world-space unit normal
+    the shading uses there (interpolated, renormalised, flipped on back faces when
+    two-sided), zero where none. The mask is depth < inf."""
+    width, height = scene.render.width, scene.render.height
+    camera = scene_camera(scene, mesh.view_bounds, mesh.view_points)
+    stacked = _stack(mesh)
+    clip = _clip_corners(stacked, clip_from_world(camera, mesh.view_bounds, width, height))
+    frags = _nearest(_rasterise(clip, width, height))
+    xyw = clip[frags.tri][..., [0, 1, 3]]
+    front = np.linalg.det(xyw.transpose(0, 2, 1)) > 0
+    P = np.einsum("ki,kij->kj", frags.alpha, stacked.corners[frags.tri])
+    N = _unit(np.einsum("ki,kij->kj", frags.alpha, stacked.normals[frags.tri]))
+    N = np.where((~front & scene.render.two_sided)[:, None], -N, N)
+    forward = _unit(np.asarray(camera.target) - np.asarray(camera.position))
+    depth = np.full(width * height, np.inf)
+    depth[frags.pixel] = (P - np.asarray(camera.position)) @ forward
+    normal = np.zeros((width * height, 3))
+    normal[frags.pixel] = N
+    return (depth.reshape(height, width)[::-1].copy(),
+            normal.reshape(height, width, 3)[::-1].copy())
+
+
+def _clip_corners(stacked: _Stacked, clip_from: np.ndarray) -> np.ndarray:
+    """(T, 3, 4) clip-space corners of every stacked triangle."""
+    corners = stacked.corners
+    homogeneous = np.concatenate([corners, np.ones((*corners.shape[:2], 1))], 2)
+    return np.asarray(homogeneous @ clip_from.T)
 
 
 #: OpenGL's standard 4x MSAA sample positions within a pixel (as Mesa uses them).
