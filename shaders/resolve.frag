@@ -8,6 +8,9 @@
 #ifndef OUTPUT_SRGB
 #define OUTPUT_SRGB 1
 #endif
+#ifndef STRAIGHT_ALPHA
+#define STRAIGHT_ALPHA 0
+#endif
 
 #include "color.glsl"
 
@@ -20,6 +23,10 @@ void main() {
     for (int i = 0; i < SAMPLES; ++i)
         sum += texelFetch(u_samples, pixel, i);
     vec4 mean = sum / float(SAMPLES);
+#if STRAIGHT_ALPHA
+    // A transparent background (alpha 0) adds nothing: the colour of the covered samples.
+    if (mean.a > 0.0) mean.rgb /= mean.a;
+#endif
 #if OUTPUT_SRGB
     mean.rgb = linear_to_srgb(mean.rgb);
 #endif

@@ -252,3 +252,12 @@ def test_batch_writes_the_aovs(needs_gl, tmp_path):
     assert np.abs(png[covered] / 127.5 - 1.0 - normal[covered]).max() <= 1 / 127.5 + 1e-6
     assert batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--aov", "albedo"
                  ).returncode == 2
+
+
+def test_batch_transparent_background(needs_gl, tmp_path):
+    out = tmp_path / "out"
+    proc = batch(str(MODELS / "sphere.obj"), "-o", str(out), "--views", "front",
+                 "--background", "transparent")
+    assert proc.returncode == 0, proc.stderr
+    rgba = np.asarray(Image.open(out / "sphere.obj" / "front.png"))
+    assert rgba.shape[2] == 4 and rgba[0, 0, 3] == 0 and rgba[36, 48, 3] == 255

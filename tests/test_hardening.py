@@ -149,3 +149,28 @@ def test_a_bad_bench_destination_is_refused_before_the_run(tmp_path):
     proc = cli("bench", "--quick", "--json", str(tmp_path / "missing" / "b.json"))
     assert proc.returncode == 1 and "does not exist" in proc.stderr
     assert time.perf_counter() - start < 20  # a quick run takes longer than that
+
+
+def test_a_transparent_background_matches_the_reference(gl):
+    sphere = shapes.icosphere(3)
+    scene = phongview.Scene(camera=phongview.Camera(position=(0.3, 0.2, 3.0)),
+                            render=phongview.RenderSettings(width=80, height=60, msaa=0,
+                                                            transparent=True))
+    image, ref = gl.render(scene, sphere), render_reference(scene, sphere)
+    inside, outside = interior(ref.covered), interior(~ref.covered)  # away from silhouettes
+    assert (image[inside][:, 3] == 255).all() and (image[outside] == 0).all()
+    assert max_error(image, ref.rgba, interior(ref.covered)) <= BOUND_LSB
+
+
+def test_transparent_msaa_edges_keep_their_colour(gl):
+    """Coverage goes to alpha and the colour stays the surface's (straight alpha, as PNG
+    means it): a white unlit sphere's partly covered edge pixels are still white."""
+    white = phongview.Material((1.0, 1.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 1.0)
+    scene = phongview.Scene(lights=(), ambient=phongview.AmbientLight((1.0, 1.0, 1.0)),
+                            material=white, camera=phongview.Camera(position=(0.3, 0.2, 3.0)),
+                            render=phongview.RenderSettings(width=80, height=60, msaa=4,
+                                                            transparent=True))
+    image = gl.render(scene, shapes.icosphere(3))
+    edge = (image[..., 3] > 0) & (image[..., 3] < 255)
+    assert edge.sum() > 20 and (image[..., 3] == 0).sum() > 100
+    assert image[edge][:, :3].min() >= 254

@@ -203,7 +203,8 @@ def _failed(item: Item, error: str) -> dict[str, Any]:
 
 
 def template_scene(scene_path: str | None, size: tuple[int, int] | None, msaa: int | None,
-                   color_space: str | None, background: tuple[float, float, float] | None,
+                   color_space: str | None,
+                   background: tuple[float, float, float] | str | None,
                    normals: str | None) -> Scene:
     """The settings every item shares: a scene file's (its mesh replaced by each item's),
     or what a mesh alone gets, with the flags applied."""
@@ -217,8 +218,11 @@ def template_scene(scene_path: str | None, size: tuple[int, int] | None, msaa: i
     settings: dict[str, Any] = {}
     if size:
         settings["width"], settings["height"] = size
-    for key, value in (("msaa", msaa), ("color_space", color_space),
-                       ("background", background)):
+    if background == "transparent":
+        settings["transparent"] = True
+    elif background is not None:
+        settings["background"] = background
+    for key, value in (("msaa", msaa), ("color_space", color_space)):
         if value is not None:
             settings[key] = value
     scene = scene.with_settings(**settings)

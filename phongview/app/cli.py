@@ -127,7 +127,8 @@ def _batch_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--size", type=_size, help="WIDTHxHEIGHT in pixels")
     p.add_argument("--msaa", type=_samples, help="MSAA samples (0 or 1 = off)")
     p.add_argument("--color-space", choices=("srgb", "linear"))
-    p.add_argument("--background", type=_colour, metavar="R,G,B", help="linear RGB, 0..1")
+    p.add_argument("--background", type=_colour, metavar="R,G,B",
+                   help="linear RGB, 0..1, or 'transparent' (RGBA, coverage in alpha)")
     p.add_argument("--normals", choices=("auto", "smooth", "flat"))
     p.add_argument("--views", default="front,side,top,iso",
                    help="names (front,side,top,iso), N (spread evenly over the sphere) or "
@@ -148,7 +149,9 @@ def _batch_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--overwrite", action="store_true", help="render finished items again")
 
 
-def _colour(text: str) -> tuple[float, float, float]:
+def _colour(text: str) -> tuple[float, float, float] | str:
+    if text == "transparent":
+        return text
     try:
         r, g, b = (float(v) for v in text.split(","))
     except ValueError:

@@ -280,21 +280,27 @@ class Renderer:
         fbo.use()
         self.ctx.viewport = (0, 0, *target.size)
         encodes = not linear  # the shader encodes (exactly as the reference rounds)
-        fbo.clear(*self._clear_color(scene, shader_encodes=encodes), 1.0, depth=1.0)
+        if scene.render.transparent:  # the surfaces write alpha 1: coverage, and no colour
+            fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        else:
+            fbo.clear(*self._clear_color(scene, shader_encodes=encodes), 1.0, depth=1.0)
         self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and encodes, clamp=not linear)
         if target.multisample is not None:
-            self._resolve(target)
+            self._resolve(target, scene.render.transparent)
 
-    def _resolve(self, target: gpu.Target) -> None:
+    def _resolve(self, target: gpu.Target, transparent: bool = False) -> None:
         """MSAA resolve by a shader pass (resolve.frag): sRGB8 samples hold the shader's
         encoded values, decoded by texelFetch, averaged in linear light and encoded again.
+        ``transparent``: alpha is the coverage, and the colour is that of the covered
+        samples (straight alpha, as PNG means it), not blended with the background.
         The GL's own resolve blit does the same, but its first use in a process costs
         llvmpipe about 30 ms more (it builds its blit shaders) and this pass is disk-cached."""
         import moderngl
 
         assert target.samples_texture is not None  # only multisample targets are resolved
         program = self._program_for("resolve", {"SAMPLES": target.samples,
-                                                "OUTPUT_SRGB": int(target.srgb_storage)})
+                                                "OUTPUT_SRGB": int(target.srgb_storage),
+                                                "STRAIGHT_ALPHA": int(transparent)})
         if program.glo not in self._resolve_vaos:
             self._resolve_vaos[program.glo] = self.ctx.vertex_array(program, [])
         target.output.use()

@@ -284,7 +284,12 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     triangle[frags.pixel] = frags.tri
     linear = linear.reshape(height, width, 3)[::-1]
     rgb = encode(linear, scene.render.color_space)
-    rgba = np.concatenate([rgb, np.full((height, width, 1), 255, np.uint8)], axis=2)
+    alpha = np.full((height, width, 1), 255, np.uint8)
+    if scene.render.transparent:  # coverage in alpha, nothing of the background's colour
+        covered_top = covered.reshape(height, width)[::-1]
+        alpha[..., 0] = np.where(covered_top, 255, 0)
+        rgb[~covered_top] = 0
+    rgba = np.concatenate([rgb, alpha], axis=2)
     return ReferenceImage(np.ascontiguousarray(rgba), np.ascontiguousarray(linear),
                           covered.reshape(height, width)[::-1].copy(),
                           triangle.reshape(height, width)[::-1].copy())

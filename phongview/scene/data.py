@@ -255,6 +255,7 @@ class RenderSettings:
     color_space: str = "srgb"               # srgb | linear
     two_sided: bool = True                  # back faces lit with the flipped normal
     shading: str = "phong"                  # phong (per fragment) | gouraud (per vertex) | flat
+    transparent: bool = False               # the background's alpha 0: coverage in alpha
 
     def __post_init__(self) -> None:
         _set(self, "width", as_number("render.width", self.width, low=1, high=16384, integer=True))
@@ -265,6 +266,7 @@ class RenderSettings:
         _set(self, "color_space", as_choice("render.color_space", self.color_space, COLOR_SPACES))
         _set(self, "two_sided", as_bool("render.two_sided", self.two_sided))
         _set(self, "shading", as_choice("render.shading", self.shading, SHADING_MODES))
+        _set(self, "transparent", as_bool("render.transparent", self.transparent))
 
 
 @dataclass(frozen=True, eq=False)
@@ -329,7 +331,8 @@ MESH_AMBIENT = (0.15, 0.15, 0.15)
 MESH_RENDER: dict[str, Any] = {"width": 800, "height": 600, "msaa": 4,
                                "background": (0.05, 0.05, 0.06), "color_space": "srgb",
                                "two_sided": True}
-_RENDER_KEYS = ("width", "height", "msaa", "background", "color_space", "two_sided", "shading")
+_RENDER_KEYS = ("width", "height", "msaa", "background", "color_space", "two_sided", "shading",
+                "transparent")
 _ARRAY_KEYS = ("normals", "colors", "uvs", "texture")
 
 

@@ -36,7 +36,7 @@ _TABLES: dict[str, tuple[type, tuple[str, ...]]] = {
     "camera": (Camera, ("position", "target", "up", "fov_y")),
     "framing": (Framing, ("view", "up")),
     "render": (RenderSettings, ("width", "height", "msaa", "background", "color_space",
-                                "two_sided", "shading")),
+                                "two_sided", "shading", "transparent")),
 }
 _LIGHTS: dict[str, tuple[type, tuple[str, ...]]] = {
     "directional": (DirectionalLight, ("type", "direction", "diffuse", "specular", "enabled",
