@@ -30,7 +30,7 @@ __all__ = [
     "AmbientLight", "Camera", "ContextError", "DirectionalLight", "Framing", "Material",
     "MeshError", "MeshSource", "PhongviewError", "PointLight", "RenderSettings", "Renderer",
     "Scene", "SceneError", "load_scene", "render", "save_scene", "as_scene", "default_scene",
-    "InMemoryMesh", "turntable",
+    "InMemoryMesh", "turntable", "render_many",
 ]
 register_notebook_display()
 __version__ = "0.1.0"
@@ -43,4 +43,8 @@ def __getattr__(name: str) -> object:
         from phongview.app.motion import turntable
 
         return turntable
+    if name == "render_many":
+        from phongview.app.batch import render_many
+
+        return render_many
     raise AttributeError(f"module 'phongview' has no attribute {name!r}")

@@ -261,3 +261,17 @@ def test_batch_transparent_background(needs_gl, tmp_path):
     assert proc.returncode == 0, proc.stderr
     rgba = np.asarray(Image.open(out / "sphere.obj" / "front.png"))
     assert rgba.shape[2] == 4 and rgba[0, 0, 3] == 0 and rgba[36, 48, 3] == 255
+
+
+def test_render_many_yields_arrays(gl, needs_gl):
+    import trimesh
+
+    out = list(phongview.render_many([MODELS / "sphere.obj", trimesh.creation.box()],
+                                     views="front,iso", aovs=("depth", "mask"), width=48,
+                                     height=36))
+    assert [view for _, view, _ in out] == ["front", "iso", "front", "iso"]
+    images = out[0][2]
+    assert images["color"].shape == (36, 48, 4) and images["depth"].dtype == np.float32
+    assert np.array_equal(images["mask"], np.isfinite(images["depth"]))
+    with pytest.raises(phongview.PhongviewError):
+        list(phongview.render_many([MODELS / "sphere.obj"], aovs=("albedo",)))

@@ -255,3 +255,43 @@ def previous_records(out_dir: Path) -> dict[str, dict[str, Any]]:
             continue
     return out
 
+
+
+Rendered = tuple[Any, str, dict[str, np.ndarray]]
+
+
+def render_many(items: Sequence[Any],
+                views: str | Sequence[tuple[str, Any]] = "front,side,top,iso",
+                aovs: Sequence[str] = (), **settings: Any) -> Iterator[Rendered]:
+    """Render each of ``items`` (anything ``phongview.render`` takes) from every view, in
+    this process, on one Renderer: yields ``(item, view name, images)``, the images a dict of
+    arrays: ``"color"`` (H, W, 4) uint8 and, as asked in ``aovs``, ``"depth"`` (H, W)
+    float32, ``"normal"`` (H, W, 3) float32, ``"mask"`` (H, W) bool. For pipelines that never
+    touch disk; ``phongview batch`` writes files, on a pool of workers."""
+    from phongview.gl.renderer import Renderer
+    from phongview.io.loading import load_mesh
+    from phongview.model.framing import UP_AXES
+    from phongview.model.motion import shared_distance_cameras
+    from phongview.model.views import parse_views
+    from phongview.scene.file import as_scene
+
+    for name in aovs:
+        if name not in ("depth", "normal", "mask"):
+            raise PhongviewError(f"aovs: expected some of depth, normal, mask, got {name!r}")
+    with Renderer() as renderer:
+        for item in items:
+            scene = as_scene(item, **settings)
+            chosen = parse_views(views, up=scene.framing.up) if isinstance(views, str) else views
+            assert scene.mesh is not None
+            mesh = load_mesh(scene.mesh)
+            w, h = scene.render.width, scene.render.height
+            cameras = shared_distance_cameras(
+                mesh.view_points, [np.asarray(d, dtype=np.float64) for _, d in chosen],
+                np.asarray(UP_AXES[scene.framing.up]), w / h)
+            for (view, _), camera in zip(chosen, cameras, strict=True):
+                images = {"color": renderer.render(scene, mesh, camera=camera)}
+                if aovs:
+                    depth, normal = renderer.render_aovs(scene, mesh, camera=camera)
+                    extra = {"depth": depth, "normal": normal, "mask": np.isfinite(depth)}
+                    images.update({k: extra[k] for k in aovs})
+                yield item, view, images
