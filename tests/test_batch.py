@@ -275,3 +275,33 @@ def test_render_many_yields_arrays(gl, needs_gl):
     assert np.array_equal(images["mask"], np.isfinite(images["depth"]))
     with pytest.raises(phongview.PhongviewError):
         list(phongview.render_many([MODELS / "sphere.obj"], aovs=("albedo",)))
+
+
+def test_egl_devices_are_listed_and_a_bad_one_is_one_line(needs_gl, tmp_path):
+    from phongview.gl.devices import list_devices
+
+    devices = list_devices()
+    assert devices and devices[0].index == 0
+    proc = batch(str(MODELS / "sphere.obj"), "-o", str(tmp_path / "o"), "--device", "99")
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1
+    assert f"found {len(devices)}" in lines[0] and devices[0].describe() in lines[0]
+
+
+def test_cuda_visible_devices_maps_through_egl_nv_device_cuda(monkeypatch):
+    from phongview.gl import devices as module
+
+    fake = [module.Device(0, "EGL_NV_device_cuda", None, 1),
+            module.Device(1, "EGL_NV_device_cuda", None, 0),
+            module.Device(2, "EGL_MESA_device_software", None, None)]
+    monkeypatch.setattr(module, "list_devices", lambda: fake)
+    monkeypatch.setenv("CUDA_VISIBLE_DEVICES", "0,1")
+    assert module.choose_device() == 1  # CUDA 0 is EGL device 1
+    monkeypatch.setenv("CUDA_VISIBLE_DEVICES", "1")
+    assert module.choose_device() == 0
+    assert module.choose_device(2) == 2  # an explicit device wins over the environment
+    monkeypatch.setattr(module, "list_devices", lambda: fake[2:])  # no NV extension
+    monkeypatch.setenv("CUDA_VISIBLE_DEVICES", "0")
+    assert module.choose_device() == 0  # the ordinal as the index
+    monkeypatch.delenv("CUDA_VISIBLE_DEVICES")
+    assert module.choose_device() is None  # glcontext's default

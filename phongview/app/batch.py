@@ -44,6 +44,7 @@ class Job:
     out_dir: Path
     overwrite: bool = False
     aovs: tuple[str, ...] = ()  # of AOVS
+    device: int | None = None   # the EGL device (gl.devices: the order of precedence)
 
 
 #: Outputs besides the image (``--aov``), each a file per view: <view>.<name>.
@@ -181,7 +182,7 @@ def _worker(job: Job, tasks: Any, results: Any, threads: int, max_items: int) ->
     os.environ.setdefault("LP_NUM_THREADS", str(threads))  # before the context is made
     from phongview.gl.renderer import Renderer
 
-    renderer = Renderer()
+    renderer = Renderer(device=job.device)
     for _ in range(max_items):
         task = tasks.get()
         if task is None:

@@ -147,6 +147,9 @@ def _batch_options(p: argparse.ArgumentParser) -> None:
                    help="also per view: depth (.npy, float32, camera-space, inf background), "
                         "normal (.png, (n+1)/2), normal.npy, mask (.png)")
     p.add_argument("--overwrite", action="store_true", help="render finished items again")
+    p.add_argument("--device", type=int, metavar="K",
+                   help="the EGL device to render on (default: the CUDA_VISIBLE_DEVICES one, "
+                        "else 0); GLCONTEXT_DEVICE_INDEX overrides it")
 
 
 def _colour(text: str) -> tuple[float, float, float] | str:
@@ -181,13 +184,17 @@ def cmd_batch(args: argparse.Namespace) -> int:
         views = turned(orbit_views(args.orbit, args.elevation), up) if args.orbit else \
             parse_views(args.views, args.seed, up)
         aovs = parse_aovs(args.aov)
+        if args.device is not None:
+            from phongview.gl.devices import choose_device
+
+            choose_device(args.device)  # a bad index: one line naming the devices, now
     except PhongviewError as exc:
         print(f"phongview: error: {exc}", file=sys.stderr)
         return 2
     out_dir = Path(args.output)
     out_dir.mkdir(parents=True, exist_ok=True)
     job = Job(template, [(name, list(map(float, d))) for name, d in views], out_dir,
-              args.overwrite, aovs)
+              args.overwrite, aovs, args.device)
     earlier = previous_records(out_dir)
     records: list[dict[str, object] | None] = [None] * len(items)
     todo = []

@@ -13,8 +13,13 @@ _HINT = ("install Mesa's EGL and OpenGL drivers (Debian/Ubuntu: apt-get install 
          "libgl1-mesa-dri) or a GPU driver with EGL")
 
 
-def create_headless_context() -> moderngl.Context:
-    """A standalone OpenGL 3.3 core context through EGL, or ContextError with what to install."""
+def create_headless_context(device: int | None = None) -> moderngl.Context:
+    """A standalone OpenGL 3.3 core context through EGL, on the EGL device ``device`` (see
+    ``gl.devices`` for the order of precedence), or ContextError with what to install."""
+    from phongview.gl.devices import choose_device
+
+    index = choose_device(device)
+    where: dict[str, int] = {} if index is None else {"device_index": index}
     try:
         import moderngl
     except ImportError as exc:  # pragma: no cover - a broken install
@@ -23,10 +28,11 @@ def create_headless_context() -> moderngl.Context:
         # The usual library names first: left unnamed, glcontext runs ldconfig to find them.
         names = {"libgl": "libGL.so.1", "libegl": "libEGL.so.1"}
         ctx = moderngl.create_standalone_context(require=330, backend="egl",  # type: ignore[arg-type]
-                                                 **names)  # type: ignore[arg-type]
+                                                 **names, **where)  # type: ignore[arg-type]
     except Exception:
         try:
-            ctx = moderngl.create_standalone_context(require=330, backend="egl")  # type: ignore[arg-type]
+            ctx = moderngl.create_standalone_context(require=330, backend="egl",  # type: ignore[arg-type]
+                                                     **where)  # type: ignore[arg-type]
         except Exception as exc:
             raise ContextError(f"no OpenGL 3.3 context through EGL ({first_line(exc)}); "
                                f"{_HINT}") from None

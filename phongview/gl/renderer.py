@@ -72,9 +72,9 @@ def read_back(target: gpu.Target) -> np.ndarray:
 class Renderer:
     """Renders scenes headlessly (or into a given context). Use as a context manager."""
 
-    def __init__(self, ctx: moderngl.Context | None = None) -> None:
+    def __init__(self, ctx: moderngl.Context | None = None, device: int | None = None) -> None:
         self._owns_context = ctx is None
-        self.ctx = ctx if ctx is not None else create_headless_context()
+        self.ctx = ctx if ctx is not None else create_headless_context(device)
         self._released = False
         self._programs: dict[tuple[str, tuple[tuple[str, int], ...]], moderngl.Program] = {}
         self.meshes = LoadedMeshes()

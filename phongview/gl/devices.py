@@ -1,0 +1,95 @@
+"""EGL devices: which one a headless context is made on.
+
+Order of precedence for the device index:
+1. ``GLCONTEXT_DEVICE_INDEX`` in the environment: glcontext reads it and it overrides the
+   keyword argument (glcontext's behaviour, not phongview's);
+2. an explicit ``device`` (``phongview batch --device K``);
+3. ``CUDA_VISIBLE_DEVICES`` (set by Ray and SLURM): the EGL device whose
+   ``EGL_NV_device_cuda`` attribute is the first visible CUDA ordinal, where the driver
+   offers the extension; else that ordinal used as the EGL index;
+4. device 0.
+EGL itself ignores ``CUDA_VISIBLE_DEVICES``: without 3, every process lands on device 0.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+from dataclasses import dataclass
+from typing import Any
+
+EGL_EXTENSIONS = 0x3055
+EGL_DRM_DEVICE_FILE_EXT = 0x3233
+EGL_CUDA_DEVICE_NV = 0x323A
+
+
+@dataclass(frozen=True)
+class Device:
+    index: int
+    extensions: str
+    drm_file: str | None
+    cuda: int | None  # the CUDA ordinal (EGL_NV_device_cuda), where the driver says
+
+    def describe(self) -> str:
+        kind = "software" if "EGL_MESA_device_software" in self.extensions else (
+            f"CUDA {self.cuda}" if self.cuda is not None else (self.drm_file or "GPU"))
+        return f"{self.index} ({kind})"
+
+
+def list_devices() -> list[Device]:
+    """The EGL devices the driver offers (empty where EGL or its device extension is not
+    there)."""
+    try:
+        egl = ctypes.CDLL("libEGL.so.1")
+    except OSError:
+        return []
+    egl.eglGetProcAddress.restype = ctypes.c_void_p
+    egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+
+    def proc(name: bytes, prototype: Any) -> Any:
+        address = egl.eglGetProcAddress(name)
+        return prototype(address) if address else None
+
+    query = proc(b"eglQueryDevicesEXT", ctypes.CFUNCTYPE(
+        ctypes.c_uint, ctypes.c_int, ctypes.POINTER(ctypes.c_void_p),
+        ctypes.POINTER(ctypes.c_int)))
+    string = proc(b"eglQueryDeviceStringEXT", ctypes.CFUNCTYPE(
+        ctypes.c_char_p, ctypes.c_void_p, ctypes.c_int))
+    attrib = proc(b"eglQueryDeviceAttribEXT", ctypes.CFUNCTYPE(
+        ctypes.c_uint, ctypes.c_void_p, ctypes.c_int, ctypes.POINTER(ctypes.c_ssize_t)))
+    if query is None or string is None:
+        return []
+    count = ctypes.c_int(0)
+    if not query(0, None, ctypes.byref(count)) or count.value == 0:
+        return []
+    handles = (ctypes.c_void_p * count.value)()
+    query(count.value, handles, ctypes.byref(count))
+    devices = []
+    for index, handle in enumerate(handles[:count.value]):
+        extensions = (string(handle, EGL_EXTENSIONS) or b"").decode()
+        drm = string(handle, EGL_DRM_DEVICE_FILE_EXT) if "drm" in extensions else None
+        cuda = None
+        if attrib is not None and "EGL_NV_device_cuda" in extensions:
+            value = ctypes.c_ssize_t(-1)
+            if attrib(handle, EGL_CUDA_DEVICE_NV, ctypes.byref(value)):
+                cuda = int(value.value)
+        devices.append(Device(index, extensions, drm.decode() if drm else None, cuda))
+    return devices
+
+
+def choose_device(device: int | None = None) -> int | None:
+    """The EGL device index to ask glcontext for (None: its default), by the order above.
+    One line naming the devices found for an index that does not exist."""
+    from phongview.errors import ContextError
+
+    found = list_devices()
+    if device is None:
+        visible = os.environ.get("CUDA_VISIBLE_DEVICES", "").split(",")[0].strip()
+        if not visible.isdigit():
+            return None
+        mapped = [d.index for d in found if d.cuda == int(visible)]
+        return mapped[0] if mapped else (int(visible) if int(visible) < len(found) else None)
+    if found and not 0 <= device < len(found):
+        names = ", ".join(d.describe() for d in found)
+        raise ContextError(f"no EGL device {device}: found {len(found)}: {names}")
+    return device
