@@ -305,3 +305,19 @@ def test_cuda_visible_devices_maps_through_egl_nv_device_cuda(monkeypatch):
     assert module.choose_device() == 0  # the ordinal as the index
     monkeypatch.delenv("CUDA_VISIBLE_DEVICES")
     assert module.choose_device() is None  # glcontext's default
+
+
+def test_ray_gives_the_local_pools_outputs(needs_gl, tmp_path):
+    """On a local Ray instance (2 CPUs): every output file the same, byte for byte."""
+    pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
+    inputs = [str(MODELS / "featuretype.STL"), str(MODELS / "sphere.obj")]
+    local, remote = tmp_path / "local", tmp_path / "ray"
+    assert batch(*inputs, "-o", str(local), "--aov", "depth,mask").returncode == 0
+    proc = batch(*inputs, "-o", str(remote), "--aov", "depth,mask", "--ray", timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    files = sorted(p.relative_to(local) for p in local.rglob("*") if p.is_file())
+    assert files == sorted(p.relative_to(remote) for p in remote.rglob("*") if p.is_file())
+    for name in files:
+        if name.name != "index.jsonl":  # seconds and workers differ
+            assert (local / name).read_bytes() == (remote / name).read_bytes(), name
+    assert all(r["worker"].startswith("ray:") for r in _index(remote).values())

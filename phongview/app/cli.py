@@ -147,6 +147,11 @@ def _batch_options(p: argparse.ArgumentParser) -> None:
                    help="also per view: depth (.npy, float32, camera-space, inf background), "
                         "normal (.png, (n+1)/2), normal.npy, mask (.png)")
     p.add_argument("--overwrite", action="store_true", help="render finished items again")
+    p.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
+                   help="run on Ray actors instead (extra [ray]): a local instance, or a "
+                        "cluster's ADDRESS (auto: the one `ray start` made)")
+    p.add_argument("--gpus-per-actor", type=float, default=0.0, metavar="G",
+                   help="with --ray: GPUs each actor asks for (fractions share a GPU)")
     p.add_argument("--device", type=int, metavar="K",
                    help="the EGL device to render on (default: the CUDA_VISIBLE_DEVICES one, "
                         "else 0); GLCONTEXT_DEVICE_INDEX overrides it")
@@ -220,8 +225,13 @@ def cmd_batch(args: argparse.Namespace) -> int:
             log.warning("%s: %s", record["id"], record["error"])
 
     try:
-        run_pool(job, [items[i] for i in todo], workers, threads, args.max_items_per_worker,
-                 args.timeout, done)
+        if args.ray:
+            from phongview.app.rayrun import run_ray
+
+            run_ray(job, [items[i] for i in todo], args.ray, workers, args.gpus_per_actor, done)
+        else:
+            run_pool(job, [items[i] for i in todo], workers, threads, args.max_items_per_worker,
+                     args.timeout, done)
     finally:
         bar.close()
         write_index(out_dir, [r for r in records if r is not None])
