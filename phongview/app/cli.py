@@ -105,6 +105,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--only", action="append", choices=("goal", "accuracy", "scaling",
                                                             "skips"),
                        help="run only this part (repeatable); the goal alone takes ~20 s")
+    bench.add_argument("--batch", action="store_true",
+                       help="instead: dataset throughput and a worker's memory (a few minutes)")
     bench.add_argument("--clips", action="store_true",
                        help="instead: a turntable's encoders against its render loop (1 min)")
     for command in (render, view, bench, sub.choices["batch"]):
@@ -349,6 +351,11 @@ def cmd_view(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from phongview.bench.run import run_bench
 
+    if args.batch:
+        from phongview.bench.batchbench import run_batch_bench
+
+        print(run_batch_bench(renders=200 if args.quick else 2000))
+        return 0
     if args.clips:
         from phongview.bench.clips import report, run_clip_bench
 
