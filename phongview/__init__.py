@@ -30,7 +30,7 @@ __all__ = [
     "AmbientLight", "Camera", "ContextError", "DirectionalLight", "Framing", "Material",
     "MeshError", "MeshSource", "PhongviewError", "PointLight", "RenderSettings", "Renderer",
     "Scene", "SceneError", "load_scene", "render", "save_scene", "as_scene", "default_scene",
-    "InMemoryMesh", "turntable", "render_many",
+    "InMemoryMesh", "turntable", "render_many", "show",
 ]
 register_notebook_display()
 __version__ = "0.1.0"
@@ -43,6 +43,10 @@ def __getattr__(name: str) -> object:
         from phongview.app.motion import turntable
 
         return turntable
+    if name == "show":
+        from phongview.app.notebook import show
+
+        return show
     if name == "render_many":
         from phongview.app.batch import render_many
 

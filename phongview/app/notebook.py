@@ -1,0 +1,267 @@
+"""``phongview.show(obj, **settings)``: a live notebook view, rendered on the kernel's side by
+the same ``Renderer`` (EGL, headless: it works on a remote server with no display).
+
+Built on jupyter_rfb (vispy's remote frame buffer, an anywidget) and ipywidgets controls: no
+frame protocol of ours. jupyter_rfb throttles frames (at most ``max_buffered_frames`` in
+flight), so a fast drag never queues more than it can draw; while the pointer is down the
+frames are drawn at half size without MSAA, and at full quality when it is released.
+The state is a ``Scene``: ``.scene`` reads and sets it, ``.save(path)`` writes a scene file
+that ``phongview render --scene`` turns into the view's image, ``.snapshot()`` returns that
+image as an array (drawing it when no frame has been drawn since the last change, so it
+works with no browser attached, as under nbclient or papermill).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from phongview.app.orbit import Orbit, nearest_axis
+from phongview.errors import PhongviewError
+from phongview.scene.data import COLOR_SPACES, NORMALS_MODES, SHADING_MODES, Scene
+
+#: The interactive frame's scale while the pointer is down (full size when released).
+MOVING_SCALE = 0.5
+MAX_SHININESS = 10000.0
+
+
+def _libraries() -> tuple[Any, Any]:
+    try:
+        import ipywidgets
+        import jupyter_rfb
+    except ImportError:
+        raise PhongviewError("phongview.show needs the notebook extra: pip install "
+                             "'phongview[notebook]'") from None
+    return ipywidgets, jupyter_rfb
+
+
+def _hex(color: tuple[float, float, float]) -> str:
+    """Linear RGB in [0, 1] as the colour picker's sRGB hex (so the swatch looks right)."""
+    from phongview.model.color import linear_to_srgb
+
+    encoded = np.round(linear_to_srgb(np.clip(np.asarray(color), 0.0, 1.0)) * 255).astype(int)
+    return "#" + "".join(f"{c:02x}" for c in encoded)
+
+
+def _linear(text: str) -> tuple[float, float, float]:
+    from phongview.model.color import srgb_to_linear
+
+    rgb = srgb_to_linear(np.array([int(text[i:i + 2], 16) for i in (1, 3, 5)]) / 255.0)
+    return (float(rgb[0]), float(rgb[1]), float(rgb[2]))
+
+
+def show(obj: Any, **settings: Any) -> Any:
+    """A live view of ``obj`` (anything ``phongview.render`` takes, with its settings)."""
+    _libraries()
+    from phongview.gl.renderer import Renderer
+    from phongview.io.loading import load_mesh
+    from phongview.model.framing import scene_camera
+    from phongview.scene.file import as_scene
+
+    scene = as_scene(obj, **settings)
+    if scene.mesh is None:
+        raise PhongviewError("the scene has no mesh")
+    renderer = Renderer()
+    mesh = load_mesh(scene.mesh)
+    if scene.camera is None:  # the CLI's framing, made explicit: the orbit starts from it
+        scene = dataclasses.replace(scene, camera=scene_camera(scene, mesh.view_bounds,
+                                                                mesh.view_points))
+    return NotebookView(scene, mesh, renderer)
+
+
+class NotebookView:
+    """The canvas (``.canvas``, a jupyter_rfb widget) and its controls (``.controls``), shown
+    together (``.widget``); the notebook displays it as that widget."""
+
+    def __init__(self, scene: Scene, mesh: Any, renderer: Any) -> None:
+        ipywidgets, jupyter_rfb = _libraries()
+        self._scene, self._mesh, self._renderer = scene, mesh, renderer
+        self._drag: str | None = None
+        self._last: tuple[float, float] = (0.0, 0.0)
+        self._fresh: np.ndarray | None = None  # the full-quality image of the current scene
+        self.frames_drawn = 0
+        view = self
+
+        class Canvas(jupyter_rfb.RemoteFrameBuffer):  # type: ignore[misc,name-defined]
+            def get_frame(self) -> np.ndarray:
+                return view._frame()
+
+            def handle_event(self, event: dict[str, Any]) -> None:
+                view.handle_event(event)
+
+        self.canvas = Canvas(css_width=f"{scene.render.width}px",
+                             css_height=f"{scene.render.height}px")
+        self.controls = self._build_controls(ipywidgets)
+        self.widget = ipywidgets.HBox([self.canvas, self.controls])
+
+    def _repr_mimebundle_(self, **kwargs: Any) -> Any:
+        return self.widget._repr_mimebundle_(**kwargs)
+
+    # -- the scene ---------------------------------------------------------------------------
+    @property
+    def scene(self) -> Scene:
+        return self._scene
+
+    @scene.setter
+    def scene(self, scene: Scene) -> None:
+        if scene.mesh != self._scene.mesh:
+            from phongview.io.loading import load_mesh
+
+            assert scene.mesh is not None
+            self._mesh = load_mesh(scene.mesh)
+        self._scene, self._fresh = scene, None
+        self.canvas.request_draw()
+
+    def _change(self, **settings: Any) -> None:
+        self.scene = self._scene.with_settings(**settings)
+
+    def snapshot(self) -> np.ndarray:
+        """The view's current image, (H, W, 4) uint8 at full quality: what ``save`` writes
+        renders to."""
+        if self._fresh is None:
+            self._fresh = self._renderer.render(self._scene, self._mesh)
+        return self._fresh
+
+    def save(self, path: str | Path) -> None:
+        """Write the view's scene file; an in-memory mesh goes beside it as ``<name>.ply``
+        (positions, normals and vertex colours as loaded, in float64, so the file renders
+        to the same pixels; a texture is not written)."""
+        from phongview.io.atomic import write_atomic
+        from phongview.io.output import save_scene
+
+        path = Path(path)
+        scene = self._scene
+        if scene.mesh is not None and scene.mesh.data is not None:
+            mesh_path = path.with_suffix(".ply")
+            write_atomic(mesh_path, _ply_bytes(self._mesh))
+            scene = dataclasses.replace(scene, mesh=dataclasses.replace(
+                scene.mesh, path=mesh_path, data=None, normals="auto"))
+        save_scene(scene, path)
+
+    # -- drawing and input ---------------------------------------------------------------------
+    def _frame(self) -> np.ndarray:
+        """What the canvas shows: the current scene, smaller and without MSAA mid-drag."""
+        self.frames_drawn += 1
+        if self._drag is None:
+            return self.snapshot()
+        r = self._scene.render
+        moving = self._scene.with_settings(width=max(1, int(r.width * MOVING_SCALE)),
+                                           height=max(1, int(r.height * MOVING_SCALE)), msaa=0)
+        return np.asarray(self._renderer.render(moving, self._mesh))
+
+    def _orbit(self) -> Orbit:
+        """The viewer's turntable orbit through the current camera."""
+        assert self._scene.camera is not None
+        return Orbit.from_camera(self._scene.camera, nearest_axis(self._scene.camera.up))
+
+    def handle_event(self, event: dict[str, Any]) -> None:
+        """jupyter_rfb's events: drag to orbit, right- or shift-drag to pan, wheel to zoom,
+        with the viewer's turntable orbit; a resize sets the image size."""
+        kind = event.get("event_type", event.get("type"))
+        if kind == "resize":
+            ratio = float(event.get("pixel_ratio", 1.0))
+            self._change(width=max(1, round(event["width"] * ratio)),
+                         height=max(1, round(event["height"] * ratio)))
+        elif kind == "pointer_down":
+            shift = "Shift" in event.get("modifiers", ())
+            self._drag = "pan" if event.get("button") in (2, 3) or shift else "orbit"
+            self._last = (event["x"], event["y"])
+        elif kind == "pointer_move" and self._drag is not None:
+            dx, dy = event["x"] - self._last[0], event["y"] - self._last[1]
+            self._last = (event["x"], event["y"])
+            orbit = self._orbit()
+            moved = orbit.rotate(dx, dy) if self._drag == "orbit" else orbit.pan(
+                dx, dy, self._scene.render.height)
+            self._change(camera=moved.camera())
+        elif kind == "pointer_up":
+            self._drag = None
+            self._fresh = None
+            self.canvas.request_draw()  # the full-quality frame
+        elif kind == "wheel":
+            steps = -float(event.get("dy", 0.0)) / 100.0
+            self._change(camera=self._orbit().zoom(steps).camera())
+
+    # -- the controls --------------------------------------------------------------------------
+    def _build_controls(self, ipywidgets: Any) -> Any:
+        s = self._scene
+        m = s.material.over(self._mesh.surfaces[0].material)
+        rows = []
+
+        def colour(label: str, value: tuple[float, float, float], apply: Any) -> None:
+            picker = ipywidgets.ColorPicker(description=label, value=_hex(value))
+            picker.observe(lambda change: apply(_linear(change["new"])), names="value")
+            rows.append(picker)
+
+        for name, label in (("ambient", "k_a"), ("diffuse", "k_d"), ("specular", "k_s")):
+            colour(label, getattr(m, name), lambda v, n=name: self._change(
+                material=dataclasses.replace(self._scene.material, **{n: v})))
+        shininess = ipywidgets.FloatLogSlider(value=max(m.shininess or 1.0, 1.0), base=10,
+                                              min=0, max=math.log10(MAX_SHININESS),
+                                              description="shininess")
+        shininess.observe(lambda c: self._change(material=dataclasses.replace(
+            self._scene.material, shininess=float(c["new"]))), names="value")
+        rows.append(shininess)
+        colour("i_a", s.ambient.color, lambda v: self._change(ambient=v))
+        for i, light in enumerate(s.lights):
+            colour(f"light {i}", light.diffuse, lambda v, i=i: self._set_light(i, diffuse=v))
+            on = ipywidgets.Checkbox(value=light.enabled, description=f"light {i} on")
+            on.observe(lambda c, i=i: self._set_light(i, enabled=bool(c["new"])), names="value")
+            rows.append(on)
+        for label, choices, current, apply in (
+                ("normals", NORMALS_MODES, s.mesh.normals if s.mesh else "auto",
+                 lambda v: self._set_normals(v)),
+                ("shading", SHADING_MODES, s.render.shading, lambda v: self._change(shading=v)),
+                ("colour", COLOR_SPACES, s.render.color_space,
+                 lambda v: self._change(color_space=v))):
+            menu = ipywidgets.Dropdown(options=list(choices), value=current, description=label)
+            menu.observe(lambda c, apply=apply: apply(c["new"]), names="value")
+            rows.append(menu)
+        return ipywidgets.VBox(rows)
+
+    def _set_light(self, index: int, **changes: Any) -> None:
+        lights = list(self._scene.lights)
+        lights[index] = dataclasses.replace(lights[index], **changes)
+        self._change(lights=tuple(lights))
+
+    def _set_normals(self, mode: str) -> None:
+        assert self._scene.mesh is not None
+        self.scene = dataclasses.replace(self._scene,
+                                         mesh=dataclasses.replace(self._scene.mesh, normals=mode))
+
+
+def _ply_bytes(mesh: Any) -> bytes:
+    """A binary PLY of every surface of ``mesh`` together: float64 positions and normals,
+    uchar sRGB colours where the surface has them."""
+    from phongview.model.color import linear_to_srgb
+
+    surfaces = mesh.surfaces
+    coloured = all(s.colors is not None for s in surfaces)
+    fields = [("x", "<f8"), ("y", "<f8"), ("z", "<f8"), ("nx", "<f8"), ("ny", "<f8"),
+              ("nz", "<f8")] + ([("red", "u1"), ("green", "u1"), ("blue", "u1")] if coloured
+                                else [])
+    vertices = np.zeros(sum(len(s.positions) for s in surfaces), dtype=fields)
+    faces, offset, start = [], 0, 0
+    for s in surfaces:
+        end = start + len(s.positions)
+        for k, axis in enumerate("xyz"):
+            vertices[axis][start:end] = s.positions[:, k]
+            vertices["n" + axis][start:end] = s.normals[:, k]
+        if coloured:
+            rgb = np.round(linear_to_srgb(s.colors) * 255).astype(np.uint8)
+            for k, name in enumerate(("red", "green", "blue")):
+                vertices[name][start:end] = rgb[:, k]
+        faces.append(np.asarray(s.indices, dtype=np.int64) + offset)
+        offset, start = end, end
+    triangles = np.concatenate(faces)
+    records = np.zeros(len(triangles), dtype=[("n", "u1"), ("v", "<i4", 3)])
+    records["n"], records["v"] = 3, triangles
+    kinds = {"<f8": "double", "u1": "uchar"}
+    header = ["ply", "format binary_little_endian 1.0", f"element vertex {len(vertices)}"]
+    header += [f"property {kinds[kind]} {name}" for name, kind in fields]
+    header += [f"element face {len(triangles)}", "property list uchar int vertex_indices",
+               "end_header"]
+    return ("\n".join(header) + "\n").encode() + vertices.tobytes() + records.tobytes()

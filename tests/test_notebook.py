@@ -1,0 +1,98 @@
+"""The notebook view: Python-side events in jupyter_rfb's style (frames captured, pointer and
+wheel events injected), and the example notebook run in a real kernel by nbclient."""
+
+from __future__ import annotations
+
+import shutil
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import phongview
+
+pytest.importorskip("jupyter_rfb", reason="the notebook extra is not installed")
+ROOT = Path(__file__).resolve().parent.parent
+MODELS = Path(__file__).parent / "models"
+
+
+@pytest.fixture()
+def view(needs_gl):
+    return phongview.show(MODELS / "featuretype.STL", width=120, height=90, msaa=0)
+
+
+def test_the_first_frame_is_the_cli_image(view, gl):
+    scene = phongview.Scene.from_mesh(MODELS / "featuretype.STL", width=120, height=90, msaa=0)
+    assert np.array_equal(view.snapshot(), gl.render(scene))
+
+
+def test_an_orbit_drag_moves_the_camera_as_the_viewer_does(view):
+    from phongview.app.orbit import Orbit, nearest_axis
+
+    before = view.scene.camera
+    expected = Orbit.from_camera(before, nearest_axis(before.up)).rotate(30, 10).camera()
+    view.handle_event({"event_type": "pointer_down", "x": 50, "y": 40, "button": 1,
+                       "modifiers": ()})
+    view.handle_event({"event_type": "pointer_move", "x": 80, "y": 50, "buttons": (1,),
+                       "modifiers": ()})
+    moving = view._frame()
+    assert moving.shape[:2] == (45, 60)  # half size while the pointer is down
+    view.handle_event({"event_type": "pointer_up", "x": 80, "y": 50, "button": 1,
+                       "modifiers": ()})
+    assert np.allclose(view.scene.camera.position, expected.position)
+    assert view._frame().shape[:2] == (90, 120)  # full quality when released
+    view.handle_event({"event_type": "wheel", "dx": 0, "dy": -100, "x": 0, "y": 0})
+    far = np.linalg.norm(np.subtract(expected.position, expected.target))
+    near = np.linalg.norm(np.subtract(view.scene.camera.position, view.scene.camera.target))
+    assert near < far
+
+
+def test_a_control_change_renders_the_new_scene(view, gl):
+    shininess = next(w for w in view.controls.children if w.description == "shininess")
+    shininess.value = 500.0
+    assert view.scene.material.shininess == 500.0
+    assert np.array_equal(view._frame(), gl.render(view.scene))
+    shading = next(w for w in view.controls.children if w.description == "shading")
+    shading.value = "flat"
+    assert view.scene.render.shading == "flat"
+
+
+def test_a_burst_of_events_draws_only_a_few_frames(view):
+    """jupyter_rfb keeps at most max_buffered_frames in flight: 100 moves, a few frames."""
+    canvas = view.canvas
+    canvas._has_visible_views = True
+    view.handle_event({"event_type": "pointer_down", "x": 0, "y": 0, "button": 1,
+                       "modifiers": ()})
+    for k in range(100):
+        view.handle_event({"event_type": "pointer_move", "x": k, "y": 0, "buttons": (1,),
+                           "modifiers": ()})
+        canvas._rfb_maybe_draw()  # what jupyter_rfb's scheduler calls; no client acks
+    assert 1 <= view.frames_drawn <= canvas.max_buffered_frames
+
+
+def test_saved_scene_renders_to_the_views_image(view, tmp_path):
+    view.scene = view.scene.with_settings(material={"diffuse": (0.9, 0.2, 0.1)})
+    view.save(tmp_path / "v.toml")
+    assert np.array_equal(np.asarray(phongview.render(tmp_path / "v.toml")), view.snapshot())
+
+
+def test_without_the_extra_show_is_one_line(monkeypatch):
+    monkeypatch.setitem(sys.modules, "jupyter_rfb", None)
+    with pytest.raises(phongview.PhongviewError, match=r"phongview\[notebook\]"):
+        phongview.show(MODELS / "sphere.obj")
+
+
+def test_the_example_notebook_runs_in_a_kernel(needs_gl, tmp_path):
+    nbclient = pytest.importorskip("nbclient")
+    import nbformat
+
+    shutil.copy(ROOT / "examples" / "tour.ipynb", tmp_path / "tour.ipynb")
+    notebook = nbformat.read(tmp_path / "tour.ipynb", as_version=4)
+    client = nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3",
+                                     resources={"metadata": {"path": str(tmp_path)}})
+    client.execute()
+    outputs = [o for cell in notebook.cells if cell.cell_type == "code" for o in cell.outputs]
+    assert any("image/png" in o.get("data", {}) for o in outputs)  # the rendered PIL image
+    assert any("the saved scene renders to the view" in o.get("text", "") for o in outputs)
+    assert (tmp_path / "tuned.toml").is_file()
