@@ -16,6 +16,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 from phongview.resources import asset_dir
 
 VIEWS, SIZE = "8", "256x256"
@@ -76,6 +78,38 @@ def _rss_drift(renders: int) -> tuple[float, float]:
         return early, _rss_mib()
 
 
+def _in_process_rate(inputs: list[str]) -> tuple[int, float]:
+    """(images, images/s) of one process, one Renderer, no disk: every item's 8 views with
+    colour and the AOV pass, MSAA off (what ``tools/pyrender_batch.py`` measures pyrender
+    doing: colour and depth)."""
+    from phongview.app.batch import collect
+    from phongview.errors import PhongviewError
+    from phongview.gl.renderer import Renderer
+    from phongview.io.loading import load_mesh
+    from phongview.model.framing import UP_AXES
+    from phongview.model.motion import shared_distance_cameras
+    from phongview.model.views import fibonacci_views
+    from phongview.scene.data import Scene
+
+    directions = [d for _, d in fibonacci_views(int(VIEWS))]
+    side = int(SIZE.split("x")[0])
+    images, start = 0, time.perf_counter()
+    with Renderer() as renderer:
+        for item in collect(inputs):
+            try:
+                scene = Scene.from_mesh(item.path, width=side, height=side, msaa=0)
+                assert scene.mesh is not None
+                mesh = load_mesh(scene.mesh)
+            except PhongviewError:
+                continue
+            up = np.asarray(UP_AXES["+Y"])
+            for camera in shared_distance_cameras(mesh.view_points, directions, up, 1.0):
+                renderer.render(scene, mesh, camera=camera)
+                renderer.render_aovs(scene, mesh, camera=camera)
+                images += 1
+    return images, images / (time.perf_counter() - start)
+
+
 def run_batch_bench(renders: int = 2000) -> str:
     inputs = _inputs()
     lines = [f"batch bench: {' '.join(inputs)}; {VIEWS} views at {SIZE} with depth, normal, mask"]
@@ -88,6 +122,9 @@ def run_batch_bench(renders: int = 2000) -> str:
             rates[label] = images / seconds if seconds > 0 else 0.0
             lines.append(f"  {label:<16} {images:>5} images in {seconds:6.1f} s: "
                          f"{rates[label]:6.1f} images/s")
+    count, rate = _in_process_rate(inputs)
+    lines.append(f"  in process, one Renderer, MSAA off, no disk: {count} images, "
+                 f"{rate:.1f} images/s (against tools/pyrender_batch.py)")
     files = sorted(p for p in (asset_dir().parent / "tests" / "models").glob("*")
                    if p.suffix.lower() in (".glb", ".obj", ".stl", ".ply"))
     loop = _loop_rate(files or [asset_dir() / "cow.obj"])
