@@ -58,10 +58,22 @@ CASES = {
     "sphere-mtl": _as_given("sphere.obj"),             # MTL Ka/Kd/Ks/Ns with comments
     "vertex-colour-ply": _as_given("test_pos_color_ascii.ply"),
 }
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "models"
+#: Goldens of ../shared/models files (permissive licences only; checked where the folder is
+#: beside the checkout): other people's files whose first image the defaults changed.
+SHARED_CASES = {
+    "halfdonut-stl": "numpy-stl/stl_ascii/HalfDonut.stl",  # BSD-3-Clause, no normals
+    "soup-stl": "trimesh/soup.stl",                        # MIT, a triangle soup
+    "truck-glb": "trimesh/CesiumMilkTruck.glb",            # CC-BY-4.0, textured PBR
+}
+for _name, _relative in SHARED_CASES.items():
+    CASES[_name] = _as_given(str(SHARED / _relative))
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_golden(gl, request, name):
+    if name in SHARED_CASES and not (SHARED / SHARED_CASES[name]).is_file():
+        pytest.skip(f"{SHARED_CASES[name]}: ../shared/models is not beside this checkout")
     image = gl.render(CASES[name]())
     path = GOLDEN / f"{name}.png"
     if request.config.getoption("--update-goldens"):
