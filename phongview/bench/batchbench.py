@@ -78,11 +78,24 @@ def _rss_drift(renders: int) -> tuple[float, float]:
         return early, _rss_mib()
 
 
+def _mesh_files(inputs: list[str]) -> list[Path]:
+    """The mesh files under ``inputs`` (files and folders), as ``phongview batch`` finds
+    them (bench sits below app: it does not import the batch module)."""
+    from phongview.scene.file import MESH_SUFFIXES
+
+    suffixes = MESH_SUFFIXES - {".gz", ".zip", ".bz2"}
+    out: list[Path] = []
+    for text in inputs:
+        path = Path(text)
+        out += sorted(p for p in path.rglob("*") if p.is_file() and p.suffix.lower()
+                      in suffixes) if path.is_dir() else [path]
+    return out
+
+
 def _in_process_rate(inputs: list[str]) -> tuple[int, float]:
     """(images, images/s) of one process, one Renderer, no disk: every item's 8 views with
     colour and the AOV pass, MSAA off (what ``tools/pyrender_batch.py`` measures pyrender
     doing: colour and depth)."""
-    from phongview.app.batch import collect
     from phongview.errors import PhongviewError
     from phongview.gl.renderer import Renderer
     from phongview.io.loading import load_mesh
@@ -95,9 +108,9 @@ def _in_process_rate(inputs: list[str]) -> tuple[int, float]:
     side = int(SIZE.split("x")[0])
     images, start = 0, time.perf_counter()
     with Renderer() as renderer:
-        for item in collect(inputs):
+        for path in _mesh_files(inputs):
             try:
-                scene = Scene.from_mesh(item.path, width=side, height=side, msaa=0)
+                scene = Scene.from_mesh(path, width=side, height=side, msaa=0)
                 assert scene.mesh is not None
                 mesh = load_mesh(scene.mesh)
             except PhongviewError:
