@@ -107,6 +107,14 @@ class GpuMesh:
     radius: float
     triangles: int
 
+    @property
+    def world_from_render(self) -> np.ndarray:
+        """(4, 4) float64: the recentred, rescaled space the GPU sees, back to the world."""
+        m = np.eye(4)
+        m[:3, :3] *= self.radius
+        m[:3, 3] = self.centre
+        return m
+
     def release(self) -> None:
         for surface in self.surfaces:
             surface.release()

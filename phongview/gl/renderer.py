@@ -206,15 +206,27 @@ class Renderer:
         with self.ctx:  # make this context current: another Renderer may have been used
             return self._render(scene, mesh)
 
+    def _float_target(self, width: int, height: int) -> gpu.Target:
+        """The float32 target without MSAA (the linear sum's and the AOVs'), kept per size."""
+        key = (width, height, 1, "f4")
+        if key not in self._targets:
+            self._targets[key] = gpu.create_target(self.ctx, (width, height), 1, False, "f4")
+        return self._targets[key]
+
+    def _mesh_for(self, scene: Scene, mesh: Mesh | None) -> Mesh:
+        """``mesh``, or the scene's own, loaded once (``LoadedMeshes``)."""
+        if mesh is not None:
+            return mesh
+        if scene.mesh is None:
+            raise PhongviewError("the scene has no mesh")
+        return self.meshes.get(scene.mesh)
+
     def render_linear(self, scene: Scene, mesh: Mesh | None = None) -> np.ndarray:
         """The unclamped linear sum in a float32 target, no MSAA: (H, W, 3) float32, top row
         first. For checking that nothing non-finite reaches the framebuffer."""
         with self.ctx:
             w, h = scene.render.width, scene.render.height
-            key = (w, h, 1, "f4")
-            if key not in self._targets:
-                self._targets[key] = gpu.create_target(self.ctx, (w, h), 1, False, "f4")
-            target = self._targets[key]
+            target = self._float_target(w, h)
             self.draw(scene, mesh, target, linear=True)
             data = target.output.read(components=4, dtype="f4")
             image = np.frombuffer(data, dtype=np.float32).reshape(h, w, 4)[::-1, :, :3]
@@ -231,21 +243,12 @@ class Renderer:
         if settings or not isinstance(scene, Scene):
             scene = as_scene(scene, **settings)
         with self.ctx:
-            if mesh is None:
-                if scene.mesh is None:
-                    raise PhongviewError("the scene has no mesh")
-                mesh = self.meshes.get(scene.mesh)
+            mesh = self._mesh_for(scene, mesh)
             w, h = scene.render.width, scene.render.height
-            key = (w, h, 1, "aov")
-            if key not in self._targets:
-                self._targets[key] = gpu.create_target(self.ctx, (w, h), 1, False, "f4")
-            target, uploaded = self._targets[key], self.upload(mesh)
+            target, uploaded = self._float_target(w, h), self.upload(mesh)
             program = self._program_for("aov", {"TWO_SIDED": int(scene.render.two_sided)})
             clip_from_render, _, camera = self._frame(scene, mesh, uploaded)
-            world_from_render = np.eye(4)
-            world_from_render[:3, :3] *= uploaded.radius
-            world_from_render[:3, 3] = uploaded.centre
-            view = view_from_world(camera) @ world_from_render
+            view = view_from_world(camera) @ uploaded.world_from_render
             uniform(program, "u_clip_from_world").write(clip_from_render.T.astype("f4").tobytes())
             uniform(program, "u_view_from_world").write(view.T.astype("f4").tobytes())
             target.output.use()
@@ -270,10 +273,7 @@ class Renderer:
              linear: bool = False) -> None:
         """Draw into ``target``; ends with the encoded image in ``target.output``
         (or, with ``linear``, the unclamped linear sum)."""
-        if mesh is None:
-            if scene.mesh is None:
-                raise PhongviewError("the scene has no mesh")
-            mesh = self.meshes.get(scene.mesh)
+        mesh = self._mesh_for(scene, mesh)
         uploaded = self.upload(mesh)
         srgb = scene.render.color_space == "srgb"
         fbo = target.draw_framebuffer
@@ -327,10 +327,7 @@ class Renderer:
         w, h = scene.render.width, scene.render.height
         bounds = mesh.view_bounds
         camera = scene_camera(scene, bounds, mesh.view_points)
-        world_from_render = np.eye(4)
-        world_from_render[:3, :3] *= uploaded.radius
-        world_from_render[:3, 3] = uploaded.centre
-        clip_from_render = clip_from_world(camera, bounds, w, h) @ world_from_render
+        clip_from_render = clip_from_world(camera, bounds, w, h) @ uploaded.world_from_render
         eye = (np.asarray(camera.position) - uploaded.centre) / uploaded.radius
         return clip_from_render, eye, camera
 
