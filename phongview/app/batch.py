@@ -22,8 +22,9 @@ import numpy as np
 
 from phongview.errors import PhongviewError, first_line
 from phongview.io.atomic import write_atomic
+from phongview.io.loading import mesh_files_in
 from phongview.scene.data import MeshSource, Scene
-from phongview.scene.file import MESH_SUFFIXES, parse_scene, scene_to_toml
+from phongview.scene.file import parse_scene, scene_to_toml
 
 DONE_MARKER = "cameras.json"  # written last: its presence means every output exists
 
@@ -67,9 +68,7 @@ def collect(inputs: Sequence[str]) -> list[Item]:
     for text in inputs:
         path = Path(text)
         if path.is_dir():
-            found = sorted(p for p in path.rglob("*") if p.is_file()
-                           and p.suffix.lower() in MESH_SUFFIXES - {".gz", ".zip", ".bz2"})
-            items += [Item(p.relative_to(path).as_posix(), p) for p in found]
+            items += [Item(p.relative_to(path).as_posix(), p) for p in mesh_files_in(path)]
         elif path.suffix.lower() in (".txt", ".jsonl"):
             items += list(_manifest(path))
         elif path.is_file():
@@ -119,16 +118,14 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     from phongview.io.loading import load_mesh
     from phongview.io.output import write_image
     from phongview.model.cameras import camera_record, nerf_transforms
-    from phongview.model.framing import UP_AXES
-    from phongview.model.motion import shared_distance_cameras
+    from phongview.model.motion import view_cameras
 
     start = time.perf_counter()
     scene = item_scene(job, item)
     assert scene.mesh is not None
     mesh = load_mesh(scene.mesh)
     w, h = scene.render.width, scene.render.height
-    cameras = shared_distance_cameras(mesh.view_points, [np.asarray(d) for _, d in job.views],
-                                      np.asarray(UP_AXES[scene.framing.up]), w / h)
+    cameras = view_cameras(scene, mesh, [d for _, d in job.views])
     folder = job.out_dir / item.id
     folder.mkdir(parents=True, exist_ok=True)
     records, files = [], []
@@ -271,8 +268,7 @@ def render_many(items: Sequence[Any],
     touch disk; ``phongview batch`` writes files, on a pool of workers."""
     from phongview.gl.renderer import Renderer
     from phongview.io.loading import load_mesh
-    from phongview.model.framing import UP_AXES
-    from phongview.model.motion import shared_distance_cameras
+    from phongview.model.motion import view_cameras
     from phongview.model.views import parse_views
     from phongview.scene.file import as_scene
 
@@ -285,10 +281,7 @@ def render_many(items: Sequence[Any],
             chosen = parse_views(views, up=scene.framing.up) if isinstance(views, str) else views
             assert scene.mesh is not None
             mesh = load_mesh(scene.mesh)
-            w, h = scene.render.width, scene.render.height
-            cameras = shared_distance_cameras(
-                mesh.view_points, [np.asarray(d, dtype=np.float64) for _, d in chosen],
-                np.asarray(UP_AXES[scene.framing.up]), w / h)
+            cameras = view_cameras(scene, mesh, [d for _, d in chosen])
             for (view, _), camera in zip(chosen, cameras, strict=True):
                 images = {"color": renderer.render(scene, mesh, camera=camera)}
                 if aovs:

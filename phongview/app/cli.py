@@ -240,8 +240,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
     ok = sum(1 for r in records if r and r["status"] == "ok")
     failed = sum(1 for r in records if r and r["status"] != "ok")
     wall = time.perf_counter() - start
-    images = sum(int(str(r.get("views") or 0)) for i, r in enumerate(records)
-                 if r and i in set(todo) and r["status"] == "ok")
+    rendered = [records[i] for i in todo]
+    images = sum(int(str(r.get("views") or 0)) for r in rendered if r and r["status"] == "ok")
     log.log(SUCCESS, "%d items ok, %d failed, %d skipped; %.1f images/s, %.1f s", ok, failed,
             len(items) - len(todo), images / wall if wall > 0 else 0.0, wall)
     return 0 if failed == 0 else EXIT_ERROR

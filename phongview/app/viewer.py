@@ -30,7 +30,7 @@ from phongview.gl.clips import ClipJob
 from phongview.gl.context import attach_to_current_context
 from phongview.gl.renderer import Renderer
 from phongview.io.loading import load_mesh
-from phongview.io.output import save_scene, write_png
+from phongview.io.output import save_scene, write_image
 from phongview.model.framing import frame_points, view_axes
 from phongview.model.motion import turntable_cameras
 from phongview.scene.data import UP_AXIS_NAMES, Camera, Scene
@@ -167,7 +167,8 @@ class Viewer:
         stem = _beside_mesh(self.scene, "").name
         path = Path.cwd() / f"{stem}-screenshot.png"
         try:
-            write_png(path, self.renderer.render(self.frame_scene(), self.mesh))
+            scene = self.frame_scene()
+            write_image(path, self.renderer.render(scene, self.mesh), scene.render.color_space)
             self.state.message = f"screenshot {path}"
         except PhongviewError as exc:
             self.state.message = f"error: {exc}"

@@ -16,8 +16,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 from phongview.resources import asset_dir
 
 VIEWS, SIZE = "8", "256x256"
@@ -80,15 +78,12 @@ def _rss_drift(renders: int) -> tuple[float, float]:
 
 def _mesh_files(inputs: list[str]) -> list[Path]:
     """The mesh files under ``inputs`` (files and folders), as ``phongview batch`` finds
-    them (bench sits below app: it does not import the batch module)."""
-    from phongview.scene.file import MESH_SUFFIXES
+    them."""
+    from phongview.io.loading import mesh_files_in
 
-    suffixes = MESH_SUFFIXES - {".gz", ".zip", ".bz2"}
     out: list[Path] = []
     for text in inputs:
-        path = Path(text)
-        out += sorted(p for p in path.rglob("*") if p.is_file() and p.suffix.lower()
-                      in suffixes) if path.is_dir() else [path]
+        out += mesh_files_in(Path(text)) if Path(text).is_dir() else [Path(text)]
     return out
 
 
@@ -99,8 +94,7 @@ def _in_process_rate(inputs: list[str]) -> tuple[int, float]:
     from phongview.errors import PhongviewError
     from phongview.gl.renderer import Renderer
     from phongview.io.loading import load_mesh
-    from phongview.model.framing import UP_AXES
-    from phongview.model.motion import shared_distance_cameras
+    from phongview.model.motion import view_cameras
     from phongview.model.views import fibonacci_views
     from phongview.scene.data import Scene
 
@@ -115,8 +109,7 @@ def _in_process_rate(inputs: list[str]) -> tuple[int, float]:
                 mesh = load_mesh(scene.mesh)
             except PhongviewError:
                 continue
-            up = np.asarray(UP_AXES["+Y"])
-            for camera in shared_distance_cameras(mesh.view_points, directions, up, 1.0):
+            for camera in view_cameras(scene, mesh, directions):
                 renderer.render(scene, mesh, camera=camera)
                 renderer.render_aovs(scene, mesh, camera=camera)
                 images += 1

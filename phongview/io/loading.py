@@ -27,6 +27,7 @@ from phongview.io.objects import (
 )
 from phongview.io.surfaces import build_surface, finish_mesh
 from phongview.scene.data import MeshSource
+from phongview.scene.file import MESH_SUFFIXES
 
 log = logging.getLogger("phongview")
 
@@ -85,6 +86,16 @@ def load_mesh(source: MeshSource) -> Mesh:
     loaded = _read(path)
     mtl = materials.read_mtl_overrides(path)
     return mesh_from_trimesh(loaded, source, path, mtl, materials.wrap_modes(path, mtl))
+
+
+#: Extensions searched for in folders (archives only when named: they may hold anything).
+FOLDER_SUFFIXES = MESH_SUFFIXES - {".gz", ".zip", ".bz2"}
+
+
+def mesh_files_in(folder: Path) -> list[Path]:
+    """The mesh files under ``folder``, recursively, sorted (``phongview batch``'s search)."""
+    return sorted(p for p in Path(folder).rglob("*")
+                  if p.is_file() and p.suffix.lower() in FOLDER_SUFFIXES)
 
 
 class LoadedMeshes:

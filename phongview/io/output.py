@@ -73,18 +73,6 @@ def _png_colour(color_space: str) -> Any:
     return info
 
 
-def write_png(path: Path, rgba: np.ndarray, color_space: str = "srgb") -> None:
-    """Write an (H, W, 4) uint8 image as an RGBA PNG, whatever ``path`` is called (the
-    viewer's screenshots), atomically (what render() returns, as is: RGB would be 15% smaller
-    and no faster to write)."""
-    from PIL import Image
-
-    image = Image.fromarray(np.ascontiguousarray(rgba), "RGBA")
-    info = _png_colour(color_space)
-    write_atomic_with(path, lambda f: image.save(f, format="PNG",
-                                                 compress_level=PNG_COMPRESS_LEVEL, pnginfo=info))
-
-
 def save_scene(scene: Scene, path: str | os.PathLike[str]) -> None:
     """Write ``scene`` to ``path`` atomically; its mesh path relative to the file's folder."""
     path = Path(path)

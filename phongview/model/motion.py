@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
+from phongview.geometry.mesh import Mesh
 from phongview.geometry.topology import extent
 from phongview.model.framing import DEFAULT_FOV_Y, FILL, UP_AXES, view_axes
 from phongview.model.transforms import rotation_about
-from phongview.scene.data import Camera
+from phongview.scene.data import Camera, Scene
 
 #: A turntable's elevation stays this far from the poles (looking along the axis has no
 #: "up" to keep).
@@ -66,6 +68,15 @@ def turntable_cameras(points: np.ndarray, frames: int, *, turns: float = 1.0,
     directions = [_direction(2.0 * math.pi * turns * k / frames, elevation, d0, up_vec)
                   for k in range(frames)]
     return shared_distance_cameras(points, directions, up_vec, aspect, fov_y_deg, fill)
+
+
+def view_cameras(scene: Scene, mesh: Mesh, directions: Sequence[Any]) -> list[Camera]:
+    """A dataset's cameras: one per direction (target to camera), framing ``mesh`` at the
+    scene's size about its up axis, all at one distance (``shared_distance_cameras``)."""
+    return shared_distance_cameras(mesh.view_points,
+                                   [np.asarray(d, dtype=np.float64) for d in directions],
+                                   _world_up(scene.framing.up),
+                                   scene.render.width / scene.render.height)
 
 
 def _up_for(d: np.ndarray, up_vec: np.ndarray) -> np.ndarray:
