@@ -30,22 +30,45 @@ IDLE_CPU_LIMIT = 0.02
 
 @pytest.fixture(scope="module")
 def display():
-    number = 90 + os.getpid() % 9
-    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "800x600x24", "-nolisten",
-                               "tcp"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    socket = Path(f"/tmp/.X11-unix/X{number}")
-    for _ in range(100):
-        if socket.exists():
-            break
-        time.sleep(0.05)
+    """A fresh Xvfb, handed out once it accepts connections. ``-displayfd`` makes the server
+    pick a free number and write it when it is ready: waiting for the socket file instead
+    raced, because a killed server leaves its socket behind and the next one at that number
+    was taken as ready before it listened (CI failed so, 1 run in 3)."""
+    read, write = os.pipe()
+    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "800x600x24",
+                               "-nolisten", "tcp"], pass_fds=(write,),
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    os.close(write)
+    with os.fdopen(read) as ready:
+        number = ready.readline().strip()  # empty if the server ended before it was ready
+    if not number:
+        server.kill()
+        raise RuntimeError(f"Xvfb did not start: {server.communicate()[1].decode()[-500:]}")
     yield f":{number}"
     server.terminate()
     server.wait(timeout=10)
 
 
 def xdo(display, *args, check=True):
-    return subprocess.run(["xdotool", *args], env={**os.environ, "DISPLAY": display},
-                          capture_output=True, text=True, timeout=30, check=check).stdout
+    proc = subprocess.run(["xdotool", *args], env={**os.environ, "DISPLAY": display},
+                          capture_output=True, text=True, timeout=30)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"xdotool {' '.join(args)}: exit {proc.returncode}: {proc.stderr}")
+    return proc.stdout
+
+
+def viewer_window(display, viewer, timeout=60.0):
+    """The id of the viewer's mapped window, polled until it appears; if the viewer ends
+    first, its stderr says why."""
+    end = time.time() + timeout
+    while time.time() < end:
+        found = xdo(display, "search", "--onlyvisible", "--name", "phongview", check=False)
+        if found.split():
+            return found.split()[0]
+        if viewer.poll() is not None:
+            raise AssertionError(f"the viewer ended ({viewer.returncode}): {viewer.stderr.read()}")
+        time.sleep(0.1)
+    raise AssertionError("the viewer's window did not appear in time")
 
 
 def grab(display, window):
@@ -107,7 +130,7 @@ def test_orbit_save_and_parity(needs_gl, display, scene_file, tmp_path):
          str(out), "--size", f"{SIZE[0]}x{SIZE[1]}"],
         env=env, stderr=subprocess.PIPE, text=True)
     try:
-        window = xdo(display, "search", "--sync", "--onlyvisible", "--name", "phongview").split()[0]
+        window = viewer_window(display, viewer)
         xdo(display, "windowfocus", "--sync", window, check=False)
         with_panel = settled_frame(display, window)
         xdo(display, "key", "--window", window, "Tab")  # hide the panel: the bare render
@@ -206,7 +229,7 @@ def test_first_frame_equals_render(needs_gl, display, tmp_path, view):
          "--view", view], env={**os.environ, "DISPLAY": display}, stderr=subprocess.PIPE,
         text=True)
     try:
-        window = xdo(display, "search", "--sync", "--onlyvisible", "--name", "phongview").split()[0]
+        window = viewer_window(display, viewer)
         window_pixels = settled_frame(display, window)
     finally:
         viewer.terminate()
