@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import phongview
+from phongview.app.notebook import _hex
 
 pytest.importorskip("jupyter_rfb", reason="the notebook extra is not installed")
 ROOT = Path(__file__).resolve().parent.parent
@@ -56,6 +57,38 @@ def test_a_control_change_renders_the_new_scene(view, gl):
     shading = next(w for w in view.controls.children if w.description == "shading")
     shading.value = "flat"
     assert view.scene.render.shading == "flat"
+
+
+def test_a_scene_set_from_code_shows_in_the_controls(view):
+    """``view.scene = ...`` moves the controls to it without applying them back; a scene
+    with another number of lights gets its own light rows."""
+    def control(name):
+        return next(w for w in view.controls.children if w.description == name)
+
+    before = view.scene
+    view.scene = before.with_settings(material={"diffuse": (0.8, 0.3, 0.2), "shininess": 64.0},
+                                      shading="gouraud")
+    assert control("k_d").value == _hex((0.8, 0.3, 0.2))
+    assert control("shininess").value == 64.0 and control("shading").value == "gouraud"
+    assert view.scene.material.diffuse == (0.8, 0.3, 0.2)  # not rounded through the picker
+    view.scene = before.with_settings(lights=before.lights[:1])
+    assert [w.description for w in view.controls.children if w.description.endswith(" on")] \
+        == ["light 0 on"]
+    control("light 0 on").value = False  # the rebuilt rows still apply
+    assert not view.scene.lights[0].enabled
+
+
+def test_late_echoes_from_the_page_are_not_edits(view):
+    """The page sends back what it was given, rounded and late (seen in JupyterLab: the
+    initial 32 came back as 31.99999999999997 after the kernel had set 64)."""
+    slider = next(w for w in view.controls.children if w.description == "shininess")
+    first = view.scene.material.over(view._mesh.surfaces[0].material).shininess
+    view.scene = view.scene.with_settings(material={"shininess": 64.0})
+    slider.value = first * (1 - 1e-15)  # the late echo of the first value
+    slider.value = 64.0 * (1 - 1e-15)   # and of the second
+    assert view.scene.material.shininess == 64.0
+    slider.value = 100.0  # an edit
+    assert view.scene.material.shininess == 100.0
 
 
 def test_a_burst_of_events_draws_only_a_few_frames(view):

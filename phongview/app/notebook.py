@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +28,8 @@ from phongview.scene.data import COLOR_SPACES, NORMALS_MODES, SHADING_MODES, Sce
 #: The interactive frame's scale while the pointer is down (full size when released).
 MOVING_SCALE = 0.5
 MAX_SHININESS = 10000.0
+#: How many of the values the kernel gave a control still count as echoes when they return.
+ECHOES = 8
 
 
 def _libraries() -> tuple[Any, Any]:
@@ -45,6 +48,15 @@ def _hex(color: tuple[float, float, float]) -> str:
 
     encoded = np.round(linear_to_srgb(np.clip(np.asarray(color), 0.0, 1.0)) * 255).astype(int)
     return "#" + "".join(f"{c:02x}" for c in encoded)
+
+
+def _same(shown: Any, current: Any) -> bool:
+    """Whether a control's value is the one it shows for the current scene."""
+    if isinstance(shown, str) and isinstance(current, str):
+        return shown.lower() == current.lower()
+    if isinstance(shown, float) and isinstance(current, float):
+        return math.isclose(shown, current, rel_tol=1e-9)
+    return bool(shown == current)
 
 
 def _linear(text: str) -> tuple[float, float, float]:
@@ -114,6 +126,7 @@ class NotebookView:
             assert scene.mesh is not None
             self._mesh = load_mesh(scene.mesh)
         self._scene, self._fresh = scene, None
+        self._sync_controls()
         self.canvas.request_draw()
 
     def _change(self, **settings: Any) -> None:
@@ -187,40 +200,99 @@ class NotebookView:
 
     # -- the controls --------------------------------------------------------------------------
     def _build_controls(self, ipywidgets: Any) -> Any:
-        s = self._scene
-        m = s.material.over(self._mesh.surfaces[0].material)
-        rows = []
+        self._ipywidgets = ipywidgets
+        self._bindings: list[tuple[Callable[[Any], None], Callable[[Scene], Any]]] = []
+        self._syncing = False
+        return ipywidgets.VBox(self._rows())
 
-        def colour(label: str, value: tuple[float, float, float], apply: Any) -> None:
-            picker = ipywidgets.ColorPicker(description=label, value=_hex(value))
-            picker.observe(lambda change: apply(_linear(change["new"])), names="value")
-            rows.append(picker)
+    def _material(self, scene: Scene) -> Any:
+        return scene.material.over(self._mesh.surfaces[0].material)
 
-        for name, label in (("ambient", "k_a"), ("diffuse", "k_d"), ("specular", "k_s")):
-            colour(label, getattr(m, name), lambda v, n=name: self._change(
-                material=dataclasses.replace(self._scene.material, **{n: v})))
-        shininess = ipywidgets.FloatLogSlider(value=max(m.shininess or 1.0, 1.0), base=10,
-                                              min=0, max=math.log10(MAX_SHININESS),
-                                              description="shininess")
-        shininess.observe(lambda c: self._change(material=dataclasses.replace(
-            self._scene.material, shininess=float(c["new"]))), names="value")
-        rows.append(shininess)
-        colour("i_a", s.ambient.color, lambda v: self._change(ambient=v))
-        for i, light in enumerate(s.lights):
-            colour(f"light {i}", light.diffuse, lambda v, i=i: self._set_light(i, diffuse=v))
-            on = ipywidgets.Checkbox(value=light.enabled, description=f"light {i} on")
-            on.observe(lambda c, i=i: self._set_light(i, enabled=bool(c["new"])), names="value")
-            rows.append(on)
-        for label, choices, current, apply in (
-                ("normals", NORMALS_MODES, s.mesh.normals if s.mesh else "auto",
-                 lambda v: self._set_normals(v)),
-                ("shading", SHADING_MODES, s.render.shading, lambda v: self._change(shading=v)),
-                ("colour", COLOR_SPACES, s.render.color_space,
-                 lambda v: self._change(color_space=v))):
-            menu = ipywidgets.Dropdown(options=list(choices), value=current, description=label)
-            menu.observe(lambda c, apply=apply: apply(c["new"]), names="value")
-            rows.append(menu)
-        return ipywidgets.VBox(rows)
+    def _bind(self, control: Any, read: Callable[[Scene], Any], apply: Any) -> Any:
+        """``control`` shows ``read(scene)`` and applies a user's change with ``apply``;
+        a scene set from code updates it without applying it back."""
+        shown = [control.value]  # what the kernel has set it to, latest last
+
+        def changed(change: dict[str, Any]) -> None:
+            # The page echoes the values it is given, late and rounded: a log slider sends
+            # 31.99999999999997 for 32, possibly after the kernel has moved it on to 64.
+            # Those are not edits; only a value the kernel never set is.
+            if self._syncing or any(_same(change["new"], value) for value in shown):
+                return
+            apply(change["new"])
+
+        def show(value: Any) -> None:
+            if not _same(value, shown[-1]):
+                shown[:] = [*shown[-(ECHOES - 1):], value]
+            control.value = value
+
+        control.observe(changed, names="value")
+        self._bindings.append((show, read))
+        return control
+
+    def _rows(self) -> list[Any]:
+        ipywidgets, s = self._ipywidgets, self._scene
+        self._bindings.clear()
+        self._light_rows = len(s.lights)
+
+        def colour(label: str, read: Callable[[Scene], Any], apply: Any) -> Any:
+            picker = ipywidgets.ColorPicker(description=label, value=_hex(read(s)))
+            return self._bind(picker, lambda scene: _hex(read(scene)),
+                              lambda text: apply(_linear(text)))
+
+        def material(name: str) -> Callable[[Any], None]:
+            return lambda v: self._change(material=dataclasses.replace(self._scene.material,
+                                                                       **{name: v}))
+
+        def term(name: str) -> Callable[[Scene], Any]:
+            return lambda scene: getattr(self._material(scene), name)
+
+        rows = [colour(label, term(name), material(name))
+                for name, label in (("ambient", "k_a"), ("diffuse", "k_d"),
+                                    ("specular", "k_s"))]
+
+        def shininess(scene: Scene) -> float:
+            return max(self._material(scene).shininess or 1.0, 1.0)
+
+        rows.append(self._bind(ipywidgets.FloatLogSlider(
+            value=shininess(s), base=10, min=0, max=math.log10(MAX_SHININESS),
+            step=None, readout_format=".3g", description="shininess"),  # step: no snapping
+            shininess, lambda v: material("shininess")(float(v))))
+        rows.append(colour("i_a", lambda scene: scene.ambient.color,
+                           lambda v: self._change(ambient=v)))
+        def light(i: int, name: str) -> tuple[Callable[[Scene], Any], Callable[[Any], None]]:
+            """(read, apply) of light ``i``'s field ``name``."""
+            return (lambda scene: getattr(scene.lights[i], name),
+                    lambda v: self._set_light(i, **{name: v}))
+
+        for i, each in enumerate(s.lights):
+            rows.append(colour(f"light {i}", *light(i, "diffuse")))
+            on = ipywidgets.Checkbox(value=each.enabled, description=f"light {i} on")
+            rows.append(self._bind(on, *light(i, "enabled")))
+        menus: tuple[tuple[str, tuple[str, ...], Callable[[Scene], str], Any], ...] = (
+            ("normals", NORMALS_MODES, lambda scene: scene.mesh.normals if scene.mesh else "auto",
+             self._set_normals),
+            ("shading", SHADING_MODES, lambda scene: scene.render.shading,
+             lambda v: self._change(shading=v)),
+            ("colour", COLOR_SPACES, lambda scene: scene.render.color_space,
+             lambda v: self._change(color_space=v)))
+        for label, choices, read, apply in menus:
+            rows.append(self._bind(ipywidgets.Dropdown(options=list(choices), value=read(s),
+                                                       description=label), read, apply))
+        return rows
+
+    def _sync_controls(self) -> None:
+        """Show the current scene in the controls (after ``view.scene = ...``); a different
+        number of lights rebuilds them."""
+        if self._light_rows != len(self._scene.lights):
+            self.controls.children = self._rows()
+            return
+        self._syncing = True
+        try:
+            for show, read in self._bindings:
+                show(read(self._scene))
+        finally:
+            self._syncing = False
 
     def _set_light(self, index: int, **changes: Any) -> None:
         lights = list(self._scene.lights)
