@@ -49,6 +49,30 @@ def test_png_frames_equal_single_renders(needs_gl, gl, tmp_path):
         assert np.array_equal(frame, single), f"frame {k}"
 
 
+@pytest.mark.parametrize("color_space", ["srgb", "linear"])
+def test_png_frames_through_ffmpeg_or_pillow_are_the_same_image(gl, tmp_path, monkeypatch,
+                                                                 color_space):
+    """Numbered PNG frames go through FFmpeg's encoder where PyAV is installed (twice as
+    fast as Pillow's) and through Pillow otherwise: the same pixels, odd sizes included, and
+    the colour chunks ``write_image`` writes (sRGB, or gAMA 1.0 for linear)."""
+    pytest.importorskip("av")
+    scene = _scene(color_space=color_space).with_settings(width=97, height=71)
+    mesh = load_mesh(scene.mesh)
+    cameras = turntable_for(scene, mesh, 3)
+    write_clip(gl, scene, mesh, cameras, tmp_path / "ffmpeg" / "%d.png")
+    monkeypatch.setitem(sys.modules, "av", None)
+    write_clip(gl, scene, mesh, cameras, tmp_path / "pillow" / "%d.png")
+    for k in range(3):
+        a, b = (Image.open(tmp_path / kind / f"{k}.png") for kind in ("ffmpeg", "pillow"))
+        assert a.mode == b.mode == "RGBA" and np.array_equal(np.asarray(a), np.asarray(b))
+        if color_space == "srgb":
+            assert "srgb" in a.info and "srgb" in b.info
+        else:
+            assert a.info.get("gamma") == b.info.get("gamma") == 1.0
+            assert "srgb" not in a.info
+        assert a.info.get("dpi", (1, 1))[0] == a.info.get("dpi", (1, 1))[1]  # square pixels
+
+
 def test_every_frame_holds_the_model_and_the_widest_fills(gl):
     scene = _scene()
     mesh = load_mesh(scene.mesh)

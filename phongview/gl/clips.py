@@ -78,7 +78,7 @@ def write_clip(renderer: Renderer, scene: Scene, mesh: Mesh, cameras: Sequence[C
                output: Path, fps: float = 30.0, dither: bool = False) -> None:
     """Render ``cameras`` and write them to ``output`` as a clip, atomically: an error or
     Ctrl+C leaves no file, and no frames, behind."""
-    writer: ClipWriter = open_clip(output, fps, dither)
+    writer: ClipWriter = open_clip(output, fps, dither, scene.render.color_space)
     with writer:
         render_frames(renderer, scene, mesh, cameras, writer.add)
 
@@ -90,7 +90,7 @@ class ClipJob:
     def __init__(self, scene: Scene, mesh: Mesh, cameras: Sequence[Camera], output: Path,
                  fps: float = 30.0) -> None:
         self.scene, self.mesh, self.cameras, self.output = scene, mesh, list(cameras), output
-        self.writer = open_clip(output, fps)
+        self.writer = open_clip(output, fps, color_space=scene.render.color_space)
         self.done = 0
 
     def step(self, renderer: Renderer) -> bool:

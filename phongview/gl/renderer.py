@@ -8,6 +8,7 @@ mesh from ``phongview.io.loading.LoadedMeshes``.
 
 from __future__ import annotations
 
+import ctypes
 import logging
 from collections import OrderedDict
 from typing import TYPE_CHECKING, Any, Self, cast
@@ -17,7 +18,7 @@ import numpy as np
 from phongview.errors import PhongviewError
 from phongview.geometry.mesh import Mesh, Surface
 from phongview.gl import gpu
-from phongview.gl.context import create_headless_context
+from phongview.gl.context import create_headless_context, gl_function
 from phongview.gl.shaders import name_sources, shader_source
 from phongview.io.loading import LoadedMeshes
 from phongview.model.color import linear_to_srgb
@@ -94,6 +95,7 @@ class Renderer:
         #: > 0: surfaces over this many triangles drawn in batches finished one by one, which
         #: bounds a software rasteriser's memory at some cost in speed (see SOFTWARE_BATCH).
         self.batch_triangles = 0
+        self._gl_finish = gl_function(self.ctx, "glFinish", ctypes.CFUNCTYPE(None))
 
     # -- lifetime ---------------------------------------------------------------------------
     def __enter__(self) -> Self:
@@ -258,6 +260,7 @@ class Renderer:
             self._set_culling(False)  # every surface a pixel shows, from either side
             for gpu_surface in uploaded.surfaces:
                 gpu_surface.vao(self.ctx, program).render()
+            self._wait()
             data = target.output.read(components=4, dtype="f4")
         image = np.frombuffer(data, dtype=np.float32).reshape(h, w, 4)[::-1]
         return np.ascontiguousarray(image[..., 3]), np.ascontiguousarray(image[..., :3])
@@ -267,7 +270,15 @@ class Renderer:
         target = self.target(settings.width, settings.height, settings.msaa,
                              settings.color_space == "srgb")
         self.draw(scene, mesh, target)
+        self._wait()
         return read_back(target)
+
+    def _wait(self) -> None:
+        """Wait for the frame with Python's GIL released (a ctypes call releases it):
+        moderngl's read holds it while the GL finishes, and a thread encoding the previous
+        frame of a clip then got 12% of a core instead of the 30% the renderer leaves idle."""
+        if self._gl_finish is not None:
+            self._gl_finish()
 
     def draw(self, scene: Scene, mesh: Mesh | None, target: gpu.Target,
              linear: bool = False) -> None:

@@ -13,13 +13,13 @@ import shutil
 import tempfile
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from phongview.errors import PhongviewError
-from phongview.io.atomic import write_atomic_with
-from phongview.io.output import image_format, write_image
+from phongview.io.atomic import write_atomic, write_atomic_with
+from phongview.io.output import PNG_COMPRESS_LEVEL, image_format, write_image
 
 #: Frames sampled (evenly) to build a GIF's one palette for the whole clip.
 PALETTE_SAMPLES = 16
@@ -130,20 +130,23 @@ class _Mp4(ClipWriter):
         self.stream: Any = None
 
     def add(self, rgba: np.ndarray) -> None:
-        rgb = np.ascontiguousarray(rgba[..., :3])
-        h, w = rgb.shape[:2]
-        rgb = np.pad(rgb, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+        # The RGBA frame as it is: FFmpeg converts it to yuv420p itself, and taking RGB out
+        # first cost a third more (5.7 against 4.0 ms of CPU a 512x512 frame, with x264).
+        h, w = rgba.shape[:2]
+        if h % 2 or w % 2:
+            rgba = np.pad(rgba, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
+        rgba = np.ascontiguousarray(rgba)
         if self.stream is None:
             from fractions import Fraction
 
             self.stream = self.container.add_stream(
                 "libx264", rate=Fraction(self.fps).limit_denominator(1001))
-            self.stream.width, self.stream.height = rgb.shape[1], rgb.shape[0]
+            self.stream.width, self.stream.height = rgba.shape[1], rgba.shape[0]
             self.stream.pix_fmt = "yuv420p"
             # crf 18: visually lossless; veryfast: 3.6 against 4.4 ms a 512x512 frame
             # (medium), for about the same size, so the encoder keeps up with the renderer.
             self.stream.options = {"crf": "18", "preset": "veryfast"}
-        frame = self.av.VideoFrame.from_ndarray(rgb, format="rgb24")
+        frame = self.av.VideoFrame.from_ndarray(rgba, format="rgba")
         for packet in self.stream.encode(frame):
             self.container.mux(packet)
         self.count += 1
@@ -173,16 +176,21 @@ class _Numbered(ClipWriter):
     """``frames/%04d.png``: one image a frame (any image extension), each written atomically;
     ``abort`` removes them, and the folder if this writer made it."""
 
-    def __init__(self, path: Path, fps: float) -> None:
+    def __init__(self, path: Path, fps: float, color_space: str = "srgb") -> None:
         super().__init__(path, fps)
-        image_format(Path(str(path) % 0))  # an unknown extension fails before any frame
+        fmt, _ = image_format(Path(str(path) % 0))  # an unknown extension fails before any frame
         self.made_folder = not self.path.parent.exists()
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.written: list[Path] = []
+        self.color_space = color_space
+        self.png = _FfmpegPng.if_available(color_space) if fmt == "PNG" else None
 
     def add(self, rgba: np.ndarray) -> None:
         out = Path(str(self.path) % self.count)
-        write_image(out, rgba)
+        if self.png is not None:
+            write_atomic(out, self.png.encode(rgba))
+        else:
+            write_image(out, rgba, self.color_space)
         self.written.append(out)
         self.count += 1
 
@@ -197,6 +205,41 @@ class _Numbered(ClipWriter):
             shutil.rmtree(self.path.parent, ignore_errors=True)
 
 
+class _FfmpegPng:
+    """PNG frames through FFmpeg's encoder (PyAV, where the ``[video]`` extra is installed):
+    5.2 ms a 512x512 RGBA frame against Pillow's 10-12 ms at the same zlib level 1 (Pillow
+    tries all five row filters on every row; this uses the Sub filter), for files about 30%
+    larger. The same pixels, and the same colour chunks as ``write_image``'s (sRGB and gAMA,
+    or gAMA 1.0 for linear), with FFmpeg's cHRM beside them. A clip's frames share a size."""
+
+    def __init__(self, av: Any, color_space: str) -> None:
+        self.av, self.ctx = av, cast(Any, None)  # the codec context, made at the first frame
+        # ITU-T H.273 code points: transfer 13 is sRGB, 8 linear; primaries 1 are BT.709/sRGB.
+        self.trc = 13 if color_space == "srgb" else 8
+
+    @classmethod
+    def if_available(cls, color_space: str) -> _FfmpegPng | None:
+        try:
+            import av
+        except ImportError:
+            return None
+        return cls(av, color_space)
+
+    def encode(self, rgba: np.ndarray) -> bytes:
+        h, w = rgba.shape[:2]
+        if self.ctx is None:
+            from fractions import Fraction
+
+            self.ctx = self.av.CodecContext.create("png", "w")
+            self.ctx.width, self.ctx.height, self.ctx.pix_fmt = w, h, "rgba"
+            self.ctx.sample_aspect_ratio = Fraction(1, 1)  # square pixels (pHYs 1:1)
+            self.ctx.color_trc, self.ctx.color_primaries = self.trc, 1
+            self.ctx.options = {"pred": "sub", "compression_level": str(PNG_COMPRESS_LEVEL)}
+        frame = self.av.VideoFrame.from_ndarray(np.ascontiguousarray(rgba), format="rgba")
+        frame.color_trc, frame.color_primaries = self.trc, 1
+        return b"".join(bytes(packet) for packet in self.ctx.encode(frame))
+
+
 CLIP_SUFFIXES = (".gif", ".webp", ".mp4")
 
 
@@ -205,12 +248,13 @@ def is_clip(path: str | Path) -> bool:
     return Path(path).suffix.lower() in CLIP_SUFFIXES or bool(_FRAME_NUMBER.search(str(path)))
 
 
-def open_clip(path: str | Path, fps: float = 30.0, dither: bool = False) -> ClipWriter:
+def open_clip(path: str | Path, fps: float = 30.0, dither: bool = False,
+              color_space: str = "srgb") -> ClipWriter:
     """The writer for ``path``: .gif, .webp, .mp4, or a pattern with a frame number such
-    as ``frames/%04d.png``. One line for anything else."""
+    as ``frames/%04d.png`` (whose files say ``color_space``). One line for anything else."""
     path = Path(path)
     if _FRAME_NUMBER.search(str(path)):
-        return _Numbered(path, fps)
+        return _Numbered(path, fps, color_space)
     suffix = path.suffix.lower()
     if suffix == ".gif":
         return _Gif(path, fps, dither)
