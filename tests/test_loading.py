@@ -382,3 +382,23 @@ def test_a_gltf_highlight_is_as_wide_as_its_blinn_lobe(roughness):
     assert half_phong != pytest.approx(d[np.argmax(np.cos(d) ** blinn < 0.5)], abs=1e-3)
     if roughness <= 0.3:  # narrow lobes: a quarter of the Blinn exponent
         assert phong == pytest.approx(blinn / 4, rel=0.02)
+
+
+def test_the_obj_readers_vectorised_steps_equal_their_plain_forms():
+    """The fast OBJ reader's row unique (one int64 key a row) equals np.unique(axis=0),
+    overflowing bounds included; its one-pass face check takes only single-spaced
+    triangles of one form, and the plain path reads everything else."""
+    from phongview.io.fastload import _corners, _uniform_triangles, _unique_rows
+
+    rng = np.random.default_rng(3)
+    for rows in (rng.integers(0, 9, (500, 3)), np.array([[2**40, 2**30, 1], [0, 0, 0]])):
+        want, where = np.unique(rows, axis=0, return_inverse=True)
+        got, at = _unique_rows(rows)
+        assert np.array_equal(got, want) and np.array_equal(at.ravel(), where.ravel())
+    assert _uniform_triangles(["1/2 3/4 5/6"]).tolist() == [[1, 2, 0], [3, 4, 0], [5, 6, 0]]
+    assert _uniform_triangles(["1//2 3/4/5 6//7"]).tolist() == [[1, 0, 2], [3, 4, 5], [6, 0, 7]]
+    for odd in ("1/2 3/4/5 6", "1 2 3 4", "1  2 3", "-1 2 3", "1 2 3 "):
+        assert _uniform_triangles([odd]) is None
+    assert _corners(["1 2 3 4"]).tolist() == [[1, 0, 0], [2, 0, 0], [3, 0, 0],
+                                              [1, 0, 0], [3, 0, 0], [4, 0, 0]]
+    assert _corners(["1  2\t3 "]).tolist() == [[1, 0, 0], [2, 0, 0], [3, 0, 0]]

@@ -9,6 +9,7 @@ The results equal trimesh's path: the same vertices, faces, normals and material
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -125,7 +126,7 @@ class _ObjText:
     v: list[str] = field(default_factory=list)
     vt: list[str] = field(default_factory=list)
     vn: list[str] = field(default_factory=list)
-    faces: dict[str, list[list[str]]] = field(default_factory=dict)  # by material name
+    faces: dict[str, list[str]] = field(default_factory=dict)  # corner text, by material
     mtllibs: list[str] = field(default_factory=list)
 
 
@@ -133,15 +134,20 @@ def _obj_lines(text: str) -> _ObjText:
     out = _ObjText()
     current = out.faces.setdefault("", [])
     targets = {"v": out.v, "vt": out.vt, "vn": out.vn}
+    comments = "#" in text
     for raw in text.splitlines():
-        parts = raw.split("#", 1)[0].split(None, 1)
-        if not parts:
-            continue
-        key, rest = parts[0], (parts[1] if len(parts) > 1 else "")
+        if comments:
+            raw = raw.split("#", 1)[0]
+        key, space, rest = raw.partition(" ")  # the usual "key rest" without a list
+        if not space or not key:  # tabs, leading blanks, a bare key: split it fully
+            parts = raw.split(None, 1)
+            if not parts:
+                continue
+            key, rest = parts[0], (parts[1] if len(parts) > 1 else "")
         if key in targets:
             targets[key].append(rest)
         elif key == "f":
-            current.append(rest.split())
+            current.append(rest)
         elif key == "usemtl":
             current = out.faces.setdefault(rest.strip(), [])
         elif key == "mtllib":
@@ -152,27 +158,41 @@ def _obj_lines(text: str) -> _ObjText:
 
 
 def _floats(lines: list[str], width: int) -> np.ndarray:
-    values = np.array(" ".join(lines).split(), dtype=np.float64) if lines else np.zeros(0)
+    values = _numbers(" ".join(lines), np.float64) if lines else np.zeros(0)
     if values.size != width * len(lines):
         raise _NotFast  # e.g. "v x y z r g b" vertex colours, or "vt u v w"
     return values.reshape(-1, width)
 
 
-def _uniform_triangles(faces: list[list[str]]) -> np.ndarray | None:
-    """The vectorised common case: every face a triangle written in one form (a, a/b, a//c
-    or a/b/c). None where the faces are mixed."""
-    if any(len(f) != 3 for f in faces):
+_DIGITS = str.maketrans("", "", "0123456789")
+
+
+def _numbers(text: str, dtype: type) -> np.ndarray:
+    """The whitespace-separated numbers of ``text``, parsed in C (a sixth of the time of
+    ``np.array(text.split())``); anything unreadable raises, and trimesh reads the file."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy only warns where it stops early
+        return np.fromstring(text, dtype=dtype, sep=" ")
+
+
+def _uniform_triangles(faces: list[str]) -> np.ndarray | None:
+    """The vectorised common case: every face a triangle of three single-spaced corners in
+    one form (a, a/b, a//c or a/b/c), checked on the joined text in one pass: with the
+    digits taken out, each face leaves only its slashes and two spaces (mixed forms could
+    match a total count while the tokens differ; a sign fails too). None otherwise."""
+    if not faces:
         return None
-    slashes = faces[0][0].count("/")
-    if {token.count("/") for face in faces for token in face} != {slashes}:
-        return None  # mixed forms: a total count could match while the tokens differ
-    text = " ".join(" ".join(f) for f in faces)
-    values = np.array(text.replace("//", "/0/").replace("/", " ").split(), dtype=np.int64)
+    slashes = faces[0].split(None, 1)[0].count("/")
+    text = "\n".join(faces)
+    one = "/" * slashes
+    if slashes > 2 or text.translate(_DIGITS) != "\n".join([f"{one} {one} {one}"] * len(faces)):
+        return None
+    values = _numbers(text.replace("\n", " ").replace("//", "/0/").replace("/", " "), np.int64)
     table = values.reshape(len(faces) * 3, slashes + 1)
     return np.pad(table, ((0, 0), (0, 2 - slashes)))
 
 
-def _corners(faces: list[list[str]]) -> np.ndarray:
+def _corners(faces: list[str]) -> np.ndarray:
     """(K, 3) 1-based (v, vt, vn) per triangle corner, fan-triangulated; 0 where absent."""
     fast = _uniform_triangles(faces)
     if fast is not None:
@@ -180,7 +200,7 @@ def _corners(faces: list[list[str]]) -> np.ndarray:
             raise _NotFast
         return fast
     rows: list[list[str]] = []
-    for face in faces:
+    for face in (line.split() for line in faces):
         if len(face) < 3:
             raise _NotFast
         ids = [(tok.split("/") + ["", ""])[:3] for tok in face]
@@ -192,12 +212,26 @@ def _corners(faces: list[list[str]]) -> np.ndarray:
     return table.reshape(-1, 3)
 
 
+def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(rows, axis=0, return_inverse=True)`` for non-negative (K, 3) int64 rows:
+    one int64 key a row, which sorts as the rows sort, and a 1-D unique (a fifth of the
+    time: axis=0 sorts the rows as opaque records)."""
+    bounds = [int(b) for b in rows.max(axis=0) + 1]
+    if bounds[0] * bounds[1] * bounds[2] >= 1 << 62:  # keys would overflow
+        return np.unique(rows, axis=0, return_inverse=True)
+    keys = (rows[:, 0] * bounds[1] + rows[:, 1]) * bounds[2] + rows[:, 2]
+    unique_keys, inverse = np.unique(keys, return_inverse=True)
+    first = np.empty(len(unique_keys), dtype=np.int64)
+    first[inverse] = np.arange(len(rows))  # a row of each key
+    return rows[first], inverse
+
+
 def _obj_geometry(corners: np.ndarray, v: np.ndarray, vt: np.ndarray, vn: np.ndarray,
                   look_for: materials.LookFactory) -> RawGeometry:
     """One vertex per distinct (v, vt, vn) corner, as trimesh splits them."""
     has_vt, has_vn = bool(np.all(corners[:, 1] > 0)), bool(np.all(corners[:, 2] > 0))
     key = corners * np.array([1, int(has_vt), int(has_vn)])
-    unique, inverse = np.unique(key, axis=0, return_inverse=True)
+    unique, inverse = _unique_rows(key)
     if unique[:, 0].max() > len(v) or (has_vt and unique[:, 1].max() > len(vt)) or (
             has_vn and unique[:, 2].max() > len(vn)) or unique[:, 0].min() < 1:
         raise _NotFast  # out of range: trimesh's path reports it
