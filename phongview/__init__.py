@@ -48,7 +48,7 @@ def __getattr__(name: str) -> object:
 
         return show
     if name == "render_many":
-        from phongview.app.batch import render_many
+        from phongview.app.many import render_many
 
         return render_many
     raise AttributeError(f"module 'phongview' has no attribute {name!r}")

@@ -277,6 +277,28 @@ def test_render_many_yields_arrays(gl, needs_gl):
         list(phongview.render_many([MODELS / "sphere.obj"], aovs=("albedo",)))
 
 
+def test_render_many_on_workers_yields_what_one_process_does(needs_gl, tmp_path):
+    """workers=2: spawned processes, the same arrays in input order as in this process; a
+    bad item raises its error at its turn, after the items before it."""
+    import trimesh
+
+    items = [MODELS / "sphere.obj", trimesh.creation.box(), MODELS / "featuretype.STL"]
+    settings = {"views": "front,iso", "aovs": ("depth", "normal"), "width": 40, "height": 30}
+    here = list(phongview.render_many(items, **settings))
+    pooled = list(phongview.render_many(items, workers=2, **settings))
+    assert [v for _, v, _ in pooled] == [v for _, v, _ in here]
+    for (_, _, a), (_, _, b) in zip(here, pooled, strict=True):
+        assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+    seen = []
+    with pytest.raises(phongview.PhongviewError, match="missing.obj"):
+        for item, _, _ in phongview.render_many([MODELS / "sphere.obj", tmp_path / "missing.obj"],
+                                                workers=2, views="front"):
+            seen.append(item)
+    assert seen == [MODELS / "sphere.obj"]
+    with pytest.raises(phongview.PhongviewError, match="cannot be sent"):
+        next(phongview.render_many([lambda: None], workers=2))
+
+
 def test_egl_devices_are_listed_and_a_bad_one_is_one_line(needs_gl, tmp_path):
     from phongview.gl.devices import list_devices
 

@@ -16,7 +16,7 @@ import tomllib
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -46,6 +46,13 @@ class Job:
     overwrite: bool = False
     aovs: tuple[str, ...] = ()  # of AOVS
     device: int | None = None   # the EGL device (gl.devices: the order of precedence)
+
+    def run(self, renderer: Any, item: Item) -> dict[str, Any]:
+        return render_item(renderer, self, item)
+
+    def failed(self, item: Item, error: str) -> dict[str, Any]:
+        return {"id": item.id, "input": str(item.path), "status": "error", "error": error,
+                "faces": None, "views": 0, "seconds": None}
 
 
 #: Outputs besides the image (``--aov``), each a file per view: <view>.<name>.
@@ -174,7 +181,30 @@ def is_done(job: Job, item: Item) -> bool:
     return not job.overwrite and (job.out_dir / item.id / DONE_MARKER).is_file()
 
 
-def _worker(job: Job, tasks: Any, results: Any, threads: int, max_items: int) -> None:
+class WorkerJob(Protocol):
+    """What a pool worker runs: ``Job`` (files) or ``many.ArraysJob`` (arrays back)."""
+
+    @property
+    def device(self) -> int | None: ...
+
+    def run(self, renderer: Any, item: Any) -> dict[str, Any]: ...
+
+    def failed(self, item: Any, error: str) -> dict[str, Any]: ...
+
+
+def run_safely(renderer: Any, job: WorkerJob, item: Any) -> dict[str, Any]:
+    """``job.run`` of one item; any failure is the item's one-line error, never the
+    worker's end."""
+    try:
+        return job.run(renderer, item)
+    except PhongviewError as exc:
+        return job.failed(item, str(exc))
+    except Exception as exc:  # a bug of ours, or a library's: one line in the report
+        return job.failed(item, f"internal error ({type(exc).__name__}: {first_line(exc)})")
+
+
+def _worker(job: WorkerJob, tasks: Any, results: Any, threads: int,
+            max_items: int) -> None:
     """A worker process: one Renderer for up to ``max_items`` items."""
     os.environ.setdefault("LP_NUM_THREADS", str(threads))  # before the context is made
     from phongview.gl.renderer import Renderer
@@ -185,19 +215,8 @@ def _worker(job: Job, tasks: Any, results: Any, threads: int, max_items: int) ->
         if task is None:
             break
         index, item = task
-        try:
-            record = render_item(renderer, job, item)
-        except PhongviewError as exc:
-            record = _failed(item, str(exc))
-        except Exception as exc:  # a bug of ours, or a library's: one line in the report
-            record = _failed(item, f"internal error ({type(exc).__name__}: {first_line(exc)})")
-        results.put((index, {**record, "worker": os.getpid()}))
+        results.put((index, {**run_safely(renderer, job, item), "worker": os.getpid()}))
     renderer.release()
-
-
-def _failed(item: Item, error: str) -> dict[str, Any]:
-    return {"id": item.id, "input": str(item.path), "status": "error", "error": error,
-            "faces": None, "views": 0, "seconds": None}
 
 
 def template_scene(scene_path: str | None, size: tuple[int, int] | None, msaa: int | None,
@@ -252,40 +271,3 @@ def previous_records(out_dir: Path) -> dict[str, dict[str, Any]]:
         except (ValueError, KeyError, TypeError):
             continue
     return out
-
-
-
-Rendered = tuple[Any, str, dict[str, np.ndarray]]
-
-
-def render_many(items: Sequence[Any],
-                views: str | Sequence[tuple[str, Any]] = "front,side,top,iso",
-                aovs: Sequence[str] = (), **settings: Any) -> Iterator[Rendered]:
-    """Render each of ``items`` (anything ``phongview.render`` takes) from every view, in
-    this process, on one Renderer: yields ``(item, view name, images)``, the images a dict of
-    arrays: ``"color"`` (H, W, 4) uint8 and, as asked in ``aovs``, ``"depth"`` (H, W)
-    float32, ``"normal"`` (H, W, 3) float32, ``"mask"`` (H, W) bool. For pipelines that never
-    touch disk; ``phongview batch`` writes files, on a pool of workers."""
-    from phongview.gl.renderer import Renderer
-    from phongview.io.loading import load_mesh
-    from phongview.model.motion import view_cameras
-    from phongview.model.views import parse_views
-    from phongview.scene.file import as_scene
-
-    for name in aovs:
-        if name not in ("depth", "normal", "mask"):
-            raise PhongviewError(f"aovs: expected some of depth, normal, mask, got {name!r}")
-    with Renderer() as renderer:
-        for item in items:
-            scene = as_scene(item, **settings)
-            chosen = parse_views(views, up=scene.framing.up) if isinstance(views, str) else views
-            assert scene.mesh is not None
-            mesh = load_mesh(scene.mesh)
-            cameras = view_cameras(scene, mesh, [d for _, d in chosen])
-            for (view, _), camera in zip(chosen, cameras, strict=True):
-                images = {"color": renderer.render(scene, mesh, camera=camera)}
-                if aovs:
-                    depth, normal = renderer.render_aovs(scene, mesh, camera=camera)
-                    extra = {"depth": depth, "normal": normal, "mask": np.isfinite(depth)}
-                    images.update({k: extra[k] for k in aovs})
-                yield item, view, images

@@ -11,13 +11,15 @@ import multiprocessing as mp
 import queue
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from phongview.app.batch import Item, Job, _failed, _worker
+from phongview.app.batch import WorkerJob, _worker
 
 TRIES = 2  # an item whose worker crashed or hung is tried once more
+#: Items a worker renders before it is replaced, where the caller does not say.
+TASKS_PER_WORKER = 200
 
 
 @dataclass
@@ -29,10 +31,19 @@ class _Slot:
     count: int = 0
 
 
-def run_pool(job: Job, items: Sequence[Item], workers: int, threads: int, max_items: int,
-             timeout: float | None, on_result: Callable[[int, dict[str, Any]], None]) -> None:
+def run_pool(job: WorkerJob, items: Sequence[Any], workers: int, threads: int,
+             max_items: int, timeout: float | None,
+             on_result: Callable[[int, dict[str, Any]], None]) -> None:
     """Render every item of ``items`` on ``workers`` processes; ``on_result(index, record)``
     for each as it ends, in the order they end."""
+    for index, record in pool_results(job, items, workers, threads, max_items, timeout):
+        on_result(index, record)
+
+
+def pool_results(job: WorkerJob, items: Sequence[Any], workers: int, threads: int,
+                 max_items: int, timeout: float | None) -> Iterator[tuple[int, dict[str, Any]]]:
+    """(index, record) of every item of ``items``, rendered on ``workers`` processes, in the
+    order they end. Closing the iterator early stops the workers."""
     context = mp.get_context("spawn")  # a GL context must never cross a fork
     results = context.Queue()
 
@@ -47,10 +58,10 @@ def run_pool(job: Job, items: Sequence[Item], workers: int, threads: int, max_it
     slots = [start() for _ in range(min(workers, len(items)))]
     finished: set[int] = set()
 
-    def finish(index: int, record: dict[str, Any]) -> None:
+    def finish(index: int, record: dict[str, Any]) -> Iterator[tuple[int, dict[str, Any]]]:
         if index not in finished:
             finished.add(index)
-            on_result(index, record)
+            yield index, record
 
     try:
         while len(finished) < len(items):
@@ -66,7 +77,7 @@ def run_pool(job: Job, items: Sequence[Item], workers: int, threads: int, max_it
                 for slot in slots:
                     if slot.index == index:
                         slot.index, slot.count = None, slot.count + 1
-                finish(index, record)
+                yield from finish(index, record)
             except queue.Empty:
                 pass
             for i, slot in enumerate(slots):
@@ -82,7 +93,8 @@ def run_pool(job: Job, items: Sequence[Item], workers: int, threads: int, max_it
                 why = f"timed out after {timeout:g} s" if late else (
                     f"worker died (exit code {slot.process.exitcode})")
                 if tries[index] >= TRIES:
-                    finish(index, {**_failed(items[index], why), "worker": slot.process.pid})
+                    yield from finish(index, {**job.failed(items[index], why),
+                                              "worker": slot.process.pid})
                 else:
                     pending.appendleft(index)
                 slots[i] = start()

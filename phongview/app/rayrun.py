@@ -17,8 +17,8 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from phongview.app.batch import Item, Job, _failed, render_item
-from phongview.errors import PhongviewError, first_line
+from phongview.app.batch import Item, Job, run_safely
+from phongview.errors import PhongviewError
 
 
 def run_ray(job: Job, items: Sequence[Item], address: str | None, actors: int,
@@ -52,13 +52,7 @@ def run_ray(job: Job, items: Sequence[Item], address: str | None, actors: int,
             self.pid = os.getpid()
 
         def render(self, index: int, item: Item) -> tuple[int, dict[str, Any]]:
-            try:
-                record = render_item(self.renderer, self.job, item)
-            except PhongviewError as exc:
-                record = _failed(item, str(exc))
-            except Exception as exc:
-                record = _failed(item, f"internal error ({type(exc).__name__}: "
-                                       f"{first_line(exc)})")
+            record = run_safely(self.renderer, self.job, item)
             return index, {**record, "worker": f"ray:{self.pid}"}
 
     pool = ActorPool([Renderer.remote(job)  # type: ignore[attr-defined]  # ray.remote adds it
