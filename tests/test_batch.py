@@ -299,6 +299,25 @@ def test_render_many_on_workers_yields_what_one_process_does(needs_gl, tmp_path)
         next(phongview.render_many([lambda: None], workers=2))
 
 
+def test_a_slow_consumer_does_not_time_items_out(needs_gl):
+    """The time the caller spends between results is not the workers': items that finished
+    meanwhile are not late, and no worker is replaced (each item counted from its
+    hand-out, every waiting result read before anything is judged late)."""
+    from phongview.app.many import ArraysJob
+    from phongview.app.pool import pool_results
+
+    items = [MODELS / "sphere.obj", MODELS / "featuretype.STL", MODELS / "sphere.obj",
+             MODELS / "featuretype.STL"]
+    job = ArraysJob("front", (), {"width": 24, "height": 18})
+    records = []
+    for _, record in pool_results(job, items, 3, 1, 100, 6.0):
+        records.append(record)
+        if len(records) == 1:
+            time.sleep(7.0)  # past the timeout, while the two others finish
+    assert [r["status"] for r in records] == ["ok"] * 4
+    assert len({r["worker"] for r in records}) <= 3  # nobody was killed and replaced
+
+
 def test_egl_devices_are_listed_and_a_bad_one_is_one_line(needs_gl, tmp_path):
     from phongview.gl.devices import list_devices
 

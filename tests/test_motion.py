@@ -73,6 +73,18 @@ def test_png_frames_through_ffmpeg_or_pillow_are_the_same_image(gl, tmp_path, mo
         assert a.info.get("dpi", (1, 1))[0] == a.info.get("dpi", (1, 1))[1]  # square pixels
 
 
+def test_numbered_frames_of_changing_size_keep_their_size(tmp_path):
+    """One encoder a size: FFmpeg's would rescale a frame of another size to the first's."""
+    from phongview.io.video import open_clip
+
+    frames = [np.full((h, w, 4), 200, np.uint8) for h, w in ((6, 10), (8, 8), (6, 10))]
+    with open_clip(tmp_path / "f" / "%d.png") as clip:
+        for frame in frames:
+            clip.add(frame)
+    for k, frame in enumerate(frames):
+        assert np.array_equal(np.asarray(Image.open(tmp_path / "f" / f"{k}.png")), frame)
+
+
 def test_every_frame_holds_the_model_and_the_widest_fills(gl):
     scene = _scene()
     mesh = load_mesh(scene.mesh)

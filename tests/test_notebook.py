@@ -71,24 +71,45 @@ def test_a_scene_set_from_code_shows_in_the_controls(view):
     assert control("k_d").value == _hex((0.8, 0.3, 0.2))
     assert control("shininess").value == 64.0 and control("shading").value == "gouraud"
     assert view.scene.material.diffuse == (0.8, 0.3, 0.2)  # not rounded through the picker
+    old_rows = view.controls.children
     view.scene = before.with_settings(lights=before.lights[:1])
     assert [w.description for w in view.controls.children if w.description.endswith(" on")] \
         == ["light 0 on"]
+    assert all(w.comm is None for w in old_rows)  # closed, observers and all
     control("light 0 on").value = False  # the rebuilt rows still apply
     assert not view.scene.lights[0].enabled
 
 
 def test_late_echoes_from_the_page_are_not_edits(view):
     """The page sends back what it was given, rounded and late (seen in JupyterLab: the
-    initial 32 came back as 31.99999999999997 after the kernel had set 64)."""
-    slider = next(w for w in view.controls.children if w.description == "shininess")
+    initial 32 came back as 31.99999999999997 after the kernel had set 64). Those are not
+    edits, and a late one shows the latest value again; a user's return to an earlier value
+    is an edit."""
+    def control(name):
+        return next(w for w in view.controls.children if w.description == name)
+
+    slider = control("shininess")
     first = view.scene.material.over(view._mesh.surfaces[0].material).shininess
     view.scene = view.scene.with_settings(material={"shininess": 64.0})
     slider.value = first * (1 - 1e-15)  # the late echo of the first value
+    assert view.scene.material.shininess == 64.0 and slider.value == 64.0
     slider.value = 64.0 * (1 - 1e-15)   # and of the second
     assert view.scene.material.shininess == 64.0
-    slider.value = 100.0  # an edit
-    assert view.scene.material.shininess == 100.0
+    for value in (100.0, 64.0, first):  # edits, back to earlier values too
+        slider.value = value
+        assert view.scene.material.shininess == value
+    on, shading, k_d = control("light 0 on"), control("shading"), control("k_d")
+    for _ in range(2):  # each way, twice
+        on.value = False
+        assert not view.scene.lights[0].enabled
+        on.value = True
+        assert view.scene.lights[0].enabled
+    shading.value, shading.value = "flat", "phong"
+    assert view.scene.render.shading == "phong"
+    k_d.value = "red"  # a name, as the picker takes
+    assert view.scene.material.diffuse == pytest.approx((1.0, 0.0, 0.0))
+    k_d.value = "#0f0"
+    assert view.scene.material.diffuse == pytest.approx((0.0, 1.0, 0.0))
 
 
 def test_a_burst_of_events_draws_only_a_few_frames(view):

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import os
+import select
 import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -35,18 +37,23 @@ def display():
     raced, because a killed server leaves its socket behind and the next one at that number
     was taken as ready before it listened (CI failed so, 1 run in 3)."""
     read, write = os.pipe()
+    log = tempfile.TemporaryFile()
     server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "800x600x24",
                                "-nolisten", "tcp"], pass_fds=(write,),
-                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+                              stdout=subprocess.DEVNULL, stderr=log)
     os.close(write)
     with os.fdopen(read) as ready:
-        number = ready.readline().strip()  # empty if the server ended before it was ready
+        waited = select.select([ready], [], [], 60)[0]  # a stalled server: no endless wait
+        number = ready.readline().strip() if waited else ""  # empty: it ended, or stalled
     if not number:
         server.kill()
-        raise RuntimeError(f"Xvfb did not start: {server.communicate()[1].decode()[-500:]}")
+        server.wait(timeout=10)
+        log.seek(0)
+        raise RuntimeError(f"Xvfb did not start: {log.read().decode()[-500:]}")
     yield f":{number}"
     server.terminate()
     server.wait(timeout=10)
+    log.close()
 
 
 def xdo(display, *args, check=True):

@@ -32,6 +32,9 @@ class ArraysJob:
 
 
 Rendered = tuple[Any, str, dict[str, np.ndarray]]
+#: With workers, how far past the next item to yield work is handed out (a slow item holds
+#: at most this many finished ones in memory).
+AHEAD_PER_WORKER = 2
 
 
 def item_views(renderer: Any, item: Any, views: str | Sequence[tuple[str, Any]],
@@ -68,7 +71,9 @@ def render_many(items: Sequence[Any],
     disk. ``workers=1``: in this process, on one Renderer; more: on that many spawned
     processes, each with its Renderer, with the batch's fault rules (a worker that crashes,
     or runs past ``timeout`` seconds on an item, is replaced and its item tried once more).
-    A bad item raises its ``PhongviewError`` when its turn comes."""
+    A bad item raises its ``PhongviewError`` when its turn comes. With workers, a script
+    needs the ``if __name__ == "__main__":`` guard that ``spawn`` asks for (each worker
+    imports the main module)."""
     for name in aovs:
         if name not in ("depth", "normal", "mask"):
             raise PhongviewError(f"aovs: expected some of depth, normal, mask, got {name!r}")
@@ -86,23 +91,28 @@ def render_many(items: Sequence[Any],
 
 def _render_many_on_a_pool(items: list[Any], job: ArraysJob, workers: int,
                            timeout: float | None) -> Iterator[Rendered]:
+    import contextlib
     import pickle
 
-    for k, item in enumerate(items):  # a task that cannot cross to a worker would be lost
-        try:
-            pickle.dumps(item)
+    for what, value in (("the settings", job), *((f"item {k}", v) for k, v in enumerate(items))):
+        try:  # something that cannot cross to a worker would be lost on the way
+            pickle.dumps(value)
         except Exception as exc:
-            raise PhongviewError(f"render_many with workers: item {k} cannot be sent to a "
+            raise PhongviewError(f"render_many with workers: {what} cannot be sent to a "
                                  f"worker process ({first_line(exc)})") from None
     done: dict[int, dict[str, Any]] = {}
     following = 0
     threads = max(1, (os.cpu_count() or 1) // workers)
-    for index, record in pool_results(job, items, workers, threads, TASKS_PER_WORKER, timeout):
-        done[index] = record
-        while following in done:  # in input order: hold the ones that finished early
-            record = done.pop(following)
-            if record["status"] != "ok":
-                raise PhongviewError(str(record["error"]))
-            for view, images in record["views"]:
-                yield items[following], view, images
-            following += 1
+    ahead = AHEAD_PER_WORKER * workers  # items handed out past the next one to yield, at most
+    results = pool_results(job, items, workers, threads, TASKS_PER_WORKER, timeout,
+                           may_start=lambda index: index < following + ahead)
+    with contextlib.closing(results):  # stopping early stops the workers, now
+        for index, record in results:
+            done[index] = record
+            while following in done:  # in input order: hold the ones that finished early
+                record = done.pop(following)
+                if record["status"] != "ok":
+                    raise PhongviewError(str(record["error"]))
+                for view, images in record["views"]:
+                    yield items[following], view, images
+                following += 1

@@ -28,7 +28,7 @@ from phongview.scene.data import COLOR_SPACES, NORMALS_MODES, SHADING_MODES, Sce
 #: The interactive frame's scale while the pointer is down (full size when released).
 MOVING_SCALE = 0.5
 MAX_SHININESS = 10000.0
-#: How many of the values the kernel gave a control still count as echoes when they return.
+#: The values the kernel gave a control that still count as echoes when they come back.
 ECHOES = 8
 
 
@@ -60,9 +60,13 @@ def _same(shown: Any, current: Any) -> bool:
 
 
 def _linear(text: str) -> tuple[float, float, float]:
+    """The picker's colour (``#rrggbb``, ``#rgb`` or a CSS name, as it accepts) in linear
+    RGB."""
+    from PIL import ImageColor
+
     from phongview.model.color import srgb_to_linear
 
-    rgb = srgb_to_linear(np.array([int(text[i:i + 2], 16) for i in (1, 3, 5)]) / 255.0)
+    rgb = srgb_to_linear(np.array(ImageColor.getrgb(text)[:3]) / 255.0)
     return (float(rgb[0]), float(rgb[1]), float(rgb[2]))
 
 
@@ -209,22 +213,36 @@ class NotebookView:
         return scene.material.over(self._mesh.surfaces[0].material)
 
     def _bind(self, control: Any, read: Callable[[Scene], Any], apply: Any) -> Any:
-        """``control`` shows ``read(scene)`` and applies a user's change with ``apply``;
-        a scene set from code updates it without applying it back."""
-        shown = [control.value]  # what the kernel has set it to, latest last
+        """``control`` shows ``read(scene)``, and a user's change is applied with ``apply``.
+
+        The page sends back the values the kernel gives a control, rounded and sometimes
+        late: a log slider sent 31.99999999999997 for its first 32 after the kernel had moved
+        it on to 64. Those echoes are not edits. Each value the kernel gave is kept until its
+        echo or a user's edit comes; a late echo of an older one shows the latest again."""
+        given = [control.value]  # oldest first
 
         def changed(change: dict[str, Any]) -> None:
-            # The page echoes the values it is given, late and rounded: a log slider sends
-            # 31.99999999999997 for 32, possibly after the kernel has moved it on to 64.
-            # Those are not edits; only a value the kernel never set is.
-            if self._syncing or any(_same(change["new"], value) for value in shown):
+            if self._syncing:
                 return
-            apply(change["new"])
+            new = change["new"]
+            echo = next((k for k in reversed(range(len(given))) if _same(new, given[k])), None)
+            if echo is None:  # an edit: the page has shown everything the kernel gave
+                given[:] = [new]
+                apply(new)
+                return
+            del given[:echo]
+            if len(given) > 1:  # a late echo of an older value
+                self._syncing = True
+                try:
+                    control.value = given[-1]
+                finally:
+                    self._syncing = False
 
         def show(value: Any) -> None:
-            if not _same(value, shown[-1]):
-                shown[:] = [*shown[-(ECHOES - 1):], value]
-            control.value = value
+            if not _same(value, control.value):
+                given.append(value)
+                del given[:-ECHOES]
+                control.value = value
 
         control.observe(changed, names="value")
         self._bindings.append((show, read))
@@ -285,7 +303,10 @@ class NotebookView:
         """Show the current scene in the controls (after ``view.scene = ...``); a different
         number of lights rebuilds them."""
         if self._light_rows != len(self._scene.lights):
+            old = self.controls.children
             self.controls.children = self._rows()
+            for control in old:  # their comms and observers go with them
+                control.close()
             return
         self._syncing = True
         try:

@@ -11,7 +11,7 @@ import multiprocessing as mp
 import queue
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,9 +41,14 @@ def run_pool(job: WorkerJob, items: Sequence[Any], workers: int, threads: int,
 
 
 def pool_results(job: WorkerJob, items: Sequence[Any], workers: int, threads: int,
-                 max_items: int, timeout: float | None) -> Iterator[tuple[int, dict[str, Any]]]:
+                 max_items: int, timeout: float | None,
+                 may_start: Callable[[int], bool] | None = None
+                 ) -> Generator[tuple[int, dict[str, Any]], None, None]:
     """(index, record) of every item of ``items``, rendered on ``workers`` processes, in the
-    order they end. Closing the iterator early stops the workers."""
+    order they end. ``may_start(index)``: whether that item may be handed out yet (a caller
+    that keeps results in order bounds what it holds). The time the caller spends between
+    results does not count against an item's ``timeout``. Closing the iterator early stops
+    the workers."""
     context = mp.get_context("spawn")  # a GL context must never cross a fork
     results = context.Queue()
 
@@ -55,31 +60,37 @@ def pool_results(job: WorkerJob, items: Sequence[Any], workers: int, threads: in
         return _Slot(process, tasks)
 
     pending, tries = deque(range(len(items))), Counter[int]()
-    slots = [start() for _ in range(min(workers, len(items)))]
+    slots: list[_Slot] = []
     finished: set[int] = set()
 
-    def finish(index: int, record: dict[str, Any]) -> Iterator[tuple[int, dict[str, Any]]]:
-        if index not in finished:
-            finished.add(index)
-            yield index, record
+    def hand_out(index: int, record: dict[str, Any]) -> Iterator[tuple[int, dict[str, Any]]]:
+        if index in finished:
+            return
+        finished.add(index)
+        paused = time.monotonic()
+        yield index, record
+        away = time.monotonic() - paused  # the caller's time, not the workers'
+        for slot in slots:
+            slot.started += away
 
     try:
+        slots.extend(start() for _ in range(min(workers, len(items))))
         while len(finished) < len(items):
             for i, slot in enumerate(slots):
                 if slot.index is None and (slot.count >= max_items or not slot.process.is_alive()):
                     slot.process.join(timeout=5)
                     slots[i] = slot = start()  # retired or gone while idle: a fresh one
-                if slot.index is None and pending:
+                if slot.index is None and pending and (may_start is None or
+                                                       may_start(pending[0])):
                     slot.index, slot.started = pending.popleft(), time.monotonic()
                     slot.tasks.put((slot.index, items[slot.index]))
-            try:
-                index, record = results.get(timeout=0.2)
+            arrived = _arrived(results)
+            for index, _ in arrived:  # every result in first: its worker is not late, nor dead
                 for slot in slots:
                     if slot.index == index:
                         slot.index, slot.count = None, slot.count + 1
-                yield from finish(index, record)
-            except queue.Empty:
-                pass
+            for index, record in arrived:
+                yield from hand_out(index, record)
             for i, slot in enumerate(slots):
                 if slot.index is None:
                     continue
@@ -92,12 +103,12 @@ def pool_results(job: WorkerJob, items: Sequence[Any], workers: int, threads: in
                 tries[index] += 1
                 why = f"timed out after {timeout:g} s" if late else (
                     f"worker died (exit code {slot.process.exitcode})")
+                slots[i] = start()
                 if tries[index] >= TRIES:
-                    yield from finish(index, {**job.failed(items[index], why),
-                                              "worker": slot.process.pid})
+                    yield from hand_out(index, {**job.failed(items[index], why),
+                                                "worker": slot.process.pid})
                 else:
                     pending.appendleft(index)
-                slots[i] = start()
     finally:
         for slot in slots:
             if slot.process.is_alive():
@@ -106,3 +117,14 @@ def pool_results(job: WorkerJob, items: Sequence[Any], workers: int, threads: in
             slot.process.join(timeout=5)
             if slot.process.is_alive():
                 slot.process.kill()
+
+
+def _arrived(results: Any) -> list[tuple[int, dict[str, Any]]]:
+    """The results waiting: the first awaited for up to 0.2 s, the rest as they are."""
+    out: list[tuple[int, dict[str, Any]]] = []
+    try:
+        out.append(results.get(timeout=0.2))
+        while True:
+            out.append(results.get_nowait())
+    except queue.Empty:
+        return out

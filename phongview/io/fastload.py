@@ -9,7 +9,6 @@ The results equal trimesh's path: the same vertices, faces, normals and material
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -167,12 +166,17 @@ def _floats(lines: list[str], width: int) -> np.ndarray:
 _DIGITS = str.maketrans("", "", "0123456789")
 
 
+#: What plain decimal numbers are written with (no nan or inf: trimesh's path takes those).
+_NUMERIC = str.maketrans("", "", "0123456789+-.eE \t\n")
+
+
 def _numbers(text: str, dtype: type) -> np.ndarray:
     """The whitespace-separated numbers of ``text``, parsed in C (a sixth of the time of
-    ``np.array(text.split())``); anything unreadable raises, and trimesh reads the file."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")  # numpy only warns where it stops early
-        return np.fromstring(text, dtype=dtype, sep=" ")
+    ``np.array(text.split())``). Text with anything else in it is not read here (numpy
+    would only warn and stop early), and trimesh reads the file."""
+    if text.translate(_NUMERIC):
+        raise _NotFast
+    return np.fromstring(text, dtype=dtype, sep=" ")
 
 
 def _uniform_triangles(faces: list[str]) -> np.ndarray | None:

@@ -210,7 +210,8 @@ class _FfmpegPng:
     5.2 ms a 512x512 RGBA frame against Pillow's 10-12 ms at the same zlib level 1 (Pillow
     tries all five row filters on every row; this uses the Sub filter), for files about 30%
     larger. The same pixels, and the same colour chunks as ``write_image``'s (sRGB and gAMA,
-    or gAMA 1.0 for linear), with FFmpeg's cHRM beside them. A clip's frames share a size."""
+    or gAMA 1.0 for linear), with FFmpeg's cHRM beside them. A frame of another size than the
+    one before gets an encoder of its own (one would rescale it)."""
 
     def __init__(self, av: Any, color_space: str) -> None:
         self.av, self.ctx = av, cast(Any, None)  # the codec context, made at the first frame
@@ -227,7 +228,7 @@ class _FfmpegPng:
 
     def encode(self, rgba: np.ndarray) -> bytes:
         h, w = rgba.shape[:2]
-        if self.ctx is None:
+        if self.ctx is None or (self.ctx.width, self.ctx.height) != (w, h):
             from fractions import Fraction
 
             self.ctx = self.av.CodecContext.create("png", "w")
