@@ -28,6 +28,9 @@
 #ifndef CLAMP_OUTPUT
 #define CLAMP_OUTPUT 1
 #endif
+#ifndef AOV_OUTPUT
+#define AOV_OUTPUT 0
+#endif
 
 #include "phong_lighting.glsl"
 #include "color.glsl"
@@ -57,7 +60,13 @@ in vec3 v_back_specular_sum;
 #endif
 #endif
 
-out vec4 f_color;
+layout(location = 0) out vec4 f_color;
+#if AOV_OUTPUT
+// Beside the colour, aov.frag's outputs from the same draw: rgb the world-space unit normal
+// the shading uses (flipped on back faces when TWO_SIDED), a the camera-space depth.
+layout(location = 1) out vec4 f_aov;
+uniform vec4 u_depth_from_render;  // -(view_from_render's third row): depth = dot(it, P)
+#endif
 
 vec3 surface_normal() {
 #if SHADING_FLAT
@@ -114,4 +123,11 @@ void main() {
     color = linear_to_srgb(color);
 #endif
     f_color = vec4(color, 1.0);
+#if AOV_OUTPUT && !SHADING_FLAT
+    vec3 aov_normal = normalize(v_normal);
+#if TWO_SIDED
+    if (!gl_FrontFacing) aov_normal = -aov_normal;
+#endif
+    f_aov = vec4(aov_normal, dot(u_depth_from_render, vec4(v_position, 1.0)));
+#endif
 }

@@ -18,6 +18,7 @@ from PIL import Image
 import phongview
 from phongview.model.views import fibonacci_views, parse_views
 
+ROOT = Path(__file__).resolve().parent.parent
 MODELS = Path(__file__).parent / "models"
 SIZE = "96x72"
 
@@ -198,7 +199,8 @@ def _exact_sphere_aovs(scene: phongview.Scene, bounds: np.ndarray):
     return (point - eye) @ forward, point
 
 
-def test_depth_and_normals_against_the_reference_and_the_exact_sphere(gl):
+@pytest.mark.parametrize("draws", ["an AOV pass", "one draw with the colour"])
+def test_depth_and_normals_against_the_reference_and_the_exact_sphere(gl, draws):
     from helpers import interior
 
     from phongview.geometry import shapes
@@ -207,7 +209,8 @@ def test_depth_and_normals_against_the_reference_and_the_exact_sphere(gl):
     sphere = shapes.icosphere(6)
     scene = phongview.Scene(camera=phongview.Camera(position=(0.3, 0.2, 3.0)),
                             render=phongview.RenderSettings(width=120, height=90, msaa=0))
-    depth, normal = gl.render_aovs(scene, sphere)
+    depth, normal = gl.render_aovs(scene, sphere) if draws == "an AOV pass" else \
+        gl.render_with_aovs(scene, sphere)[1:]
     ref_depth, ref_normal = render_reference_aovs(scene, sphere)
     inside = interior(np.isfinite(ref_depth), margin=1)
     assert inside.sum() > 2000 and np.isinf(depth[~np.isfinite(ref_depth)]).mean() > 0.99
@@ -233,6 +236,25 @@ def test_depth_and_normals_against_the_reference_and_the_exact_sphere(gl):
     for measured in (depth, ref_depth):
         assert np.abs(measured[hit] - exact_depth[hit]).max() <= 2 * sagitta + DEPTH_TOLERANCE
     assert np.abs(levels(ref_normal[hit]) - levels(exact_point[hit])).max() <= NORMAL_LEVELS
+
+
+@pytest.mark.parametrize("name", ["sphere.obj", "featuretype.STL", "fuze.obj", "cow"])
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
+def test_one_draw_gives_the_image_and_the_aov_pass(gl, name, shading):
+    """render_with_aovs (colour and AOVs from one draw without MSAA) equals render and
+    render_aovs: the same image, the same coverage, the same normals and depths to float32
+    rounding (the pass interpolates depth per vertex, the draw computes it per fragment)."""
+    path = ROOT / "assets" / "cow.obj" if name == "cow" else MODELS / name
+    for msaa in (0, 4):
+        scene = phongview.Scene.from_mesh(path, width=80, height=60, msaa=msaa, shading=shading,
+                                          view="iso")
+        image, depth, normal = gl.render_with_aovs(scene)
+        assert np.array_equal(image, gl.render(scene))
+        pass_depth, pass_normal = gl.render_aovs(scene)
+        covered = np.isfinite(pass_depth)
+        assert covered.sum() > 500 and np.array_equal(np.isfinite(depth), covered)
+        assert np.allclose(depth[covered], pass_depth[covered], rtol=1e-5)
+        assert np.abs(normal - pass_normal).max() < 1e-5
 
 
 def test_batch_writes_the_aovs(needs_gl, tmp_path):

@@ -137,10 +137,12 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     folder.mkdir(parents=True, exist_ok=True)
     records, files = [], []
     for (name, _), camera in zip(job.views, cameras, strict=True):
-        image = renderer.render(scene, mesh, camera=camera)
+        if job.aovs:  # one draw where it can be (no MSAA): render_with_aovs
+            image, depth, normal = renderer.render_with_aovs(scene, mesh, camera=camera)
+            write_aovs(folder, name, job.aovs, depth, normal)
+        else:
+            image = renderer.render(scene, mesh, camera=camera)
         write_image(folder / f"{name}.png", image, scene.render.color_space)
-        if job.aovs:
-            write_aovs(folder, name, job.aovs, *renderer.render_aovs(scene, mesh, camera=camera))
         records.append({"view": name, **camera_record(camera, mesh.view_bounds, w, h)})
         files.append(f"{name}.png")
     write_atomic(folder / "transforms.json",

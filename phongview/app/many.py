@@ -52,11 +52,12 @@ def item_views(renderer: Any, item: Any, views: str | Sequence[tuple[str, Any]],
     mesh = load_mesh(scene.mesh)
     cameras = view_cameras(scene, mesh, [d for _, d in chosen])
     for (view, _), camera in zip(chosen, cameras, strict=True):
-        images = {"color": renderer.render(scene, mesh, camera=camera)}
-        if aovs:
-            depth, normal = renderer.render_aovs(scene, mesh, camera=camera)
+        if aovs:  # one draw where it can be (no MSAA): render_with_aovs
+            color, depth, normal = renderer.render_with_aovs(scene, mesh, camera=camera)
             extra = {"depth": depth, "normal": normal, "mask": np.isfinite(depth)}
-            images.update({k: extra[k] for k in aovs})
+            images = {"color": color, **{k: extra[k] for k in aovs}}
+        else:
+            images = {"color": renderer.render(scene, mesh, camera=camera)}
         yield view, images
 
 

@@ -89,7 +89,7 @@ def _mesh_files(inputs: list[str]) -> list[Path]:
 
 def _in_process_rate(inputs: list[str]) -> tuple[int, float]:
     """(images, images/s) of one process, one Renderer, no disk: every item's 8 views with
-    colour and the AOV pass, MSAA off (what ``tools/pyrender_batch.py`` measures pyrender
+    colour and AOVs from one draw, MSAA off (what ``tools/pyrender_batch.py`` measures pyrender
     doing: colour and depth)."""
     from phongview.errors import PhongviewError
     from phongview.gl.renderer import Renderer
@@ -110,8 +110,7 @@ def _in_process_rate(inputs: list[str]) -> tuple[int, float]:
             except PhongviewError:
                 continue
             for camera in view_cameras(scene, mesh, directions):
-                renderer.render(scene, mesh, camera=camera)
-                renderer.render_aovs(scene, mesh, camera=camera)
+                renderer.render_with_aovs(scene, mesh, camera=camera)
                 images += 1
     return images, images / (time.perf_counter() - start)
 

@@ -171,9 +171,15 @@ class Target:
     #: the multisample colour texture, read by the resolve
     samples_texture: moderngl.Texture | None = None
     owned: list[Any] = field(default_factory=list)  # anything with release()
+    #: with AOVs (``create_aov_target``): the colour and AOV attachments drawn together, and
+    #: the AOV attachment alone (cleared on its own, read back)
+    both: moderngl.Framebuffer | None = None
+    aovs: moderngl.Framebuffer | None = None
 
     @property
     def draw_framebuffer(self) -> moderngl.Framebuffer:
+        if self.both is not None:
+            return self.both
         return self.multisample if self.multisample is not None else self.output
 
     def release(self) -> None:
@@ -198,6 +204,18 @@ def real_samples(ctx: moderngl.Context, texture: moderngl.Texture, asked: int) -
     count = ctypes.c_int(0)
     query(GL_TEXTURE_2D_MULTISAMPLE, 0, GL_TEXTURE_SAMPLES, ctypes.byref(count))
     return count.value if count.value > 0 else asked
+
+
+def create_aov_target(ctx: moderngl.Context, size: tuple[int, int]) -> Target:
+    """The 8-bit image and the float32 AOVs (normal, depth) of one draw, no MSAA: the Phong
+    program writes both (AOV_OUTPUT), so a dataset view costs one draw, not two."""
+    color = ctx.renderbuffer(size, 4)
+    aov = ctx.renderbuffer(size, 4, dtype="f4")
+    depth = ctx.depth_renderbuffer(size)
+    both = ctx.framebuffer(color_attachments=[color, aov], depth_attachment=depth)
+    output, aovs = ctx.framebuffer(color_attachments=[color]), ctx.framebuffer([aov])
+    return Target(size, 1, False, output, owned=[both, output, aovs, color, aov, depth],
+                  both=both, aovs=aovs)
 
 
 def create_target(ctx: moderngl.Context, size: tuple[int, int], samples: int, srgb: bool,

@@ -9,6 +9,7 @@ mesh from ``phongview.io.loading.LoadedMeshes``.
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import logging
 from collections import OrderedDict
 from typing import TYPE_CHECKING, Any, Self, cast
@@ -240,28 +241,54 @@ class Renderer:
         ``model.reference`` defines them: the camera-space distance along the view axis in
         the mesh's units (+inf on the background) and the world-space unit normal the shading
         uses (zero on the background). Drawn without MSAA: each pixel is one surface."""
-        import moderngl
-
         if settings or not isinstance(scene, Scene):
             scene = as_scene(scene, **settings)
         with self.ctx:
-            mesh = self._mesh_for(scene, mesh)
+            return self._aovs(scene, mesh)
+
+    def render_with_aovs(self, scene: Any, mesh: Mesh | None = None, **settings: Any
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(image, depth, normal): ``render``'s image and ``render_aovs``'s outputs of one
+        view. Without MSAA from one draw (the Phong program writes the AOVs beside the
+        colour); with MSAA, or flat shading, the AOVs from their own pass, as defined."""
+        if settings or not isinstance(scene, Scene):
+            scene = as_scene(scene, **settings)
+        with self.ctx:
+            if self.supported_samples(scene.render.msaa) > 1 or scene.render.shading == "flat":
+                return (self._render(scene, mesh), *self._aovs(scene, mesh))
             w, h = scene.render.width, scene.render.height
-            target, uploaded = self._float_target(w, h), self.upload(mesh)
-            program = self._program_for("aov", {"TWO_SIDED": int(scene.render.two_sided)})
-            clip_from_render, _, camera = self._frame(scene, mesh, uploaded)
-            view = view_from_world(camera) @ uploaded.world_from_render
-            uniform(program, "u_clip_from_world").write(clip_from_render.T.astype("f4").tobytes())
-            uniform(program, "u_view_from_world").write(view.T.astype("f4").tobytes())
-            target.output.use()
-            self.ctx.viewport = (0, 0, w, h)
-            target.output.clear(0.0, 0.0, 0.0, float("inf"), depth=1.0)
-            self.ctx.enable(moderngl.DEPTH_TEST)
-            self._set_culling(False)  # every surface a pixel shows, from either side
-            for gpu_surface in uploaded.surfaces:
-                gpu_surface.vao(self.ctx, program).render()
+            key = (w, h, 1, "aov")
+            if key not in self._targets:
+                self._targets[key] = gpu.create_aov_target(self.ctx, (w, h))
+            target = self._targets[key]
+            self.draw(scene, mesh, target)
             self._wait()
-            data = target.output.read(components=4, dtype="f4")
+            assert target.aovs is not None
+            data = target.aovs.read(components=4, dtype="f4")
+            image = read_back(target)
+        aov = np.frombuffer(data, dtype=np.float32).reshape(h, w, 4)[::-1]
+        return image, np.ascontiguousarray(aov[..., 3]), np.ascontiguousarray(aov[..., :3])
+
+    def _aovs(self, scene: Scene, mesh: Mesh | None) -> tuple[np.ndarray, np.ndarray]:
+        import moderngl
+
+        mesh = self._mesh_for(scene, mesh)
+        w, h = scene.render.width, scene.render.height
+        target, uploaded = self._float_target(w, h), self.upload(mesh)
+        program = self._program_for("aov", {"TWO_SIDED": int(scene.render.two_sided)})
+        clip_from_render, _, camera = self._frame(scene, mesh, uploaded)
+        view = view_from_world(camera) @ uploaded.world_from_render
+        uniform(program, "u_clip_from_world").write(clip_from_render.T.astype("f4").tobytes())
+        uniform(program, "u_view_from_world").write(view.T.astype("f4").tobytes())
+        target.output.use()
+        self.ctx.viewport = (0, 0, w, h)
+        target.output.clear(0.0, 0.0, 0.0, float("inf"), depth=1.0)
+        self.ctx.enable(moderngl.DEPTH_TEST)
+        self._set_culling(False)  # every surface a pixel shows, from either side
+        for gpu_surface in uploaded.surfaces:
+            gpu_surface.vao(self.ctx, program).render()
+        self._wait()
+        data = target.output.read(components=4, dtype="f4")
         image = np.frombuffer(data, dtype=np.float32).reshape(h, w, 4)[::-1]
         return np.ascontiguousarray(image[..., 3]), np.ascontiguousarray(image[..., :3])
 
@@ -295,7 +322,11 @@ class Renderer:
             fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
         else:
             fbo.clear(*self._clear_color(scene, shader_encodes=encodes), 1.0, depth=1.0)
-        self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and encodes, clamp=not linear)
+        if target.aovs is not None:  # as render_aovs clears its own: no normal, depth +inf
+            target.aovs.clear(0.0, 0.0, 0.0, float("inf"))
+            fbo.use()
+        self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and encodes, clamp=not linear,
+                        aovs=target.aovs is not None)
         if target.multisample is not None:
             self._resolve(target, scene.render.transparent)
 
@@ -343,7 +374,7 @@ class Renderer:
         return clip_from_render, eye, camera
 
     def _draw_mesh(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh,
-                   output_srgb: bool, clamp: bool = True) -> None:
+                   output_srgb: bool, clamp: bool = True, aovs: bool = False) -> None:
         ctx = self.ctx
         import moderngl
 
@@ -354,11 +385,16 @@ class Renderer:
         for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
             material = scene.material.over(surface.material)
             variant, lights = self._variant(scene, surface, material, output_srgb, clamp)
+            if aovs:
+                variant = dataclasses.replace(variant, aov_output=True)
             if len(lights) > self.max_lights:
                 raise PhongviewError(f"{len(lights)} lights are more than this OpenGL's "
                                      f"limit of {self.max_lights}")
             program = self.program(variant)
             self._set_uniforms(program, material, scene, clip_from_render, eye)
+            if aovs:  # depth = -z in camera space, from the render-space position
+                depth_row = -(view_from_world(camera) @ uploaded.world_from_render)[2]
+                uniform(program, "u_depth_from_render").value = tuple(depth_row)
             self._bind_lights(program, lights, uploaded)
             if gpu_surface.texture is not None and "u_diffuse_map" in program:
                 gpu_surface.texture.use(0)

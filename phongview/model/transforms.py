@@ -10,6 +10,7 @@ vectors (p' = p @ M), so each one is transposed here, once, and nowhere else.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -23,11 +24,16 @@ def _column_form(row_form: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.asarray(row_form, dtype=np.float64).T)
 
 
+@functools.lru_cache(maxsize=256)
 def view_from_world(camera: Camera) -> np.ndarray:
-    """The look-at matrix: the camera at the origin looking down -Z, ``up`` towards +Y."""
-    return _column_form(matrix44.create_look_at(
+    """The look-at matrix: the camera at the origin looking down -Z, ``up`` towards +Y.
+    Read-only and kept per camera: a frame asks for it about six times (framing, lights,
+    depth), and pyrr takes 0.18 ms to build it."""
+    view = _column_form(matrix44.create_look_at(
         np.asarray(camera.position, dtype=np.float64), np.asarray(camera.target, dtype=np.float64),
         np.asarray(camera.up, dtype=np.float64), dtype=np.float64))
+    view.flags.writeable = False
+    return view
 
 
 def clip_from_view(fov_y_deg: float, aspect: float, near: float, far: float) -> np.ndarray:

@@ -42,6 +42,7 @@ class Variant:
     shading: str = "phong"       # phong | gouraud | flat
     output_srgb: bool = True     # encode in the shader (else write linear)
     clamp_output: bool = True    # clamp to [0, 1] (off only for float read-back in tests)
+    aov_output: bool = False     # also write the AOVs (normal, depth) to a second target
 
     def defines(self) -> dict[str, int]:
         return {
@@ -58,6 +59,7 @@ class Variant:
             "SHADING_FLAT": int(self.shading == "flat"),
             "OUTPUT_SRGB": int(self.output_srgb),
             "CLAMP_OUTPUT": int(self.clamp_output),
+            "AOV_OUTPUT": int(self.aov_output),
         }
 
 
