@@ -9,7 +9,8 @@ import numpy as np
 
 from phongview.geometry.mesh import Mesh, Surface
 from phongview.gl import gpu
-from phongview.gl.renderer import Renderer, read_back, uniform
+from phongview.gl.renderer import Renderer
+from phongview.gl.uniforms import read_back, uniform
 from phongview.model.variant import Variant, generic_variant
 from phongview.scene.data import Light, Material, Scene
 

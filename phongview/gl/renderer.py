@@ -21,12 +21,20 @@ from phongview.geometry.mesh import Mesh, Surface
 from phongview.gl import gpu
 from phongview.gl.context import create_headless_context, gl_function
 from phongview.gl.shaders import name_sources, shader_source
+from phongview.gl.uniforms import (
+    LIGHT_BYTES,
+    light_block,
+    read_back,
+    surface_uniforms,
+    uniform,
+    write_uniforms,
+)
 from phongview.io.loading import LoadedMeshes
 from phongview.model.color import linear_to_srgb
 from phongview.model.framing import scene_camera
 from phongview.model.transforms import clip_from_world, view_from_world, with_world_lights
 from phongview.model.variant import Variant, active_lights, variant_for
-from phongview.scene.data import Camera, DirectionalLight, Light, Material, Scene
+from phongview.scene.data import Camera, Light, Material, Scene
 from phongview.scene.file import as_scene
 
 if TYPE_CHECKING:
@@ -40,37 +48,6 @@ MESH_CACHE_SIZE = 4
 # this many triangles before binning the next keeps one (peak 411 -> 353 MiB) but gives up the
 # overlap (5-17% of that frame): what a one-shot render wants, not a viewer or a batch.
 SOFTWARE_BATCH = 1 << 19
-LIGHT_BYTES = 48  # std140: three vec4 per light
-
-
-def _light_block(lights: tuple[Light, ...], centre: np.ndarray, radius: float) -> bytes:
-    """The ``Lights`` uniform block: directional lights, then point lights, then one vec4."""
-    rows = []
-    for light in sorted(lights, key=lambda li: not isinstance(li, DirectionalLight)):
-        if isinstance(light, DirectionalLight):
-            d = np.asarray(light.direction, dtype=np.float64)
-            where = -d / np.linalg.norm(d)
-        else:
-            where = (np.asarray(light.position, dtype=np.float64) - centre) / radius
-        rows += [(*where, 0.0), (*light.diffuse, 0.0), (*light.specular, 0.0)]
-    rows.append((0.0, 0.0, 0.0, 0.0))
-    return np.asarray(rows, dtype=np.float32).tobytes()
-
-
-def uniform(program: moderngl.Program, name: str) -> moderngl.Uniform:
-    """``program[name]`` as the uniform it is (moderngl's stub types it as a union of every
-    member kind)."""
-    return cast("moderngl.Uniform", program[name])
-
-
-def read_back(target: gpu.Target) -> np.ndarray:
-    """The target's 8-bit image as (H, W, 4) uint8, row 0 at the top (GL's is the bottom)."""
-    width, height = target.size
-    image = np.empty((height, width, 4), dtype=np.uint8)
-    target.output.read_into(image, components=4, alignment=1)  # no intermediate bytes
-    return image[::-1].copy()
-
-
 class Renderer:
     """Renders scenes headlessly (or into a given context). Use as a context manager."""
 
@@ -391,7 +368,7 @@ class Renderer:
                 raise PhongviewError(f"{len(lights)} lights are more than this OpenGL's "
                                      f"limit of {self.max_lights}")
             program = self.program(variant)
-            self._set_uniforms(program, material, scene, clip_from_render, eye)
+            write_uniforms(program, surface_uniforms(material, scene, clip_from_render, eye))
             if aovs:  # depth = -z in camera space, from the render-space position
                 depth_row = -(view_from_world(camera) @ uploaded.world_from_render)[2]
                 uniform(program, "u_depth_from_render").value = tuple(depth_row)
@@ -438,30 +415,11 @@ class Renderer:
         outside = bool(np.any(eye < lo) or np.any(eye > hi))
         return outside and mesh.closed
 
-    def _set_uniforms(self, program: moderngl.Program, material: Material, scene: Scene,
-                      clip_from_render: np.ndarray, eye: np.ndarray) -> None:
-        ambient_term = np.asarray(material.ambient) * np.asarray(scene.ambient.color)
-        values = {
-            # GLSL matrices are column-major: write the transpose of the row-major numpy.
-            "u_clip_from_world": clip_from_render.T.astype(np.float32).tobytes(),
-            "u_eye": tuple(eye),
-            "u_ambient_term": tuple(ambient_term),
-            "u_diffuse": material.diffuse,
-            "u_specular": material.specular,
-            "u_shininess": material.shininess,
-        }
-        for name, value in values.items():
-            if name in program:
-                if isinstance(value, bytes):
-                    uniform(program, name).write(value)
-                else:
-                    uniform(program, name).value = value
-
     def _bind_lights(self, program: moderngl.Program, lights: tuple[Light, ...],
                      uploaded: gpu.GpuMesh) -> None:
         if "Lights" not in program:
             return
-        block = _light_block(lights, uploaded.centre, uploaded.radius)
+        block = light_block(lights, uploaded.centre, uploaded.radius)
         if self._light_buffer.size < len(block):
             self._light_buffer.release()
             self._light_buffer = self.ctx.buffer(reserve=len(block))
