@@ -102,6 +102,30 @@ def test_a_bad_item_does_not_stop_the_batch(needs_gl, tmp_path):
     assert "\n" not in index["bad.obj"]["error"] and "bad.obj" in proc.stderr
 
 
+def test_a_folder_search_finds_compressed_meshes_not_archives(tmp_path):
+    """rock.obj.bz2 says what it holds and is found; a .zip may hold anything and is taken
+    only when named."""
+    import bz2
+    import zipfile
+
+    from phongview.io.loading import mesh_files_in
+
+    data = (MODELS / "sphere.obj").read_bytes()
+    (tmp_path / "a.obj.bz2").write_bytes(bz2.compress(data))
+    (tmp_path / "notes.txt.bz2").write_bytes(bz2.compress(b"hello"))
+    with zipfile.ZipFile(tmp_path / "b.zip", "w") as z:
+        z.writestr("b.obj", data)
+    assert [p.name for p in mesh_files_in(tmp_path)] == ["a.obj.bz2"]
+    out = tmp_path / "o"
+    proc = batch(str(tmp_path), str(tmp_path / "b.zip"), "-o", str(out), "--views", "front",
+                 "--size", "32x24")
+    assert proc.returncode == 0, proc.stderr
+    assert {r["status"] for r in _index(out).values()} == {"ok"} and len(_index(out)) == 2
+    again = batch(str(tmp_path / "a.obj.bz2"), "-o", str(out), "--views", "front", "--size",
+                  "32x24", "-v")
+    assert "0 items rendered, 0 failed, 1 skipped" in again.stderr, again.stderr
+
+
 def test_usage_errors_exit_2(tmp_path):
     assert batch(str(tmp_path / "missing.obj"), "-o", str(tmp_path / "o")).returncode == 2
     proc = batch(str(MODELS / "sphere.obj"), "-o", str(tmp_path / "o"), "--views", "sideways")

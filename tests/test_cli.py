@@ -135,6 +135,7 @@ BAD_INPUTS = {
     "zero size": (lambda t: ["render", "--size", "0x10"], "--size"),
     "bad size": (lambda t: ["render", "--size", "big"], "--size"),
     "bad msaa": (lambda t: ["render", "--msaa", "-4"], "--msaa"),
+    "no workers": (lambda t: ["batch", str(t), "--workers", "0"], "number of workers"),
     "missing output dir": (lambda t: ["render", "-o", str(t / "no" / "x.png")], "directory"),
     "missing scene": (lambda t: ["render", "--scene", str(t / "none.toml")], "not found"),
 }
@@ -148,12 +149,11 @@ def test_bad_input_is_one_line(tmp_path, capsys, monkeypatch, case):
     before = set(os.listdir(tmp_path))
     try:
         code = main(args + ["-o", str(tmp_path / "out.png")] if "-o" not in args else args)
-    except SystemExit as exc:  # argparse: usage line + our one line, exit 2
+    except SystemExit as exc:  # argparse: our one line, exit 2
         code = exc.code
     err = capsys.readouterr().err.strip().splitlines()
     assert code != 0
-    assert err[-1].startswith("phongview: error: ") and needle in err[-1], err
-    assert all(line.startswith(("usage:", " ", "phongview: error")) for line in err), err
+    assert len(err) == 1 and err[0].startswith("phongview: error: ") and needle in err[0], err
     assert "Traceback" not in "\n".join(err)
     assert set(os.listdir(tmp_path)) == before  # nothing written
 

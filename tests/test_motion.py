@@ -115,9 +115,14 @@ def test_clips_decode_to_their_frames(gl, tmp_path, suffix):
         assert len(decoded) == FRAMES and decoded[0].shape == (72, 96, 3)
         return
     image = Image.open(out)
-    decoded = [np.asarray(f.convert("RGB")) for f in ImageSequence.Iterator(image)]
+    decoded, shown = [], 0
+    for frame in ImageSequence.Iterator(image):
+        decoded.append(np.asarray(frame.convert("RGB")))
+        shown += frame.info["duration"]
     assert len(decoded) == FRAMES and decoded[0].shape == (72, 96, 3)
     assert image.info.get("loop") == 0  # loops forever
+    # The frames keep to their times k / fps (GIF counts hundredths: 40, 40, 50, ...).
+    assert abs(shown - 1000 * FRAMES / 24) <= (10 if suffix == ".gif" else 1)
     if suffix == ".webp":  # lossless: frame k is the render
         frames: list[np.ndarray] = []
         render_frames(gl, scene, mesh, cameras, frames.append)
@@ -149,6 +154,20 @@ def test_a_failed_encode_leaves_nothing(gl, tmp_path, suffix, monkeypatch):
     assert calls["n"] == 4
     leftovers = list(tmp_path.rglob("*"))
     assert all(p.is_dir() for p in leftovers), leftovers  # no file, partial or temporary
+
+
+def test_a_still_webp_and_bad_clip_flags(needs_gl, tmp_path):
+    """``-o x.webp`` alone is one image (a .gif or .mp4 alone is a turntable); a bad --fps is
+    one line, before any work."""
+    proc = cli("render", str(MESH), "--size", "96x72", "-o", str(tmp_path / "s.webp"), "-q")
+    assert proc.returncode == 0, proc.stderr
+    assert getattr(Image.open(tmp_path / "s.webp"), "n_frames", 1) == 1
+    for fps in ("0", "-2", "1e9", "x"):
+        proc = cli("render", str(MESH), "--turntable", "4", "--fps", fps, "-o",
+                   str(tmp_path / "t.gif"))
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1 and "--fps" in lines[0], lines
+    assert not (tmp_path / "t.gif").exists()
 
 
 def test_mp4_without_pyav_is_one_line(tmp_path, monkeypatch, capsys):

@@ -28,12 +28,13 @@ DESCRIPTION = "Phong-lit triangle meshes: render them headless, or look at them 
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with our one-line error format (after its usage line), and the nearest
-    subcommand or flag suggested for a mistyped one (argparse does this from Python 3.14)."""
+    """argparse with our one-line error format (no usage block: that is ``--help``), and the
+    nearest subcommand or flag suggested for a mistyped one (argparse does this from Python
+    3.14)."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        self.print_usage(sys.stderr)
-        print(f"phongview: error: {message}{self._suggestion(message)}", file=sys.stderr)
+        print(f"phongview: error: {message}{self._suggestion(message)} (see {self.prog} "
+              "--help)", file=sys.stderr)
         sys.exit(2)
 
     def _suggestion(self, message: str) -> str:
@@ -83,7 +84,8 @@ def build_parser() -> argparse.ArgumentParser:
     motion.add_argument("--duration", type=float, metavar="S",
                         help="seconds of clip, instead of N (N = S x fps)")
     motion.add_argument("--turns", type=float, default=1.0, help="turns over the clip (1)")
-    motion.add_argument("--fps", type=float, default=30.0, help="frames per second (30)")
+    motion.add_argument("--fps", type=_fps, default=30.0,
+                        help=f"frames per second (30; at most {MAX_FPS:g})")
     motion.add_argument("--elevation", type=float, metavar="DEG",
                         help="camera elevation above the horizon (default: the view's)")
     motion.add_argument("--path", metavar="CAMERAS.json",
@@ -135,13 +137,14 @@ def _batch_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--views", default="front,side,top,iso",
                    help="names (front,side,top,iso), N (spread evenly over the sphere) or "
                         "random:N (see --seed); default front,side,top,iso")
-    p.add_argument("--orbit", type=_count, metavar="N", help="instead: a ring of N views")
+    p.add_argument("--orbit", type=_whole("views"), metavar="N",
+                   help="instead: a ring of N views")
     p.add_argument("--elevation", type=float, default=20.0, metavar="DEG",
                    help="the ring's elevation (20)")
     p.add_argument("--seed", type=int, default=0, help="for --views random:N (0)")
-    p.add_argument("--workers", type=_count, default=os.cpu_count() or 1,
+    p.add_argument("--workers", type=_whole("workers"), default=os.cpu_count() or 1,
                    help="worker processes (default: one per core)")
-    p.add_argument("--max-items-per-worker", type=_count, default=200, metavar="M",
+    p.add_argument("--max-items-per-worker", type=_whole("items"), default=200, metavar="M",
                    help="a worker is replaced after M items, bounding its memory (200)")
     p.add_argument("--timeout", type=float, default=300.0, metavar="S",
                    help="an item running longer is stopped and tried again once (300)")
@@ -224,7 +227,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
         bar.update(1)
         if record["status"] != "ok":
             bar.set_postfix(failed=sum(1 for r in records if r and r["status"] != "ok"))
-            log.warning("%s: %s", record["id"], record["error"])
+            name = Path(str(record["id"])).name  # most errors begin with it: not twice
+            log.warning("%s: %s", record["id"], str(record["error"]).removeprefix(f"{name}: "))
 
     try:
         if args.ray:
@@ -237,23 +241,46 @@ def cmd_batch(args: argparse.Namespace) -> int:
     finally:
         bar.close()
         write_index(out_dir, [r for r in records if r is not None])
-    ok = sum(1 for r in records if r and r["status"] == "ok")
+    rendered = [records[i] for i in todo]
+    ok = sum(1 for r in rendered if r and r["status"] == "ok")
     failed = sum(1 for r in records if r and r["status"] != "ok")
     wall = time.perf_counter() - start
-    rendered = [records[i] for i in todo]
     images = sum(int(str(r.get("views") or 0)) for r in rendered if r and r["status"] == "ok")
-    log.log(SUCCESS, "%d items ok, %d failed, %d skipped; %.1f images/s, %.1f s", ok, failed,
-            len(items) - len(todo), images / wall if wall > 0 else 0.0, wall)
+    log.log(SUCCESS, "%d items rendered, %d failed, %d skipped (done before); %.1f images/s, "
+            "%.1f s", ok, failed, len(items) - len(todo), images / wall if wall > 0 else 0.0,
+            wall)
     return 0 if failed == 0 else EXIT_ERROR
 
 
-def _count(text: str) -> int:
+def _whole(what: str) -> Callable[[str], int]:
+    """An argparse type: a whole number of ``what``, 1 or more."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = 0
+        if value < 1:
+            raise argparse.ArgumentTypeError(f"expected a number of {what} (1 or more), "
+                                              f"got {text!r}")
+        return value
+
+    return parse
+
+
+_count = _whole("frames")
+#: Frames per second a clip may have: GIF's delays are in hundredths of a second, and more
+#: than this is a mistake (a --duration of seconds at it is already thousands of frames).
+MAX_FPS = 240.0
+
+
+def _fps(text: str) -> float:
     try:
-        value = int(text)
+        value = float(text)
     except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a number of frames (1 or more), got {text!r}")
+        value = float("nan")
+    if not 0 < value <= MAX_FPS:
+        raise argparse.ArgumentTypeError(f"expected frames per second above 0 and at most "
+                                          f"{MAX_FPS:g}, got {text!r}")
     return value
 
 
@@ -298,10 +325,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     from phongview.gl.renderer import SOFTWARE_BATCH, Renderer
     from phongview.io.loading import load_mesh
     from phongview.io.output import image_format, write_image
-    from phongview.io.video import is_clip
+    from phongview.io.video import is_clip_only
 
     frames = _clip_frames(args)
-    if frames is not None or args.path or (args.output and is_clip(args.output)):
+    if frames is not None or args.path or (args.output and is_clip_only(args.output)):
         return cmd_clip(args, frames or (None if args.path else 72))
     scene = resolve_scene(args)
     assert scene.mesh is not None

@@ -88,14 +88,22 @@ def load_mesh(source: MeshSource) -> Mesh:
     return mesh_from_trimesh(loaded, source, path, mtl, materials.wrap_modes(path, mtl))
 
 
-#: Extensions searched for in folders (archives only when named: they may hold anything).
-FOLDER_SUFFIXES = MESH_SUFFIXES - {".gz", ".zip", ".bz2"}
+#: Extensions searched for in folders. Archives (.zip, .tar.gz) only when named: they may
+#: hold anything; a compressed mesh (rock.obj.bz2) says what it holds, and is found.
+COMPRESSED = frozenset({".gz", ".bz2"})
+FOLDER_SUFFIXES = MESH_SUFFIXES - COMPRESSED - {".zip"}
+
+
+def _in_a_folder_search(path: Path) -> bool:
+    suffixes = [s.lower() for s in path.suffixes]
+    if suffixes and suffixes[-1] in COMPRESSED:
+        suffixes = suffixes[:-1]
+    return bool(suffixes) and suffixes[-1] in FOLDER_SUFFIXES
 
 
 def mesh_files_in(folder: Path) -> list[Path]:
     """The mesh files under ``folder``, recursively, sorted (``phongview batch``'s search)."""
-    return sorted(p for p in Path(folder).rglob("*")
-                  if p.is_file() and p.suffix.lower() in FOLDER_SUFFIXES)
+    return sorted(p for p in Path(folder).rglob("*") if p.is_file() and _in_a_folder_search(p))
 
 
 class LoadedMeshes:

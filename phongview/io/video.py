@@ -26,6 +26,14 @@ PALETTE_SAMPLES = 16
 _FRAME_NUMBER = re.compile(r"%0?\d*d")
 
 
+def frame_durations(count: int, fps: float, tick_ms: int) -> list[int]:
+    """Milliseconds each frame shows, in whole ``tick_ms`` (GIF counts hundredths of a
+    second): the frames keep to their times k / fps, so 30 fps plays 30, 40, 30, ... ms and
+    not 30 ms each, 10% fast."""
+    ticks = [round(k * 1000.0 / fps / tick_ms) for k in range(count + 1)]
+    return [max(1, b - a) * tick_ms for a, b in zip(ticks, ticks[1:], strict=False)]
+
+
 class ClipWriter:
     """Frames in, one clip out. Use as a context manager, or call ``finish``/``abort``."""
 
@@ -71,10 +79,10 @@ class _Buffered(ClipWriter):
         if not self.frames:
             raise PhongviewError(f"{self.path.name}: a clip needs at least one frame")
         images = self._images()
-        duration = max(int(round(1000.0 / self.fps)), 1)  # ms per frame
         fmt, options = self._format()
+        durations = frame_durations(len(images), self.fps, 10 if fmt == "GIF" else 1)
         write_atomic_with(self.path, lambda f: images[0].save(
-            f, format=fmt, save_all=True, append_images=images[1:], duration=duration,
+            f, format=fmt, save_all=True, append_images=images[1:], duration=durations,
             loop=0, **options))
         self.frames.clear()
 
@@ -241,12 +249,11 @@ class _FfmpegPng:
         return b"".join(bytes(packet) for packet in self.ctx.encode(frame))
 
 
-CLIP_SUFFIXES = (".gif", ".webp", ".mp4")
-
-
-def is_clip(path: str | Path) -> bool:
-    """Whether ``path`` names a clip: an animation, a video or a numbered frame pattern."""
-    return Path(path).suffix.lower() in CLIP_SUFFIXES or bool(_FRAME_NUMBER.search(str(path)))
+def is_clip_only(path: str | Path) -> bool:
+    """Whether ``path`` can only hold a clip: a .gif, an .mp4 or a numbered frame pattern.
+    A .webp is a still image unless frames are asked for (``--turntable``, ``--path``)."""
+    return Path(path).suffix.lower() in (".gif", ".mp4") or bool(
+        _FRAME_NUMBER.search(str(path)))
 
 
 def open_clip(path: str | Path, fps: float = 30.0, dither: bool = False,
