@@ -168,6 +168,10 @@ def test_a_still_webp_and_bad_clip_flags(needs_gl, tmp_path):
         lines = proc.stderr.strip().splitlines()
         assert proc.returncode == 2 and len(lines) == 1 and "--fps" in lines[0], lines
     assert not (tmp_path / "t.gif").exists()
+    from phongview.io.video import open_clip
+
+    with pytest.raises(phongview.PhongviewError, match="fps"):  # the API's path too
+        open_clip(tmp_path / "t.gif", fps=0)
 
 
 def test_mp4_without_pyav_is_one_line(tmp_path, monkeypatch, capsys):

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from phongview.app.options import add_scene_options, resolve_scene
 from phongview.errors import PhongviewError
+from phongview.io.video import MAX_FPS
 
 log = logging.getLogger("phongview")
 
@@ -268,9 +269,6 @@ def _whole(what: str) -> Callable[[str], int]:
 
 
 _count = _whole("frames")
-#: Frames per second a clip may have: GIF's delays are in hundredths of a second, and more
-#: than this is a mistake (a --duration of seconds at it is already thousands of frames).
-MAX_FPS = 240.0
 
 
 def _fps(text: str) -> float:

@@ -21,6 +21,9 @@ from phongview.errors import PhongviewError
 from phongview.io.atomic import write_atomic, write_atomic_with
 from phongview.io.output import PNG_COMPRESS_LEVEL, image_format, write_image
 
+#: Frames per second a clip may have: more is a mistake (a --duration of seconds at it is
+#: already thousands of frames), and GIF counts its delays in hundredths of a second.
+MAX_FPS = 240.0
 #: Frames sampled (evenly) to build a GIF's one palette for the whole clip.
 PALETTE_SAMPLES = 16
 _FRAME_NUMBER = re.compile(r"%0?\d*d")
@@ -260,6 +263,8 @@ def open_clip(path: str | Path, fps: float = 30.0, dither: bool = False,
               color_space: str = "srgb") -> ClipWriter:
     """The writer for ``path``: .gif, .webp, .mp4, or a pattern with a frame number such
     as ``frames/%04d.png`` (whose files say ``color_space``). One line for anything else."""
+    if not 0 < fps <= MAX_FPS:
+        raise PhongviewError(f"fps: expected above 0 and at most {MAX_FPS:g}, got {fps:g}")
     path = Path(path)
     if _FRAME_NUMBER.search(str(path)):
         return _Numbered(path, fps, color_space)
