@@ -289,7 +289,9 @@ def test_batch_writes_the_aovs(needs_gl, tmp_path):
     folder = out / "featuretype.STL"
     depth = np.load(folder / "front.depth.npy")
     normal = np.load(folder / "front.normal.npy")
-    mask = np.asarray(Image.open(folder / "front.mask.png").convert("L"))
+    assert Image.open(folder / "front.mask.png").mode == "L"  # 8-bit coverage, one channel
+    assert Image.open(folder / "front.normal.png").mode == "RGB"
+    mask = np.asarray(Image.open(folder / "front.mask.png"))
     assert depth.dtype == np.float32 and depth.shape == (72, 96)
     assert np.array_equal(mask == 255, np.isfinite(depth)) and 0.05 < (mask == 255).mean()
     covered = np.isfinite(depth)

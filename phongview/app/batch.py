@@ -167,16 +167,13 @@ def write_aovs(folder: Path, view: str, names: Sequence[str], depth: np.ndarray,
     covered = np.isfinite(depth)
     if "depth" in names:
         npy(folder / f"{view}.depth.npy", depth)
-    if "normal" in names:
+    if "normal" in names:  # 8-bit RGB; the background 0
         rgb = np.where(covered[..., None], np.round((normal + 1.0) * 127.5), 0).astype(np.uint8)
-        rgba = np.concatenate([rgb, np.full(rgb.shape[:2] + (1,), 255, np.uint8)], axis=2)
-        write_image(folder / f"{view}.normal.png", rgba, "linear")
+        write_image(folder / f"{view}.normal.png", rgb, "linear")
     if "normal.npy" in names:
         npy(folder / f"{view}.normal.npy", normal)
-    if "mask" in names:
-        mask = np.repeat((covered * 255).astype(np.uint8)[..., None], 3, axis=2)
-        alpha = np.full(mask.shape[:2] + (1,), 255, np.uint8)
-        write_image(folder / f"{view}.mask.png", np.concatenate([mask, alpha], 2), "linear")
+    if "mask" in names:  # 8-bit, one channel: 255 where a surface covers the pixel
+        write_image(folder / f"{view}.mask.png", (covered * 255).astype(np.uint8), "linear")
 
 
 def is_done(job: Job, item: Item) -> bool:

@@ -41,13 +41,16 @@ def image_format(path: Path) -> tuple[str, bool]:
 
 
 def write_image(path: Path, rgba: np.ndarray, color_space: str = "srgb") -> None:
-    """Write an (H, W, 4) uint8 image atomically, in the format ``path``'s extension names.
-    PNGs say how to read their values: an sRGB chunk for sRGB output, gAMA 1.0 for linear."""
+    """Write an (H, W, 4) uint8 image atomically (or (H, W, 3), or (H, W) for one channel),
+    in the format ``path``'s extension names. PNGs say how to read their values: an sRGB
+    chunk for sRGB output, gAMA 1.0 for linear."""
     from PIL import Image
 
     fmt, alpha = image_format(path)
-    image = Image.fromarray(np.ascontiguousarray(rgba), "RGBA")
-    if not alpha:
+    array = np.ascontiguousarray(rgba)
+    image = Image.fromarray(array, "L" if array.ndim == 2 else "RGBA" if array.shape[2] == 4
+                            else "RGB")
+    if not alpha and image.mode == "RGBA":
         image = image.convert("RGB")
     options: dict[str, object] = {}
     if fmt == "PNG":
