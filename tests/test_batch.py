@@ -87,6 +87,15 @@ def test_resume_skips_finished_items_and_overwrite_redoes_them(needs_gl, tmp_pat
     assert Image.open(out / "fuze.obj" / "front.png").size == (96, 72)  # rendered again
     assert batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--overwrite").returncode == 0
     assert marker.stat().st_mtime_ns != first
+    # Other settings into the same folder: the item is made again, with a warning, and a
+    # rerun with those settings skips it.
+    second = marker.stat().st_mtime_ns
+    proc = batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--views", "front,top")
+    assert proc.returncode == 0 and "1 items were made with other settings" in proc.stderr
+    assert marker.stat().st_mtime_ns != second
+    assert not (out / "featuretype.STL" / "front.png").stat().st_mtime_ns < second
+    proc = batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--views", "front,top")
+    assert "1 skipped" in proc.stderr and "other settings" not in proc.stderr
 
 
 def test_a_bad_item_does_not_stop_the_batch(needs_gl, tmp_path):

@@ -9,6 +9,7 @@ skips finished items (``--overwrite`` renders them again).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import time
@@ -27,6 +28,7 @@ from phongview.scene.data import MeshSource, Scene
 from phongview.scene.file import parse_scene, scene_to_toml
 
 DONE_MARKER = "cameras.json"  # written last: its presence means every output exists
+SETTINGS_FILE = ".phongview-settings"  # item_settings of the run that made the outputs
 
 
 @dataclass(frozen=True)
@@ -147,6 +149,7 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
         files.append(f"{name}.png")
     write_atomic(folder / "transforms.json",
                  json.dumps(nerf_transforms(records, files), indent=1).encode())
+    write_atomic(folder / SETTINGS_FILE, item_settings(job, item).encode())
     write_atomic(folder / DONE_MARKER, json.dumps(records, indent=1).encode())
     return {"id": item.id, "input": str(item.path), "status": "ok", "error": None,
             "faces": mesh.triangle_count, "views": len(records),
@@ -176,8 +179,23 @@ def write_aovs(folder: Path, view: str, names: Sequence[str], depth: np.ndarray,
         write_image(folder / f"{view}.mask.png", (covered * 255).astype(np.uint8), "linear")
 
 
+def item_settings(job: Job, item: Item) -> str:
+    """A digest of what makes an item's outputs: the template, views and AOVs, and the
+    item's own overrides. Written beside them, so that a rerun with other settings renders
+    the item again instead of skipping it."""
+    made_of = [scene_to_toml(job.template, Path("/")), job.views, list(job.aovs), item.scene]
+    return hashlib.sha256(json.dumps(made_of, sort_keys=True, default=str).encode()).hexdigest()
+
+
 def is_done(job: Job, item: Item) -> bool:
-    return not job.overwrite and (job.out_dir / item.id / DONE_MARKER).is_file()
+    """Whether every output of ``item`` exists, made with this job's settings."""
+    folder = job.out_dir / item.id
+    if job.overwrite or not (folder / DONE_MARKER).is_file():
+        return False
+    try:
+        return (folder / SETTINGS_FILE).read_text() == item_settings(job, item)
+    except OSError:
+        return False
 
 
 class WorkerJob(Protocol):

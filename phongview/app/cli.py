@@ -175,6 +175,7 @@ def _colour(text: str) -> tuple[float, float, float] | str:
 
 def cmd_batch(args: argparse.Namespace) -> int:
     from phongview.app.batch import (
+        DONE_MARKER,
         Job,
         collect,
         is_done,
@@ -208,7 +209,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
               args.overwrite, aovs, args.device)
     earlier = previous_records(out_dir)
     records: list[dict[str, object] | None] = [None] * len(items)
-    todo = []
+    todo, remade = [], 0
     for i, item in enumerate(items):
         if is_done(job, item):
             records[i] = {**earlier.get(item.id, {"id": item.id, "input": str(item.path),
@@ -216,6 +217,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
                           "skipped": True}
         else:
             todo.append(i)
+            remade += not args.overwrite and (out_dir / item.id / DONE_MARKER).is_file()
+    if remade:
+        log.warning("%d items were made with other settings: rendering them again", remade)
     workers = max(1, min(args.workers, len(todo) or 1))
     threads = max(1, (os.cpu_count() or 1) // workers)  # workers x threads = the cores
 
