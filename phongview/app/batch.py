@@ -9,6 +9,7 @@ skips finished items (``--overwrite`` renders them again).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -48,6 +49,13 @@ class Job:
     overwrite: bool = False
     aovs: tuple[str, ...] = ()  # of AOVS
     device: int | None = None   # the EGL device (gl.devices: the order of precedence)
+
+    @functools.cached_property
+    def settings(self) -> str:
+        """What every item's outputs are made of (``item_settings``), once per job: the
+        check runs for every item before any work."""
+        return json.dumps([scene_to_toml(self.template, Path("/")), self.views,
+                           list(self.aovs)])
 
     def run(self, renderer: Any, item: Item) -> dict[str, Any]:
         return render_item(renderer, self, item)
@@ -183,7 +191,7 @@ def item_settings(job: Job, item: Item) -> str:
     """A digest of what makes an item's outputs: the template, views and AOVs, and the
     item's own overrides. Written beside them, so that a rerun with other settings renders
     the item again instead of skipping it."""
-    made_of = [scene_to_toml(job.template, Path("/")), job.views, list(job.aovs), item.scene]
+    made_of = [job.settings, item.scene]
     return hashlib.sha256(json.dumps(made_of, sort_keys=True, default=str).encode()).hexdigest()
 
 
