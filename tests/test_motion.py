@@ -172,6 +172,11 @@ def test_a_still_webp_and_bad_clip_flags(needs_gl, tmp_path):
 
     with pytest.raises(phongview.PhongviewError, match="fps"):  # the API's path too
         open_clip(tmp_path / "t.gif", fps=0)
+    # Numbered frames get their own folder made, as an image's folder must exist already.
+    with pytest.raises(phongview.PhongviewError, match="does not exist"):
+        open_clip(tmp_path / "missing" / "deep" / "%03d.png")
+    open_clip(tmp_path / "frames" / "%03d.png").abort()
+    assert not (tmp_path / "missing").exists() and not (tmp_path / "frames").exists()
 
 
 def test_mp4_without_pyav_is_one_line(tmp_path, monkeypatch, capsys):

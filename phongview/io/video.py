@@ -190,8 +190,12 @@ class _Numbered(ClipWriter):
     def __init__(self, path: Path, fps: float, color_space: str = "srgb") -> None:
         super().__init__(path, fps)
         fmt, _ = image_format(Path(str(path) % 0))  # an unknown extension fails before any frame
-        self.made_folder = not self.path.parent.exists()
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        folder = self.path.parent
+        above = folder.parent if str(folder.parent) else Path(".")
+        if not folder.is_dir() and not above.is_dir():  # the frames' own folder, no more
+            raise PhongviewError(f"output directory does not exist: {above}")
+        self.made_folder = not folder.exists()
+        folder.mkdir(exist_ok=True)
         self.written: list[Path] = []
         self.color_space = color_space
         self.png = _FfmpegPng.if_available(color_space) if fmt == "PNG" else None
