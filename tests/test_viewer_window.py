@@ -104,6 +104,20 @@ def settled_frame(display, window, unlike=None, timeout=60.0):
     raise AssertionError("the viewer drew no settled frame in time")
 
 
+def stop(viewer):
+    """End a viewer process: its stderr."""
+    viewer.terminate()
+    return viewer.communicate(timeout=20)[1]
+
+
+def cli_image(tmp_path, *args):
+    """``phongview render ARGS``'s image, as RGBA."""
+    png = tmp_path / "cli.png"
+    subprocess.run([sys.executable, "-m", "phongview", "render", *args, "-o", str(png)],
+                   check=True, timeout=120)
+    return np.asarray(Image.open(png).convert("RGBA"))
+
+
 def cpu_seconds(pid):
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
@@ -165,13 +179,9 @@ def test_orbit_save_and_parity(needs_gl, display, scene_file, tmp_path):
         assert share < IDLE_CPU_LIMIT, f"idle viewer used {share:.1%} of a core"
         window_pixels = grab(display, window)
     finally:
-        viewer.terminate()
-        _, err = viewer.communicate(timeout=20)
+        err = stop(viewer)
     assert "Traceback" not in err
-    png = tmp_path / "headless.png"
-    subprocess.run([sys.executable, "-m", "phongview", "render", "--scene", str(out), "-o",
-                    str(png)], check=True, timeout=120)
-    headless = np.asarray(Image.open(png).convert("RGBA"))
+    headless = cli_image(tmp_path, "--scene", str(out))
     assert headless.shape == window_pixels.shape
     background = np.all(headless[..., :3] == headless[0, 0, :3], axis=-1)
     mask = interior(~background)
@@ -239,13 +249,9 @@ def test_first_frame_equals_render(needs_gl, display, tmp_path, view):
         window = viewer_window(display, viewer)
         window_pixels = settled_frame(display, window)
     finally:
-        viewer.terminate()
-        _, err = viewer.communicate(timeout=20)
+        err = stop(viewer)
     assert "Traceback" not in err
-    png = tmp_path / "cli.png"
-    subprocess.run([sys.executable, "-m", "phongview", "render", str(stl), "--size", size,
-                    "--view", view, "-o", str(png)], check=True, timeout=120)
-    headless = np.asarray(Image.open(png).convert("RGBA"))
+    headless = cli_image(tmp_path, str(stl), "--size", size, "--view", view)
     assert headless.shape == window_pixels.shape
     diff = np.abs(headless.astype(int) - window_pixels.astype(int))[..., :3].max(-1)
     assert diff.max() <= BOUND_LSB, f"{(diff > BOUND_LSB).sum()} pixels differ"

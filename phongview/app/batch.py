@@ -147,11 +147,9 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     folder.mkdir(parents=True, exist_ok=True)
     records, files = [], []
     for (name, _), camera in zip(job.views, cameras, strict=True):
-        if job.aovs:  # one draw where it can be (no MSAA): render_with_aovs
-            image, depth, normal = renderer.render_with_aovs(scene, mesh, camera=camera)
+        image, depth, normal = render_view(renderer, scene, mesh, camera, bool(job.aovs))
+        if depth is not None and normal is not None:
             write_aovs(folder, name, job.aovs, depth, normal)
-        else:
-            image = renderer.render(scene, mesh, camera=camera)
         write_image(folder / f"{name}.png", image, scene.render.color_space)
         records.append({"view": name, **camera_record(camera, mesh.view_bounds, w, h)})
         files.append(f"{name}.png")
@@ -162,6 +160,16 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     return {"id": item.id, "input": str(item.path), "status": "ok", "error": None,
             "faces": mesh.triangle_count, "views": len(records),
             "seconds": round(time.perf_counter() - start, 3)}
+
+
+def render_view(renderer: Any, scene: Scene, mesh: Any, camera: Any, aovs: bool
+                ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """(image, depth, normal) of one view; the AOVs None unless asked for, and then from
+    the colour's own draw where it can be (no MSAA: ``Renderer.render_with_aovs``)."""
+    if aovs:
+        image, depth, normal = renderer.render_with_aovs(scene, mesh, camera=camera)
+        return image, depth, normal
+    return renderer.render(scene, mesh, camera=camera), None, None
 
 
 def write_aovs(folder: Path, view: str, names: Sequence[str], depth: np.ndarray,
@@ -195,15 +203,18 @@ def item_settings(job: Job, item: Item) -> str:
     return hashlib.sha256(json.dumps(made_of, sort_keys=True, default=str).encode()).hexdigest()
 
 
-def is_done(job: Job, item: Item) -> bool:
-    """Whether every output of ``item`` exists, made with this job's settings."""
+def item_state(job: Job, item: Item) -> str:
+    """"done" where every output of ``item`` exists, made with this job's settings; "made
+    with other settings" where they exist from another run's; else "to do" (and with
+    ``overwrite``, always)."""
     folder = job.out_dir / item.id
     if job.overwrite or not (folder / DONE_MARKER).is_file():
-        return False
+        return "to do"
     try:
-        return (folder / SETTINGS_FILE).read_text() == item_settings(job, item)
+        same = (folder / SETTINGS_FILE).read_text() == item_settings(job, item)
     except OSError:
-        return False
+        same = False
+    return "done" if same else "made with other settings"
 
 
 class WorkerJob(Protocol):

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from phongview.app.options import add_scene_options, resolve_scene
 from phongview.errors import PhongviewError
-from phongview.io.video import MAX_FPS
+from phongview.io.video import MAX_FPS, check_fps, fps_expected
 
 log = logging.getLogger("phongview")
 
@@ -175,16 +175,15 @@ def _colour(text: str) -> tuple[float, float, float] | str:
 
 def cmd_batch(args: argparse.Namespace) -> int:
     from phongview.app.batch import (
-        DONE_MARKER,
         Job,
         collect,
-        is_done,
+        item_state,
         parse_aovs,
         previous_records,
         template_scene,
         write_index,
     )
-    from phongview.app.pool import run_pool
+    from phongview.app.pool import run_pool, threads_per_worker
     from phongview.model.views import orbit_views, parse_views, turned
 
     start = time.perf_counter()
@@ -211,17 +210,18 @@ def cmd_batch(args: argparse.Namespace) -> int:
     records: list[dict[str, object] | None] = [None] * len(items)
     todo, remade = [], 0
     for i, item in enumerate(items):
-        if is_done(job, item):
+        state = item_state(job, item)
+        if state == "done":
             records[i] = {**earlier.get(item.id, {"id": item.id, "input": str(item.path),
                                                    "status": "ok", "error": None}),
                           "skipped": True}
         else:
             todo.append(i)
-            remade += not args.overwrite and (out_dir / item.id / DONE_MARKER).is_file()
+            remade += state == "made with other settings"
     if remade:
         log.warning("%d items were made with other settings: rendering them again", remade)
     workers = max(1, min(args.workers, len(todo) or 1))
-    threads = max(1, (os.cpu_count() or 1) // workers)  # workers x threads = the cores
+    threads = threads_per_worker(workers)
 
     from tqdm import tqdm
 
@@ -277,13 +277,9 @@ _count = _whole("frames")
 
 def _fps(text: str) -> float:
     try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not 0 < value <= MAX_FPS:
-        raise argparse.ArgumentTypeError(f"expected frames per second above 0 and at most "
-                                          f"{MAX_FPS:g}, got {text!r}")
-    return value
+        return check_fps(float(text))
+    except (ValueError, PhongviewError):
+        raise argparse.ArgumentTypeError(f"{fps_expected()}, got {text!r}") from None
 
 
 def _clip_frames(args: argparse.Namespace) -> int | None:

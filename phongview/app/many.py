@@ -3,14 +3,14 @@ process or on the batch's pool of spawned workers (each item's arrays sent back 
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from phongview.app.pool import TASKS_PER_WORKER, pool_results
+from phongview.app.batch import render_view
+from phongview.app.pool import TASKS_PER_WORKER, pool_results, threads_per_worker
 from phongview.errors import PhongviewError, first_line
 
 
@@ -52,12 +52,11 @@ def item_views(renderer: Any, item: Any, views: str | Sequence[tuple[str, Any]],
     mesh = load_mesh(scene.mesh)
     cameras = view_cameras(scene, mesh, [d for _, d in chosen])
     for (view, _), camera in zip(chosen, cameras, strict=True):
-        if aovs:  # one draw where it can be (no MSAA): render_with_aovs
-            color, depth, normal = renderer.render_with_aovs(scene, mesh, camera=camera)
+        color, depth, normal = render_view(renderer, scene, mesh, camera, bool(aovs))
+        images = {"color": color}
+        if depth is not None and normal is not None:
             extra = {"depth": depth, "normal": normal, "mask": np.isfinite(depth)}
-            images = {"color": color, **{k: extra[k] for k in aovs}}
-        else:
-            images = {"color": renderer.render(scene, mesh, camera=camera)}
+            images.update({k: extra[k] for k in aovs})
         yield view, images
 
 
@@ -103,7 +102,7 @@ def _render_many_on_a_pool(items: list[Any], job: ArraysJob, workers: int,
                                  f"worker process ({first_line(exc)})") from None
     done: dict[int, dict[str, Any]] = {}
     following = 0
-    threads = max(1, (os.cpu_count() or 1) // workers)
+    threads = threads_per_worker(workers)
     ahead = AHEAD_PER_WORKER * workers  # items handed out past the next one to yield, at most
     results = pool_results(job, items, workers, threads, TASKS_PER_WORKER, timeout,
                            may_start=lambda index: index < following + ahead)

@@ -8,6 +8,7 @@ retired after ``max_items`` items, which bounds what a leak can grow to.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import queue
 import time
 from collections import Counter, deque
@@ -18,6 +19,11 @@ from typing import Any
 from phongview.app.batch import WorkerJob, _worker
 
 TRIES = 2  # an item whose worker crashed or hung is tried once more
+
+
+def threads_per_worker(workers: int) -> int:
+    """llvmpipe's threads for each of ``workers`` processes: workers x threads = the cores."""
+    return max(1, (os.cpu_count() or 1) // workers)
 #: Items a worker renders before it is replaced, where the caller does not say.
 TASKS_PER_WORKER = 200
 

@@ -13,7 +13,7 @@ import shutil
 import tempfile
 from pathlib import Path
 from types import TracebackType
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
@@ -229,7 +229,8 @@ class _FfmpegPng:
     one before gets an encoder of its own (one would rescale it)."""
 
     def __init__(self, av: Any, color_space: str) -> None:
-        self.av, self.ctx = av, cast(Any, None)  # the codec context, made at the first frame
+        self.av = av
+        self.ctx: Any = None  # the codec context, made at the first frame of each size
         # ITU-T H.273 code points: transfer 13 is sRGB, 8 linear; primaries 1 are BT.709/sRGB.
         self.trc = 13 if color_space == "srgb" else 8
 
@@ -256,6 +257,17 @@ class _FfmpegPng:
         return b"".join(bytes(packet) for packet in self.ctx.encode(frame))
 
 
+def fps_expected() -> str:
+    return f"expected frames per second above 0 and at most {MAX_FPS:g}"
+
+
+def check_fps(fps: float) -> float:
+    """``fps``, or one line naming the range."""
+    if not 0 < fps <= MAX_FPS:
+        raise PhongviewError(f"fps: {fps_expected()}, got {fps:g}")
+    return fps
+
+
 def is_clip_only(path: str | Path) -> bool:
     """Whether ``path`` can only hold a clip: a .gif, an .mp4 or a numbered frame pattern.
     A .webp is a still image unless frames are asked for (``--turntable``, ``--path``)."""
@@ -267,8 +279,7 @@ def open_clip(path: str | Path, fps: float = 30.0, dither: bool = False,
               color_space: str = "srgb") -> ClipWriter:
     """The writer for ``path``: .gif, .webp, .mp4, or a pattern with a frame number such
     as ``frames/%04d.png`` (whose files say ``color_space``). One line for anything else."""
-    if not 0 < fps <= MAX_FPS:
-        raise PhongviewError(f"fps: expected above 0 and at most {MAX_FPS:g}, got {fps:g}")
+    check_fps(fps)
     path = Path(path)
     if _FRAME_NUMBER.search(str(path)):
         return _Numbered(path, fps, color_space)
