@@ -54,3 +54,23 @@ def test_curve_shape_of_a_linear_series_is_linear():
     (line,) = curve_shapes(records)
     assert line.startswith("lights: 10.0 ms + 2.00 ms per light (R^2 1.000)")
     assert "local exponent 0.86 from 16 to 64" in line  # log(138 / 42) / log(64 / 16)
+
+
+def test_a_pyrender_side_that_cannot_run_is_refused_before_the_run(tmp_path):
+    """``--pyrender-python`` is checked first, in one line; it belongs to ``--batch``."""
+    for args, says in ((["--pyrender-python", sys.executable], "goes with --batch"),
+                       (["--batch", "--pyrender-python", str(tmp_path / "python")],
+                        "cannot import pyrender")):
+        proc = subprocess.run([sys.executable, "-m", "phongview", "bench", *args],
+                              capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 1
+        assert proc.stderr.strip().count("\n") == 0 and says in proc.stderr
+        assert proc.stdout == ""
+
+
+def test_batch_bench_ratios_are_medians_of_the_rounds_ratios():
+    from phongview.bench.batchbench import _ratio
+
+    assert _ratio([10.0, 30.0, 20.0], [10.0, 10.0, 10.0]) == "2.00x (1.00-3.00)"
+    assert _ratio([4.0], [2.0]) == "2.00x"
+    assert _ratio([4.0], [0.0]) == "n/a"

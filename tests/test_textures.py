@@ -104,3 +104,28 @@ def test_minification_uses_the_mip_chain():
     blurred = sample_texture(texels, uv, lod=np.full(500, 4.0))
     assert np.abs(base - blurred).max() > 0.1
     assert blurred[:, 2].std() < base[:, 2].std() / 3  # the noise averaged away
+
+
+def _split_quad(textures: list[Texture]) -> Mesh:
+    """The quad as one surface per triangle in turn, each with its own Texture object."""
+    whole = _quad(("repeat", "repeat"), _texels(8)).surfaces[0]
+    return Mesh(tuple(dataclasses.replace(whole, indices=whole.indices[k::len(textures)],
+                                          texture=t) for k, t in enumerate(textures)))
+
+
+def test_surfaces_with_the_same_texture_share_one_gl_texture(gl):
+    """Equal pixels and wrap (separate arrays, as trimesh's shared images arrive) upload once,
+    and draw as the one-surface quad does; other pixels or another wrap get their own."""
+    texels = _texels(64)
+    same = [Texture(texels.copy(), "repeat") for _ in range(2)]
+    other_wrap = Texture(texels.copy(), "mirror")
+    other_pixels = Texture(_texels(64, seed=6), "repeat")
+    for textures, distinct in ((same, 1), (same + [other_wrap], 2), (same + [other_pixels], 2)):
+        with gl.ctx:
+            uploaded = gl.upload(_split_quad(textures))
+        assert len(uploaded.textures) == distinct
+        assert len({id(s.texture) for s in uploaded.surfaces}) == distinct
+        assert uploaded.surfaces[0].texture is uploaded.surfaces[1].texture
+    whole = gl.render(_scene(48), _quad(("repeat", "repeat"), texels)).astype(int)
+    split = gl.render(_scene(48), _split_quad(same)).astype(int)
+    assert np.abs(whole - split).max() <= 1

@@ -110,6 +110,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="run only this part (repeatable); the goal alone takes ~20 s")
     bench.add_argument("--batch", action="store_true",
                        help="instead: dataset throughput and a worker's memory (a few minutes)")
+    bench.add_argument("--pyrender-python", metavar="PYTHON",
+                       help="with --batch: also time pyrender's loop under this interpreter "
+                            "(one with pyrender installed; from a checkout)")
     bench.add_argument("--clips", action="store_true",
                        help="instead: a turntable's encoders against its render loop (1 min)")
     for command in (render, view, bench, sub.choices["batch"]):
@@ -377,10 +380,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from phongview.bench.run import run_bench
 
     if args.batch:
-        from phongview.bench.batchbench import run_batch_bench
+        from phongview.bench.batchbench import check_pyrender_python, run_batch_bench
 
-        print(run_batch_bench(renders=200 if args.quick else 2000))
+        if args.pyrender_python:
+            check_pyrender_python(args.pyrender_python)
+        print(run_batch_bench(renders=200 if args.quick else 2000, runs=1 if args.quick else 3,
+                              pyrender_python=args.pyrender_python))
         return 0
+    if args.pyrender_python:
+        raise PhongviewError("--pyrender-python goes with --batch")
     if args.clips:
         from phongview.bench.clips import report, run_clip_bench
 

@@ -1,24 +1,35 @@
 """``phongview bench --batch``: dataset throughput.
 
 The set: the renderable files of ``tests/models`` (and of ``../shared/models`` where it is
-beside the checkout), 8 views each at 256x256 with depth, normal and mask. Measured: images/s
-of ``phongview batch`` with 1 and 2 workers and on local Ray (whole commands, cold), and of a
-shell loop of one ``phongview render`` per image; the ratios are in one run. And a worker's
-resident memory over many renders of changing meshes (it must stay flat).
+beside the checkout), 8 views each at 256x256 with depth, normal and mask. Measured, in
+``runs`` interleaved rounds: images/s of ``phongview batch`` with 1 and 2 workers and on local
+Ray where it is installed (whole commands, cold), of one process on one Renderer with no disk,
+of pyrender's loop in the same process shape where ``pyrender_python`` is given (an
+interpreter with pyrender: ``tools/pyrender_batch.py``), and of a shell loop of one
+``phongview render`` per image. Medians, and each ratio the median of the rounds' ratios.
+And a worker's resident memory over many renders of changing meshes (it must stay flat).
 """
 
 from __future__ import annotations
 
+import importlib.util
+import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
+from phongview.errors import PhongviewError
 from phongview.resources import asset_dir
 
 VIEWS, SIZE = "8", "256x256"
+ONE, TWO, RAY = "batch, 1 worker", "batch, 2 workers", "batch on ray, 2 actors"
+IN_PROCESS, PYRENDER = "in process, one Renderer, no disk", "pyrender's loop, no disk"
+LOOP = "shell loop of `phongview render`"
 
 
 def _inputs() -> list[str]:
@@ -90,18 +101,21 @@ def _mesh_files(inputs: list[str]) -> list[Path]:
 def _in_process_rate(inputs: list[str]) -> tuple[int, float]:
     """(images, images/s) of one process, one Renderer, no disk: every item's 8 views with
     colour and AOVs from one draw, MSAA off (what ``tools/pyrender_batch.py`` measures pyrender
-    doing: colour and depth)."""
-    from phongview.errors import PhongviewError
+    doing: colour and depth). Timed as pyrender's loop is: from a made renderer, with trimesh
+    imported."""
     from phongview.gl.renderer import Renderer
     from phongview.io.loading import load_mesh
+    from phongview.io.objects import trimesh_module
     from phongview.model.motion import view_cameras
     from phongview.model.views import fibonacci_views
     from phongview.scene.data import Scene
 
+    trimesh_module()
     directions = [d for _, d in fibonacci_views(int(VIEWS))]
     side = int(SIZE.split("x")[0])
-    images, start = 0, time.perf_counter()
+    images = 0
     with Renderer() as renderer:
+        start = time.perf_counter()
         for path in _mesh_files(inputs):
             try:
                 scene = Scene.from_mesh(path, width=side, height=side, msaa=0)
@@ -112,31 +126,92 @@ def _in_process_rate(inputs: list[str]) -> tuple[int, float]:
             for camera in view_cameras(scene, mesh, directions):
                 renderer.render_with_aovs(scene, mesh, camera=camera)
                 images += 1
-    return images, images / (time.perf_counter() - start)
+        return images, images / (time.perf_counter() - start)
 
 
-def run_batch_bench(renders: int = 2000) -> str:
+def _pyrender_script() -> Path | None:
+    script = asset_dir().parent / "tools" / "pyrender_batch.py"
+    return script if script.is_file() else None
+
+
+def _pyrender_rate(python: str, inputs: list[str]) -> tuple[int, float]:
+    """(images, images/s) of ``tools/pyrender_batch.py`` under ``python`` on the same files."""
+    script = _pyrender_script()
+    assert script is not None
+    done = subprocess.run([python, str(script), *map(str, _mesh_files(inputs))],
+                          capture_output=True, text=True, timeout=3600,
+                          env={**os.environ, "PYOPENGL_PLATFORM": "egl"})
+    lines = done.stdout.strip().splitlines()
+    if done.returncode or not lines:
+        detail = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        raise PhongviewError(f"pyrender's loop failed under {python}: {detail}")
+    record = json.loads(lines[-1])
+    return int(record["images"]), record["images"] / record["seconds"]
+
+
+def check_pyrender_python(python: str) -> None:
+    """One line, before any run, where the pyrender side cannot run."""
+    if _pyrender_script() is None:
+        raise PhongviewError("--pyrender-python needs tools/pyrender_batch.py: run the bench "
+                             "from a checkout")
+    try:
+        subprocess.run([python, "-c", "import pyrender, trimesh"], check=True,
+                       capture_output=True, timeout=120,
+                       env={**os.environ, "PYOPENGL_PLATFORM": "egl"})
+    except (OSError, subprocess.SubprocessError):
+        raise PhongviewError(f"--pyrender-python: {python} cannot import pyrender and "
+                             "trimesh") from None
+
+
+def _median_line(label: str, rates: list[float], note: str = "") -> str:
+    spread = f" ({min(rates):.1f}-{max(rates):.1f})" if len(rates) > 1 else ""
+    return f"  {label:<34} {statistics.median(rates):6.1f} images/s{spread}{note}"
+
+
+def _ratio(a: list[float], b: list[float]) -> str:
+    ratios = [x / y for x, y in zip(a, b, strict=True) if y > 0]
+    if not ratios:
+        return "n/a"
+    spread = f" ({min(ratios):.2f}-{max(ratios):.2f})" if len(ratios) > 1 else ""
+    return f"{statistics.median(ratios):.2f}x{spread}"
+
+
+def run_batch_bench(renders: int = 2000, runs: int = 3,
+                    pyrender_python: str | None = None) -> str:
     inputs = _inputs()
-    lines = [f"batch bench: {' '.join(inputs)}; {VIEWS} views at {SIZE} with depth, normal, mask"]
-    with tempfile.TemporaryDirectory() as folder:
-        rates = {}
-        for label, extra in (("1 worker", ("--workers", "1")), ("2 workers", ("--workers", "2")),
-                             ("ray, 2 actors", ("--workers", "2", "--ray"))):
-            seconds, images = _batch_seconds(inputs, Path(folder) / label.replace(" ", "_"),
-                                             *extra)
-            rates[label] = images / seconds if seconds > 0 else 0.0
-            lines.append(f"  {label:<16} {images:>5} images in {seconds:6.1f} s: "
-                         f"{rates[label]:6.1f} images/s")
-    count, rate = _in_process_rate(inputs)
-    lines.append(f"  in process, one Renderer, MSAA off, no disk: {count} images, "
-                 f"{rate:.1f} images/s (against tools/pyrender_batch.py)")
+    lines = [f"batch bench: {' '.join(inputs)}; {VIEWS} views at {SIZE} with depth, normal, "
+             f"mask; medians (min-max) of {runs} interleaved rounds"]
+    has_ray = importlib.util.find_spec("ray") is not None
     files = sorted(p for p in (asset_dir().parent / "tests" / "models").glob("*")
                    if p.suffix.lower() in (".glb", ".obj", ".stl", ".ply"))
-    loop = _loop_rate(files or [asset_dir() / "cow.obj"])
-    lines.append(f"  shell loop of `phongview render`: {loop:.2f} images/s; batch with 2 "
-                 f"workers is {rates['2 workers'] / loop:.1f}x that")
-    ray_ratio = rates["ray, 2 actors"] / rates["2 workers"]
-    lines.append(f"  ray / pool throughput (2 each, Ray's start included): {ray_ratio:.2f}")
+    jobs: dict[str, Callable[[Path], float]] = {}
+    for label, extra in ((ONE, ("--workers", "1")), (TWO, ("--workers", "2")),
+                         (RAY, ("--workers", "2", "--ray"))):
+        if "--ray" in extra and not has_ray:
+            continue
+        def job(folder: Path, label: str = label, extra: tuple[str, ...] = extra) -> float:
+            seconds, images = _batch_seconds(inputs, folder / label.replace(" ", "_"), *extra)
+            return images / seconds if seconds > 0 else 0.0
+        jobs[label] = job
+    jobs[IN_PROCESS] = lambda folder: _in_process_rate(inputs)[1]
+    if pyrender_python:
+        jobs[PYRENDER] = lambda folder: _pyrender_rate(pyrender_python, inputs)[1]
+    jobs[LOOP] = lambda folder: _loop_rate(files or [asset_dir() / "cow.obj"])
+    rates: dict[str, list[float]] = {label: [] for label in jobs}
+    with tempfile.TemporaryDirectory() as folder:
+        for _ in range(runs):
+            for label, run in jobs.items():
+                rates[label].append(run(Path(folder)))
+    for label, values in rates.items():
+        lines.append(_median_line(label, values))
+    lines.append(f"  batch (2 workers) / shell loop: {_ratio(rates[TWO], rates[LOOP])}")
+    lines.append(f"  2 workers / 1 worker: {_ratio(rates[TWO], rates[ONE])}")
+    if has_ray:
+        lines.append(f"  ray / pool (2 each, Ray's start included): "
+                     f"{_ratio(rates[RAY], rates[TWO])}")
+    if pyrender_python:
+        lines.append(f"  in process / pyrender's loop: "
+                     f"{_ratio(rates[IN_PROCESS], rates[PYRENDER])}")
     early, late = _rss_drift(renders)
     lines.append(f"  one Renderer, {renders} renders of changing meshes: RSS {early:.0f} MiB "
                  f"after {renders // 10}, {late:.0f} MiB after {renders} ({late - early:+.0f})")
@@ -144,4 +219,4 @@ def run_batch_bench(renders: int = 2000) -> str:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    print(run_batch_bench(int(os.environ.get("RENDERS", "2000"))))
+    print(run_batch_bench(int(os.environ.get("RENDERS", "2000")), runs=1))

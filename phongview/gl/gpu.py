@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ctypes
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -68,11 +69,35 @@ def _texture(ctx: moderngl.Context, texture: Texture) -> moderngl.Texture:
     return tex
 
 
+def _same_texture(a: Texture, b: Texture) -> bool:
+    return a is b or (a.wrap_uv == b.wrap_uv and a.image.shape == b.image.shape
+                      and bool(np.array_equal(a.image, b.image)))
+
+
+def _textures(ctx: moderngl.Context, surfaces: Sequence[Surface]) -> list[moderngl.Texture | None]:
+    """Each surface's GL texture, one per distinct texture (the same pixels and wrap): a
+    glTF's primitives often share one image, and a 2048x2048 image's mip chain alone costs
+    about 0.1 s (three of CesiumMilkTruck's four primitives were uploading it again)."""
+    made: list[tuple[Texture, moderngl.Texture]] = []
+    out: list[moderngl.Texture | None] = []
+    for surface in surfaces:
+        wanted = surface.texture
+        if wanted is None:
+            out.append(None)
+            continue
+        tex = next((tex for seen, tex in made if _same_texture(seen, wanted)), None)
+        if tex is None:
+            tex = _texture(ctx, wanted)
+            made.append((wanted, tex))
+        out.append(tex)
+    return out
+
+
 @dataclass(eq=False)
 class GpuSurface:
     buffers: dict[str, moderngl.Buffer]
     index_buffer: moderngl.Buffer
-    texture: moderngl.Texture | None
+    texture: moderngl.Texture | None  # owned by the GpuMesh: surfaces may share one
     vaos: dict[int, moderngl.VertexArray] = field(default_factory=dict)
 
     @property
@@ -96,8 +121,6 @@ class GpuSurface:
         for buffer in self.buffers.values():
             buffer.release()
         self.index_buffer.release()
-        if self.texture is not None:
-            self.texture.release()
 
 
 @dataclass(eq=False)
@@ -106,6 +129,7 @@ class GpuMesh:
     centre: np.ndarray
     radius: float
     triangles: int
+    textures: list[moderngl.Texture] = field(default_factory=list)  # distinct, owned
 
     @property
     def world_from_render(self) -> np.ndarray:
@@ -118,6 +142,8 @@ class GpuMesh:
     def release(self) -> None:
         for surface in self.surfaces:
             surface.release()
+        for texture in self.textures:
+            texture.release()
 
 
 def _render_positions(positions: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
@@ -130,7 +156,7 @@ def _render_positions(positions: np.ndarray, centre: np.ndarray, radius: float) 
 
 
 def _surface(ctx: moderngl.Context, surface: Surface, centre: np.ndarray, radius: float,
-             reorder: bool) -> GpuSurface:
+             reorder: bool, texture: moderngl.Texture | None) -> GpuSurface:
     arrays = {
         "a_position": _render_positions(surface.positions, centre, radius),
         "a_normal": surface.normals,
@@ -143,14 +169,16 @@ def _surface(ctx: moderngl.Context, surface: Surface, centre: np.ndarray, radius
     # Neighbouring triangles drawn together, so shared vertices are shaded once (see locality).
     ordered = spatial_order(surface.positions, surface.indices) if reorder else surface.indices
     index_buffer = ctx.buffer(np.ascontiguousarray(ordered, dtype=np.uint32))
-    texture = _texture(ctx, surface.texture) if surface.texture is not None else None
     return GpuSurface(buffers, index_buffer, texture)
 
 
 def upload(ctx: moderngl.Context, mesh: Mesh, reorder: bool = True) -> GpuMesh:
     centre, radius = render_space(mesh)
-    surfaces = [_surface(ctx, s, centre, radius, reorder) for s in mesh.surfaces]
-    return GpuMesh(surfaces, centre, radius, mesh.triangle_count)
+    textures = _textures(ctx, mesh.surfaces)
+    surfaces = [_surface(ctx, s, centre, radius, reorder, t)
+                for s, t in zip(mesh.surfaces, textures, strict=True)]
+    distinct = list({id(t): t for t in textures if t is not None}.values())
+    return GpuMesh(surfaces, centre, radius, mesh.triangle_count, distinct)
 
 
 @dataclass(eq=False)
