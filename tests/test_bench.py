@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import subprocess
@@ -58,9 +59,12 @@ def test_curve_shape_of_a_linear_series_is_linear():
 
 def test_a_pyrender_side_that_cannot_run_is_refused_before_the_run(tmp_path):
     """``--pyrender-python`` is checked first, in one line; it belongs to ``--batch``."""
-    for args, says in ((["--pyrender-python", sys.executable], "goes with --batch"),
-                       (["--batch", "--pyrender-python", str(tmp_path / "python")],
-                        "cannot import pyrender")):
+    cases = [(["--pyrender-python", sys.executable], "goes with --batch"),
+             (["--batch", "--pyrender-python", str(tmp_path / "python")], "No such file"),
+             (["--batch", "--pyrender-python", sys.executable], "No module named 'pyrender'")]
+    if importlib.util.find_spec("pyrender") is not None:  # this interpreter would pass
+        cases.pop()
+    for args, says in cases:
         proc = subprocess.run([sys.executable, "-m", "phongview", "bench", *args],
                               capture_output=True, text=True, timeout=60)
         assert proc.returncode == 1

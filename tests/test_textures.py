@@ -120,7 +120,11 @@ def test_surfaces_with_the_same_texture_share_one_gl_texture(gl):
     same = [Texture(texels.copy(), "repeat") for _ in range(2)]
     other_wrap = Texture(texels.copy(), "mirror")
     other_pixels = Texture(_texels(64, seed=6), "repeat")
-    for textures, distinct in ((same, 1), (same + [other_wrap], 2), (same + [other_pixels], 2)):
+    one_texel_off = texels.copy()
+    one_texel_off[1, 2, 0] ^= 1  # outside the sparse sample compared first
+    cases = ((same, 1), (same + [other_wrap], 2), (same + [other_pixels], 2),
+             (same + [Texture(one_texel_off, "repeat")], 2))
+    for textures, distinct in cases:
         with gl.ctx:
             uploaded = gl.upload(_split_quad(textures))
         assert len(uploaded.textures) == distinct

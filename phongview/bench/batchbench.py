@@ -134,33 +134,53 @@ def _pyrender_script() -> Path | None:
     return script if script.is_file() else None
 
 
-def _pyrender_rate(python: str, inputs: list[str]) -> tuple[int, float]:
-    """(images, images/s) of ``tools/pyrender_batch.py`` under ``python`` on the same files."""
+def _run_pyrender(python: str, files: list[str], timeout: float) -> tuple[int, float]:
+    """(images, seconds) that ``tools/pyrender_batch.py`` prints under ``python``; one line
+    naming what went wrong otherwise."""
     script = _pyrender_script()
     assert script is not None
-    done = subprocess.run([python, str(script), *map(str, _mesh_files(inputs))],
-                          capture_output=True, text=True, timeout=3600,
-                          env={**os.environ, "PYOPENGL_PLATFORM": "egl"})
-    lines = done.stdout.strip().splitlines()
-    if done.returncode or not lines:
+    try:
+        done = subprocess.run([python, str(script), *files], capture_output=True, text=True,
+                              timeout=timeout, env={"PYOPENGL_PLATFORM": "egl", **os.environ})
+    except OSError as exc:
+        raise PhongviewError(f"pyrender's loop cannot start: {python}: {exc.strerror}") \
+            from None
+    except subprocess.TimeoutExpired:
+        raise PhongviewError(f"pyrender's loop under {python} ran past {timeout:g} s") from None
+    try:
+        record = json.loads(done.stdout.strip().splitlines()[-1])
+        return int(record["images"]), float(record["seconds"])
+    except (IndexError, ValueError, KeyError, TypeError):
         detail = (done.stderr.strip().splitlines() or ["no output"])[-1]
-        raise PhongviewError(f"pyrender's loop failed under {python}: {detail}")
-    record = json.loads(lines[-1])
-    return int(record["images"]), record["images"] / record["seconds"]
+        raise PhongviewError(f"pyrender's loop failed under {python}: {detail}") from None
+
+
+def _pyrender_rate(python: str, inputs: list[str]) -> float:
+    """Images/s of pyrender's loop on the same files."""
+    images, seconds = _run_pyrender(python, [str(f) for f in _mesh_files(inputs)], 3600)
+    return images / seconds if seconds > 0 else 0.0
 
 
 def check_pyrender_python(python: str) -> None:
-    """One line, before any run, where the pyrender side cannot run."""
+    """One line, before any run, where the pyrender side cannot run: the script from a
+    checkout, run on no files (it imports pyrender and makes its renderer)."""
     if _pyrender_script() is None:
         raise PhongviewError("--pyrender-python needs tools/pyrender_batch.py: run the bench "
                              "from a checkout")
-    try:
-        subprocess.run([python, "-c", "import pyrender, trimesh"], check=True,
-                       capture_output=True, timeout=120,
-                       env={**os.environ, "PYOPENGL_PLATFORM": "egl"})
-    except (OSError, subprocess.SubprocessError):
-        raise PhongviewError(f"--pyrender-python: {python} cannot import pyrender and "
-                             "trimesh") from None
+    _run_pyrender(python, [], 300)
+
+
+def _in_process_rate_fresh() -> float:
+    """``_in_process_rate`` in a process of its own, as pyrender's loop runs in one each
+    round: no round starts with another's Python-level caches warm."""
+    code = ("import json; from phongview.bench.batchbench import _in_process_rate, _inputs; "
+            "print(json.dumps(_in_process_rate(_inputs())[1]))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=3600)
+    if done.returncode:
+        detail = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        raise PhongviewError(f"the in-process loop failed: {detail}")
+    return float(json.loads(done.stdout.strip().splitlines()[-1]))
 
 
 def _median_line(label: str, rates: list[float], note: str = "") -> str:
@@ -193,9 +213,9 @@ def run_batch_bench(renders: int = 2000, runs: int = 3,
             seconds, images = _batch_seconds(inputs, folder / label.replace(" ", "_"), *extra)
             return images / seconds if seconds > 0 else 0.0
         jobs[label] = job
-    jobs[IN_PROCESS] = lambda folder: _in_process_rate(inputs)[1]
+    jobs[IN_PROCESS] = lambda folder: _in_process_rate_fresh()
     if pyrender_python:
-        jobs[PYRENDER] = lambda folder: _pyrender_rate(pyrender_python, inputs)[1]
+        jobs[PYRENDER] = lambda folder: _pyrender_rate(pyrender_python, inputs)
     jobs[LOOP] = lambda folder: _loop_rate(files or [asset_dir() / "cow.obj"])
     rates: dict[str, list[float]] = {label: [] for label in jobs}
     with tempfile.TemporaryDirectory() as folder:

@@ -70,8 +70,14 @@ def _texture(ctx: moderngl.Context, texture: Texture) -> moderngl.Texture:
 
 
 def _same_texture(a: Texture, b: Texture) -> bool:
-    return a is b or (a.wrap_uv == b.wrap_uv and a.image.shape == b.image.shape
-                      and bool(np.array_equal(a.image, b.image)))
+    """The same pixels and wrap. A sparse sample first: telling two different 2048x2048
+    images apart in full takes about 6 ms, and each texture meets every earlier one."""
+    if a is b:
+        return True
+    x, y = a.image, b.image
+    if a.wrap_uv != b.wrap_uv or x.shape != y.shape or x.dtype != y.dtype:
+        return False
+    return bool(np.array_equal(x[::61, ::67], y[::61, ::67]) and np.array_equal(x, y))
 
 
 def _textures(ctx: moderngl.Context, surfaces: Sequence[Surface]) -> list[moderngl.Texture | None]:
