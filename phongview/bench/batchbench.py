@@ -98,8 +98,8 @@ def _mesh_files(inputs: list[str]) -> list[Path]:
     return out
 
 
-def _in_process_rate(inputs: list[str]) -> tuple[int, float]:
-    """(images, images/s) of one process, one Renderer, no disk: every item's 8 views with
+def _in_process_rate(inputs: list[str]) -> float:
+    """Images/s of one process, one Renderer, no disk: every item's 8 views with
     colour and AOVs from one draw, MSAA off (what ``tools/pyrender_batch.py`` measures pyrender
     doing: colour and depth). Timed as pyrender's loop is: from a made renderer, with trimesh
     imported."""
@@ -126,7 +126,12 @@ def _in_process_rate(inputs: list[str]) -> tuple[int, float]:
             for camera in view_cameras(scene, mesh, directions):
                 renderer.render_with_aovs(scene, mesh, camera=camera)
                 images += 1
-        return images, images / (time.perf_counter() - start)
+        return images / (time.perf_counter() - start)
+
+
+def _last_line(stderr: str) -> str:
+    """What a failed child process said last (its error, after any traceback)."""
+    return (stderr.strip().splitlines() or ["no output"])[-1]
 
 
 def _pyrender_script() -> Path | None:
@@ -151,8 +156,8 @@ def _run_pyrender(python: str, files: list[str], timeout: float) -> tuple[int, f
         record = json.loads(done.stdout.strip().splitlines()[-1])
         return int(record["images"]), float(record["seconds"])
     except (IndexError, ValueError, KeyError, TypeError):
-        detail = (done.stderr.strip().splitlines() or ["no output"])[-1]
-        raise PhongviewError(f"pyrender's loop failed under {python}: {detail}") from None
+        raise PhongviewError(f"pyrender's loop failed under {python}: "
+                             f"{_last_line(done.stderr)}") from None
 
 
 def _pyrender_rate(python: str, inputs: list[str]) -> float:
@@ -174,18 +179,17 @@ def _in_process_rate_fresh() -> float:
     """``_in_process_rate`` in a process of its own, as pyrender's loop runs in one each
     round: no round starts with another's Python-level caches warm."""
     code = ("import json; from phongview.bench.batchbench import _in_process_rate, _inputs; "
-            "print(json.dumps(_in_process_rate(_inputs())[1]))")
+            "print(json.dumps(_in_process_rate(_inputs())))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=3600)
     if done.returncode:
-        detail = (done.stderr.strip().splitlines() or ["no output"])[-1]
-        raise PhongviewError(f"the in-process loop failed: {detail}")
+        raise PhongviewError(f"the in-process loop failed: {_last_line(done.stderr)}")
     return float(json.loads(done.stdout.strip().splitlines()[-1]))
 
 
-def _median_line(label: str, rates: list[float], note: str = "") -> str:
+def _median_line(label: str, rates: list[float]) -> str:
     spread = f" ({min(rates):.1f}-{max(rates):.1f})" if len(rates) > 1 else ""
-    return f"  {label:<34} {statistics.median(rates):6.1f} images/s{spread}{note}"
+    return f"  {label:<34} {statistics.median(rates):6.1f} images/s{spread}"
 
 
 def _ratio(a: list[float], b: list[float]) -> str:
