@@ -4,6 +4,7 @@ framing holds for the whole turn, and a failed encode leaves nothing behind."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -130,6 +131,19 @@ def test_clips_decode_to_their_frames(gl, tmp_path, suffix):
             assert np.array_equal(decoded[k], frames[k][..., :3]), k
 
 
+@pytest.mark.skipif(not hasattr(os, "sched_getscheduler"), reason="Linux scheduling")
+def test_the_encoder_runs_on_what_the_renderer_leaves_idle(gl):
+    """The encoding thread is at idle priority, so it never preempts llvmpipe's raster
+    threads; the rendering thread keeps its own."""
+    scene = _scene()
+    mesh = load_mesh(scene.mesh)
+    policies: list[int] = []
+    render_frames(gl, scene, mesh, turntable_for(scene, mesh, 2),
+                  lambda frame: policies.append(os.sched_getscheduler(0)))
+    assert policies == [os.SCHED_IDLE, os.SCHED_IDLE]
+    assert os.sched_getscheduler(0) != os.SCHED_IDLE
+
+
 @pytest.mark.parametrize("suffix", [".gif", ".webp", ".mp4", "/%04d.png"])
 def test_a_failed_encode_leaves_nothing(gl, tmp_path, suffix, monkeypatch):
     if suffix == ".mp4":
@@ -214,3 +228,20 @@ def test_the_api_turntable(needs_gl, tmp_path):
     out = tmp_path / "t.gif"
     assert phongview.turntable(MESH, frames=3, output=out, width=40, height=30) is None
     assert len(list(ImageSequence.Iterator(Image.open(out)))) == 3
+
+
+def test_the_renderer_waits_for_the_gl_with_the_gil_released(gl):
+    """moderngl holds the GIL in every call, and llvmpipe finishes the draw inside the one
+    that binds the samples for the MSAA resolve: the Renderer waits through its own ctypes
+    glFinish (which releases the GIL) before the resolve and before the read, so an encoding
+    thread runs meanwhile."""
+    assert gl._gl_finish is not None
+    steps: list[str] = []
+    finish, resolve = gl._gl_finish, gl._resolve
+    gl._gl_finish = lambda: (steps.append("wait"), finish())[1]
+    gl._resolve = lambda *a, **k: (steps.append("resolve"), resolve(*a, **k))[1]
+    try:
+        gl.render(_scene().with_settings(msaa=4))
+    finally:
+        gl._gl_finish, gl._resolve = finish, resolve
+    assert steps == ["wait", "resolve", "wait"]

@@ -4,6 +4,7 @@ with a loop of its own (the viewer)."""
 
 from __future__ import annotations
 
+import os
 import queue
 import sys
 import threading
@@ -41,6 +42,19 @@ def _progress(total: int) -> Any:
     return tqdm(total=total, unit="frame", disable=not sys.stderr.isatty(), leave=False)
 
 
+def _below_the_renderer() -> None:
+    """Put the calling thread (and the threads it starts: x264's) at Linux's idle priority,
+    so that it runs on what llvmpipe's threads leave idle rather than taking turns with
+    them: a preempted raster thread holds up the whole frame. Measured: 1.23 against 1.43x
+    the render-only loop for PNG frames (`phongview bench --clips`). The render loop does
+    not wait on it until the queue is full, and it gets the cores once the loop ends."""
+    if hasattr(os, "sched_setscheduler"):  # Linux; elsewhere the thread keeps its priority
+        try:
+            os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))  # 0: this thread
+        except OSError:  # pragma: no cover - a sandbox that forbids it
+            pass
+
+
 def render_frames(renderer: Renderer, scene: Scene, mesh: Mesh, cameras: Sequence[Camera],
                   sink: Callable[[np.ndarray], None]) -> None:
     """Render each camera's frame on ``renderer`` and hand it to ``sink`` on a second
@@ -50,6 +64,7 @@ def render_frames(renderer: Renderer, scene: Scene, mesh: Mesh, cameras: Sequenc
     failure: list[BaseException] = []
 
     def encode() -> None:
+        _below_the_renderer()
         while (frame := frames.get()) is not None:
             if not failure:
                 try:

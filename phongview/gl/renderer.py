@@ -305,6 +305,9 @@ class Renderer:
         self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and encodes, clamp=not linear,
                         aovs=target.aovs is not None)
         if target.multisample is not None:
+            # Binding the samples for the resolve makes llvmpipe finish the draw inside
+            # moderngl's call, holding the GIL (6 of a 512x512 frame's 10 ms): finish first.
+            self._wait()
             self._resolve(target, scene.render.transparent)
 
     def _resolve(self, target: gpu.Target, transparent: bool = False) -> None:
