@@ -35,11 +35,13 @@ def _index(out: Path) -> dict[str, dict]:
 
 def test_each_view_is_its_cameras_render(needs_gl, gl, tmp_path):
     out = tmp_path / "out"
+    began = time.time()
     proc = batch(str(MODELS / "featuretype.STL"), str(MODELS / "sphere.obj"), "-o", str(out))
     assert proc.returncode == 0, proc.stderr
     index = _index(out)
     assert set(index) == {"featuretype.STL", "sphere.obj"}
     assert all(r["status"] == "ok" and r["views"] == 4 and r["worker"] for r in index.values())
+    assert all(began <= r["finished"] <= time.time() for r in index.values())  # Unix time
     records = json.loads((out / "featuretype.STL" / "cameras.json").read_text())
     scene = phongview.Scene.from_mesh(MODELS / "featuretype.STL", width=96, height=72, msaa=0)
     distances = set()

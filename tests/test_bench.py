@@ -78,3 +78,15 @@ def test_batch_bench_ratios_are_medians_of_the_rounds_ratios():
     assert _ratio([10.0, 30.0, 20.0], [10.0, 10.0, 10.0]) == "2.00x (1.00-3.00)"
     assert _ratio([4.0], [2.0]) == "2.00x"
     assert _ratio([4.0], [0.0]) == "n/a"
+
+
+def test_the_steady_rate_leaves_out_the_first_item_and_failures():
+    from phongview.bench.batchbench import steady_rate
+
+    records = [{"status": "ok", "views": 8, "finished": 100.0},
+               {"status": "ok", "views": 8, "finished": 104.0},
+               {"status": "error", "views": 0, "finished": 101.0},
+               {"status": "ok", "views": 8, "finished": 102.0}]
+    assert steady_rate(records) == 16 / 4.0  # two items after the first, over 4 s
+    assert steady_rate(records[:1]) == 0.0
+    assert steady_rate([{**r, "finished": None} for r in records]) == 0.0

@@ -231,6 +231,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
     bar = tqdm(total=len(todo), unit="item", disable=not sys.stderr.isatty(), leave=False)
 
     def done(index: int, record: dict[str, object]) -> None:
+        record = {**record, "finished": round(time.time(), 3)}  # Unix time, as it arrived
         records[todo[index]] = record
         bar.update(1)
         if record["status"] != "ok":

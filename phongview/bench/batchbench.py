@@ -2,9 +2,10 @@
 
 The set: the renderable files of ``tests/models`` (and of ``../shared/models`` where it is
 beside the checkout), 8 views each at 256x256 with depth, normal and mask. Measured, in
-``runs`` interleaved rounds: images/s of ``phongview batch`` with 1 and 2 workers and on local
-Ray where it is installed (whole commands, cold), of one process on one Renderer with no disk,
-of pyrender's loop in the same process shape where ``pyrender_python`` is given (an
+``runs`` interleaved rounds: images/s of ``phongview batch`` with 1 and 2 workers and, where
+Ray is installed, on a local 2-CPU Ray cluster started before the command (whole commands,
+cold; and steady, from the first item's end to the last's), of one process on one Renderer
+with no disk, of pyrender's loop in the same process shape where ``pyrender_python`` is given (an
 interpreter with pyrender: ``tools/pyrender_batch.py``), and of a shell loop of one
 ``phongview render`` per image. Medians, and each ratio the median of the rounds' ratios.
 And a worker's resident memory over many renders of changing meshes (it must stay flat).
@@ -12,6 +13,7 @@ And a worker's resident memory over many renders of changing meshes (it must sta
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import json
 import os
@@ -20,14 +22,15 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 from phongview.errors import PhongviewError
 from phongview.resources import asset_dir
 
 VIEWS, SIZE = "8", "256x256"
-ONE, TWO, RAY = "batch, 1 worker", "batch, 2 workers", "batch on ray, 2 actors"
+ONE, TWO, RAY = "batch, 1 worker", "batch, 2 workers", "batch on Ray, 2 actors"
 IN_PROCESS, PYRENDER = "in process, one Renderer, no disk", "pyrender's loop, no disk"
 LOOP = "shell loop of `phongview render`"
 
@@ -39,7 +42,10 @@ def _inputs() -> list[str]:
     return inputs + ([str(shared)] if shared.is_dir() else []) or [str(asset_dir() / "cow.obj")]
 
 
-def _batch_seconds(inputs: list[str], out: Path, *extra: str) -> tuple[float, int]:
+def _batch_seconds(inputs: list[str], out: Path, *extra: str) -> tuple[float, int, float]:
+    """(wall seconds, images, steady images/s) of one ``phongview batch`` command. Steady:
+    the images of every item after the first over the time from the first item's end to
+    the last's (index.jsonl's ``finished``), which leaves out the start and the exit."""
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "phongview", "batch", *inputs, "-o", str(out),
                     "--views", VIEWS, "--size", SIZE, "--aov", "depth,normal,mask", "-q",
@@ -47,8 +53,43 @@ def _batch_seconds(inputs: list[str], out: Path, *extra: str) -> tuple[float, in
     seconds = time.perf_counter() - start
     index = (out / "index.jsonl").read_text().splitlines() if (out / "index.jsonl").exists() \
         else []
-    images = sum(int('"status": "ok"' in line) for line in index) * int(VIEWS)
-    return seconds, images
+    records = [json.loads(line) for line in index]
+    images = sum(int(r["views"]) for r in records if r.get("status") == "ok")
+    return seconds, images, steady_rate(records)
+
+
+def steady_rate(records: list[dict[str, Any]]) -> float:
+    """Images/s of the ok items after the first to end, over the time from its end to the
+    last's (their ``finished``); 0.0 with fewer than two."""
+    done = sorted((float(r["finished"]), int(r["views"])) for r in records
+                  if r.get("status") == "ok" and r.get("finished") is not None)
+    span = done[-1][0] - done[0][0] if len(done) > 1 else 0.0
+    return sum(views for _, views in done[1:]) / span if span > 0 else 0.0
+
+
+@contextlib.contextmanager
+def _ray_cluster(cpus: int = 2) -> Iterator[str]:
+    """A local Ray cluster of ``cpus`` CPUs, started (untimed, as a cluster is there before
+    its jobs) by a process of its own that ends it when this context ends; yields its
+    address for ``--ray``."""
+    code = (f"import ray, sys; ray.init(num_cpus={cpus}, include_dashboard=False, "
+            "log_to_driver=False); print(ray.get_runtime_context().gcs_address, flush=True); "
+            "sys.stdin.read()")
+    head = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        assert head.stdout is not None
+        address = head.stdout.readline().strip()
+        if not address:
+            raise PhongviewError("the local Ray cluster for the bench did not start")
+        yield address
+    finally:
+        assert head.stdin is not None
+        head.stdin.close()
+        try:
+            head.wait(timeout=120)
+        except subprocess.TimeoutExpired:  # pragma: no cover - Ray's shutdown hung
+            head.kill()
 
 
 def _loop_rate(files: list[Path], count: int = 8) -> float:
@@ -209,14 +250,21 @@ def run_batch_bench(renders: int = 2000, runs: int = 3,
     files = sorted(p for p in (asset_dir().parent / "tests" / "models").glob("*")
                    if p.suffix.lower() in (".glb", ".obj", ".stl", ".ply"))
     jobs: dict[str, Callable[[Path], float]] = {}
-    for label, extra in ((ONE, ("--workers", "1")), (TWO, ("--workers", "2")),
-                         (RAY, ("--workers", "2", "--ray"))):
-        if "--ray" in extra and not has_ray:
-            continue
-        def job(folder: Path, label: str = label, extra: tuple[str, ...] = extra) -> float:
-            seconds, images = _batch_seconds(inputs, folder / label.replace(" ", "_"), *extra)
-            return images / seconds if seconds > 0 else 0.0
-        jobs[label] = job
+    steady: dict[str, list[float]] = {TWO: [], RAY: []}
+
+    def batch(folder: Path, label: str, *extra: str) -> float:
+        seconds, images, rate = _batch_seconds(inputs, folder / label.replace(" ", "_"), *extra)
+        if label in steady:
+            steady[label].append(rate)
+        return images / seconds if seconds > 0 else 0.0
+
+    jobs[ONE] = lambda folder: batch(folder, ONE, "--workers", "1")
+    jobs[TWO] = lambda folder: batch(folder, TWO, "--workers", "2")
+    if has_ray:
+        def on_ray(folder: Path) -> float:
+            with _ray_cluster(2) as address:
+                return batch(folder, RAY, "--workers", "2", "--ray", address)
+        jobs[RAY] = on_ray
     jobs[IN_PROCESS] = lambda folder: _in_process_rate_fresh()
     if pyrender_python:
         jobs[PYRENDER] = lambda folder: _pyrender_rate(pyrender_python, inputs)
@@ -231,8 +279,12 @@ def run_batch_bench(renders: int = 2000, runs: int = 3,
     lines.append(f"  batch (2 workers) / shell loop: {_ratio(rates[TWO], rates[LOOP])}")
     lines.append(f"  2 workers / 1 worker: {_ratio(rates[TWO], rates[ONE])}")
     if has_ray:
-        lines.append(f"  ray / pool (2 each, Ray's start included): "
+        lines.append(f"  Ray on a started local cluster / pool (2 each), whole commands: "
                      f"{_ratio(rates[RAY], rates[TWO])}")
+        lines.append(f"  the same, steady (first item's end to last's): "
+                     f"{_ratio(steady[RAY], steady[TWO])} "
+                     f"({statistics.median(steady[RAY]):.1f} against "
+                     f"{statistics.median(steady[TWO]):.1f} images/s)")
     if pyrender_python:
         lines.append(f"  in process / pyrender's loop: "
                      f"{_ratio(rates[IN_PROCESS], rates[PYRENDER])}")
