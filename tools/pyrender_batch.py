@@ -4,8 +4,8 @@
 
 Loads each file with trimesh, renders 8 views (the same Fibonacci directions as
 ``phongview batch --views 8``, framed on the bounding sphere) at 256x256 with colour and
-depth, and prints one JSON line: images rendered and seconds. Files pyrender cannot take are
-skipped. pyrender has no normal output, so its loop does less work than the batch's.
+depth, and prints one JSON line: images rendered, seconds, and the files it rendered. Files
+pyrender cannot take are skipped (the bench times phongview on the files both take). pyrender has no normal output, so its loop does less work than the batch's.
 """
 
 import json
@@ -39,7 +39,7 @@ def look_at(eye, target, up=(0.0, 1.0, 0.0)):
 
 
 renderer = pyrender.OffscreenRenderer(SIZE, SIZE)
-images, start = 0, time.perf_counter()
+images, rendered, start = 0, [], time.perf_counter()
 for path in sys.argv[1:]:
     try:
         loaded = trimesh.load(path, force="scene")
@@ -62,4 +62,7 @@ for path in sys.argv[1:]:
         except Exception:
             break
         images += 1
-print(json.dumps({"images": images, "seconds": time.perf_counter() - start}))
+    else:
+        rendered.append(path)
+seconds = time.perf_counter() - start
+print(json.dumps({"images": images, "seconds": seconds, "files": rendered}))

@@ -139,8 +139,8 @@ def _mesh_files(inputs: list[str]) -> list[Path]:
     return out
 
 
-def _in_process_rate(inputs: list[str]) -> float:
-    """Images/s of one process, one Renderer, no disk: every item's 8 views with
+def _in_process_rate(files: list[str]) -> float:
+    """Images/s of one process, one Renderer, no disk: every file's 8 views with
     colour and AOVs from one draw, MSAA off (what ``tools/pyrender_batch.py`` measures pyrender
     doing: colour and depth). Timed as pyrender's loop is: from a made renderer, with trimesh
     imported."""
@@ -157,7 +157,7 @@ def _in_process_rate(inputs: list[str]) -> float:
     images = 0
     with Renderer() as renderer:
         start = time.perf_counter()
-        for path in _mesh_files(inputs):
+        for path in files:
             try:
                 scene = Scene.from_mesh(path, width=side, height=side, msaa=0)
                 assert scene.mesh is not None
@@ -180,9 +180,9 @@ def _pyrender_script() -> Path | None:
     return script if script.is_file() else None
 
 
-def _run_pyrender(python: str, files: list[str], timeout: float) -> tuple[int, float]:
-    """(images, seconds) that ``tools/pyrender_batch.py`` prints under ``python``; one line
-    naming what went wrong otherwise."""
+def _run_pyrender(python: str, files: list[str], timeout: float) -> tuple[int, float, list[str]]:
+    """(images, seconds, the files rendered) that ``tools/pyrender_batch.py`` prints under
+    ``python``; one line naming what went wrong otherwise."""
     script = _pyrender_script()
     assert script is not None
     try:
@@ -195,15 +195,15 @@ def _run_pyrender(python: str, files: list[str], timeout: float) -> tuple[int, f
         raise PhongviewError(f"pyrender's loop under {python} ran past {timeout:g} s") from None
     try:
         record = json.loads(done.stdout.strip().splitlines()[-1])
-        return int(record["images"]), float(record["seconds"])
+        return int(record["images"]), float(record["seconds"]), list(map(str, record["files"]))
     except (IndexError, ValueError, KeyError, TypeError):
         raise PhongviewError(f"pyrender's loop failed under {python}: "
                              f"{_last_line(done.stderr)}") from None
 
 
-def _pyrender_rate(python: str, inputs: list[str]) -> float:
-    """Images/s of pyrender's loop on the same files."""
-    images, seconds = _run_pyrender(python, [str(f) for f in _mesh_files(inputs)], 3600)
+def _pyrender_rate(python: str, files: list[str]) -> float:
+    """Images/s of pyrender's loop on ``files``."""
+    images, seconds, _ = _run_pyrender(python, files, 3600)
     return images / seconds if seconds > 0 else 0.0
 
 
@@ -216,13 +216,34 @@ def check_pyrender_python(python: str) -> None:
     _run_pyrender(python, [], 300)
 
 
-def _in_process_rate_fresh() -> float:
+def files_both_render(python: str, files: list[Path]) -> list[str]:
+    """The files of ``files`` that pyrender's loop renders (one untimed run of it) and that
+    phongview reads: the two loops are timed on these, the same views of the same files.
+    Each side skips different files (pyrender: .3DXML, .3mf, .zae, .dae, .xaml among the
+    test models), and a skipped file's views would count on one side only."""
+    from phongview.io.loading import load_mesh
+    from phongview.scene.data import Scene
+
+    _, _, rendered = _run_pyrender(python, [str(f) for f in files], 3600)
+    both = []
+    for path in rendered:
+        try:
+            source = Scene.from_mesh(Path(path)).mesh
+            assert source is not None
+            load_mesh(source)
+        except PhongviewError:
+            continue
+        both.append(path)
+    return both
+
+
+def _in_process_rate_fresh(files: list[str]) -> float:
     """``_in_process_rate`` in a process of its own, as pyrender's loop runs in one each
     round: no round starts with another's Python-level caches warm."""
-    code = ("import json; from phongview.bench.batchbench import _in_process_rate, _inputs; "
-            "print(json.dumps(_in_process_rate(_inputs())))")
+    code = ("import json, sys; from phongview.bench.batchbench import _in_process_rate; "
+            "print(json.dumps(_in_process_rate(json.loads(sys.stdin.read()))))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=3600)
+                          input=json.dumps(files), timeout=3600)
     if done.returncode:
         raise PhongviewError(f"the in-process loop failed: {_last_line(done.stderr)}")
     return float(json.loads(done.stdout.strip().splitlines()[-1]))
@@ -265,9 +286,13 @@ def run_batch_bench(renders: int = 2000, runs: int = 3,
             with _ray_cluster(2) as address:
                 return batch(folder, RAY, "--workers", "2", "--ray", address)
         jobs[RAY] = on_ray
-    jobs[IN_PROCESS] = lambda folder: _in_process_rate_fresh()
+    files_in = [str(f) for f in _mesh_files(inputs)]
     if pyrender_python:
-        jobs[PYRENDER] = lambda folder: _pyrender_rate(pyrender_python, inputs)
+        files_in = files_both_render(pyrender_python, _mesh_files(inputs))
+        lines.append(f"  in process and pyrender's loop: the {len(files_in)} files both render")
+    jobs[IN_PROCESS] = lambda folder: _in_process_rate_fresh(files_in)
+    if pyrender_python:
+        jobs[PYRENDER] = lambda folder: _pyrender_rate(pyrender_python, files_in)
     jobs[LOOP] = lambda folder: _loop_rate(files or [asset_dir() / "cow.obj"])
     rates: dict[str, list[float]] = {label: [] for label in jobs}
     with tempfile.TemporaryDirectory() as folder:
