@@ -5,7 +5,9 @@
 Loads each file with trimesh, renders 8 views (the same Fibonacci directions as
 ``phongview batch --views 8``, framed on the bounding sphere) at 256x256 with colour and
 depth, and prints one JSON line: images rendered, seconds, and the files it rendered. Files
-pyrender cannot take are skipped (the bench times phongview on the files both take). pyrender has no normal output, so its loop does less work than the batch's.
+pyrender cannot take are skipped (the bench times phongview on the files both take).
+pyrender has no normal output, so its loop does less work than the batch's; and it renders
+with its 4x MSAA, phongview's loop without.
 """
 
 import json
