@@ -170,6 +170,28 @@ def test_a_failed_encode_leaves_nothing(gl, tmp_path, suffix, monkeypatch):
     assert all(p.is_dir() for p in leftovers), leftovers  # no file, partial or temporary
 
 
+def test_a_frame_that_fails_on_an_encoding_thread_fails_the_clip(gl, tmp_path, monkeypatch):
+    """Numbered frames are encoded on threads of the writer's own: a failure there is
+    raised by the clip, and no frame is left behind."""
+    import phongview.io.video as video
+
+    assert video.FRAME_THREADS >= 1
+    scene = _scene()
+    mesh = load_mesh(scene.mesh)
+    write = video._Numbered._write
+
+    def failing(self, out, rgba):
+        if out.name == "0005.png":
+            raise OSError("No space left on device")
+        write(self, out, rgba)
+
+    monkeypatch.setattr(video._Numbered, "_write", failing)
+    with pytest.raises(OSError, match="No space"):
+        write_clip(gl, scene, mesh, turntable_for(scene, mesh, FRAMES),
+                   tmp_path / "fr" / "%04d.png")
+    assert not (tmp_path / "fr").exists()
+
+
 def test_a_still_webp_and_bad_clip_flags(needs_gl, tmp_path):
     """``-o x.webp`` alone is one image (a .gif or .mp4 alone is a turntable); a bad --fps is
     one line, before any work."""

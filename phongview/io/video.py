@@ -7,10 +7,13 @@ inside ``with``) leaves nothing behind, not even the frames already written.
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import shutil
 import tempfile
+import threading
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from pathlib import Path
 from types import TracebackType
 from typing import Any
@@ -26,6 +29,8 @@ from phongview.io.output import PNG_COMPRESS_LEVEL, image_format, write_image
 MAX_FPS = 240.0
 #: Frames sampled (evenly) to build a GIF's one palette for the whole clip.
 PALETTE_SAMPLES = 16
+#: Threads that encode numbered frames at once (each frame is a file of its own).
+FRAME_THREADS = min(4, os.cpu_count() or 1)
 _FRAME_NUMBER = re.compile(r"%0?\d*d")
 
 
@@ -156,7 +161,10 @@ class _Mp4(ClipWriter):
             self.stream.pix_fmt = "yuv420p"
             # crf 18: visually lossless; veryfast: 3.6 against 4.4 ms a 512x512 frame
             # (medium), for about the same size, so the encoder keeps up with the renderer.
-            self.stream.options = {"crf": "18", "preset": "veryfast"}
+            # No inter 8x8 partitions and a 5-frame look-ahead: 3.3 against 3.9 ms of CPU a
+            # frame, for a 4% larger file (174 against 168 KiB for the bench's turntable).
+            self.stream.options = {"crf": "18", "preset": "veryfast",
+                                   "x264-params": "partitions=i8x8,i4x4:rc-lookahead=5"}
         frame = self.av.VideoFrame.from_ndarray(rgba, format="rgba")
         for packet in self.stream.encode(frame):
             self.container.mux(packet)
@@ -185,7 +193,13 @@ class _Mp4(ClipWriter):
 
 class _Numbered(ClipWriter):
     """``frames/%04d.png``: one image a frame (any image extension), each written atomically;
-    ``abort`` removes them, and the folder if this writer made it."""
+    ``abort`` removes them, and the folder if this writer made it.
+
+    Frames are independent, so they are encoded on up to ``FRAME_THREADS`` threads of this
+    writer's own, started by the thread that adds (and so at its priority: see
+    ``gl.clips``); ``add`` waits only while that many frames are already in hand. One thread
+    left a core idle whenever the renderer waited for it: 1.28 against 1.20x the render-only
+    loop with two, medians of nine interleaved rounds of the bench's turntable."""
 
     def __init__(self, path: Path, fps: float, color_space: str = "srgb") -> None:
         super().__init__(path, fps)
@@ -198,22 +212,55 @@ class _Numbered(ClipWriter):
         folder.mkdir(exist_ok=True)
         self.written: list[Path] = []
         self.color_space = color_space
-        self.png = _FfmpegPng.if_available(color_space) if fmt == "PNG" else None
+        self.png = fmt == "PNG" and _FfmpegPng.available()
+        self.local = threading.local()  # each thread's own FFmpeg PNG encoder
+        self.pool: ThreadPoolExecutor | None = None
+        self.pending: list[Future[None]] = []
 
     def add(self, rgba: np.ndarray) -> None:
         out = Path(str(self.path) % self.count)
-        if self.png is not None:
-            write_atomic(out, self.png.encode(rgba))
+        self.count += 1
+        if self.pool is None:
+            self.pool = ThreadPoolExecutor(FRAME_THREADS, thread_name_prefix="phongview-frame")
+        self.pending.append(self.pool.submit(self._write, out, rgba))
+        self.written.append(out)
+        if len(self.pending) >= FRAME_THREADS:  # bound the frames in hand; raise a failure
+            done, _ = wait(self.pending, return_when=FIRST_COMPLETED)
+            self.pending = [f for f in self.pending if f not in done]
+            for future in done:
+                future.result()
+
+    def _write(self, out: Path, rgba: np.ndarray) -> None:
+        if self.png:
+            if getattr(self.local, "png", None) is None:
+                self.local.png = _FfmpegPng(self.color_space)
+            write_atomic(out, self.local.png.encode(rgba))
         else:
             write_image(out, rgba, self.color_space)
-        self.written.append(out)
-        self.count += 1
+
+    def _drain(self) -> None:
+        """Wait for every frame in hand; raise the first failure."""
+        pending, self.pending = self.pending, []
+        if self.pool is not None:
+            self.pool.shutdown(wait=True)
+            self.pool = None
+        for future in pending:
+            future.result()
 
     def finish(self) -> None:
+        try:
+            self._drain()
+        except BaseException:
+            self.abort()
+            raise
         if not self.written:
             raise PhongviewError(f"{self.path}: a clip needs at least one frame")
 
     def abort(self) -> None:
+        try:
+            self._drain()
+        except BaseException:  # the frames go anyway
+            pass
         for out in self.written:
             out.unlink(missing_ok=True)
         if self.made_folder:
@@ -223,24 +270,23 @@ class _Numbered(ClipWriter):
 class _FfmpegPng:
     """PNG frames through FFmpeg's encoder (PyAV, where the ``[video]`` extra is installed):
     5.2 ms a 512x512 RGBA frame against Pillow's 10-12 ms at the same zlib level 1 (Pillow
-    tries all five row filters on every row; this uses the Sub filter), for files about 30%
-    larger. The same pixels, and the same colour chunks as ``write_image``'s (sRGB and gAMA,
-    or gAMA 1.0 for linear), with FFmpeg's cHRM beside them. A frame of another size than the
-    one before gets an encoder of its own (one would rescale it)."""
+    tries all five row filters on every row), for files about 30% larger. It uses the Up
+    filter: 3.6 against Sub's 4.1 ms, and 75 against 80 KiB, on the bench's turntable. The
+    same pixels, and the same colour chunks as ``write_image``'s (sRGB and gAMA, or gAMA 1.0
+    for linear), with FFmpeg's cHRM beside them. A frame of another size than the one before
+    gets an encoder of its own (one would rescale it)."""
 
-    def __init__(self, av: Any, color_space: str) -> None:
+    def __init__(self, color_space: str) -> None:
+        import av
+
         self.av = av
         self.ctx: Any = None  # the codec context, made at the first frame of each size
         # ITU-T H.273 code points: transfer 13 is sRGB, 8 linear; primaries 1 are BT.709/sRGB.
         self.trc = 13 if color_space == "srgb" else 8
 
-    @classmethod
-    def if_available(cls, color_space: str) -> _FfmpegPng | None:
-        try:
-            import av
-        except ImportError:
-            return None
-        return cls(av, color_space)
+    @staticmethod
+    def available() -> bool:
+        return importlib.util.find_spec("av") is not None
 
     def encode(self, rgba: np.ndarray) -> bytes:
         h, w = rgba.shape[:2]
@@ -251,7 +297,7 @@ class _FfmpegPng:
             self.ctx.width, self.ctx.height, self.ctx.pix_fmt = w, h, "rgba"
             self.ctx.sample_aspect_ratio = Fraction(1, 1)  # square pixels (pHYs 1:1)
             self.ctx.color_trc, self.ctx.color_primaries = self.trc, 1
-            self.ctx.options = {"pred": "sub", "compression_level": str(PNG_COMPRESS_LEVEL)}
+            self.ctx.options = {"pred": "up", "compression_level": str(PNG_COMPRESS_LEVEL)}
         frame = self.av.VideoFrame.from_ndarray(np.ascontiguousarray(rgba), format="rgba")
         frame.color_trc, frame.color_primaries = self.trc, 1
         return b"".join(bytes(packet) for packet in self.ctx.encode(frame))
