@@ -7,6 +7,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 FIELDS = ("case", "mode", "msaa", "faces", "width", "height", "lights", "frame_ms_median",
           "frame_ms_min", "frame_ms_max", "error_max_lsb", "error_mean_lsb", "error_p999_lsb")
@@ -89,4 +90,26 @@ def test_the_steady_rate_leaves_out_the_first_item_and_failures():
                {"status": "ok", "views": 8, "finished": 102.0}]
     assert steady_rate(records) == 16 / 4.0  # two items after the first, over 4 s
     assert steady_rate(records[:1]) == 0.0
+    skipped = {"status": "ok", "views": 8, "finished": 10.0, "skipped": True}  # an earlier run
+    assert steady_rate([*records, skipped]) == 16 / 4.0
     assert steady_rate([{**r, "finished": None} for r in records]) == 0.0
+
+
+def test_phongview_and_pyrender_are_timed_on_the_files_both_render(monkeypatch, tmp_path):
+    """pyrender's loop says which files it rendered; of those, the ones phongview cannot
+    read are left out too, so both loops time the same views of the same files."""
+    import phongview.bench.batchbench as bb
+
+    models = Path(__file__).parent / "models"
+    good, bad = models / "featuretype.STL", tmp_path / "broken.obj"
+    bad.write_text("v 0 0 0\n")  # no faces: phongview refuses it
+    seen: list[list[str]] = []
+
+    def pyrender(python, files, timeout):
+        seen.append(files)
+        return 16, 1.0, files  # it rendered everything it was given
+
+    monkeypatch.setattr(bb, "_run_pyrender", pyrender)
+    assert bb.files_both_render("py", [good, bad, models / "sphere.obj"]) == [
+        str(good), str(models / "sphere.obj")]
+    assert seen == [[str(good), str(bad), str(models / "sphere.obj")]]

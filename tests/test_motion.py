@@ -131,17 +131,39 @@ def test_clips_decode_to_their_frames(gl, tmp_path, suffix):
             assert np.array_equal(decoded[k], frames[k][..., :3]), k
 
 
-@pytest.mark.skipif(not hasattr(os, "sched_getscheduler"), reason="Linux scheduling")
-def test_the_encoder_runs_on_what_the_renderer_leaves_idle(gl):
-    """The encoding thread is at idle priority, so it never preempts llvmpipe's raster
-    threads; the rendering thread keeps its own."""
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="per-thread nice is Linux's")
+def test_the_encoder_runs_on_what_the_renderer_leaves_idle(gl, tmp_path, monkeypatch):
+    """The encoding thread, and the frame writer's threads it starts, run nicer than the
+    renderer, so they do not preempt llvmpipe's raster threads; the rendering thread keeps
+    its own priority."""
+    import threading
+
+    from phongview.gl.clips import ENCODER_NICENESS
+
+    own = os.getpriority(os.PRIO_PROCESS, 0)
     scene = _scene()
     mesh = load_mesh(scene.mesh)
-    policies: list[int] = []
+    nice: list[int] = []
     render_frames(gl, scene, mesh, turntable_for(scene, mesh, 2),
-                  lambda frame: policies.append(os.sched_getscheduler(0)))
-    assert policies == [os.SCHED_IDLE, os.SCHED_IDLE]
-    assert os.sched_getscheduler(0) != os.SCHED_IDLE
+                  lambda frame: nice.append(os.getpriority(os.PRIO_PROCESS, 0)))
+    assert nice == [min(19, own + ENCODER_NICENESS)] * 2
+    assert os.getpriority(os.PRIO_PROCESS, 0) == own
+
+    import phongview.io.video as video
+
+    writes: list[tuple[int, str]] = []
+    write = video._Numbered._write
+
+    def recording(self, out, rgba):
+        writes.append((os.getpriority(os.PRIO_PROCESS, 0), threading.current_thread().name))
+        write(self, out, rgba)
+
+    monkeypatch.setattr(video._Numbered, "_write", recording)
+    write_clip(gl, scene, mesh, turntable_for(scene, mesh, 4), tmp_path / "f" / "%d.png")
+    assert len(writes) == 4
+    assert all(n == min(19, own + ENCODER_NICENESS) and name.startswith("phongview-frame")
+               for n, name in writes)
+    assert not [t for t in threading.enumerate() if t.name.startswith("phongview-frame")]
 
 
 @pytest.mark.parametrize("suffix", [".gif", ".webp", ".mp4", "/%04d.png"])
@@ -190,6 +212,48 @@ def test_a_frame_that_fails_on_an_encoding_thread_fails_the_clip(gl, tmp_path, m
         write_clip(gl, scene, mesh, turntable_for(scene, mesh, FRAMES),
                    tmp_path / "fr" / "%04d.png")
     assert not (tmp_path / "fr").exists()
+
+
+def test_abandoned_frames_in_flight_leave_nothing_even_under_a_second_ctrl_c(tmp_path,
+                                                                               monkeypatch):
+    """``abort`` while frames are still being written into a folder that was already there:
+    it waits for the frame threads (a file removed while one still writes it would come
+    back), and a Ctrl+C during that wait is raised after the frames are gone. A writer
+    abandoned or finished takes no more frames."""
+    import threading
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+
+    import phongview.io.video as video
+
+    write = video._Numbered._write
+
+    def slow(self, out, rgba):
+        time.sleep(0.05)
+        write(self, out, rgba)
+
+    class Interrupted(ThreadPoolExecutor):
+        interrupts = 1
+
+        def shutdown(self, wait=True, *, cancel_futures=False):
+            if Interrupted.interrupts:
+                Interrupted.interrupts -= 1
+                raise KeyboardInterrupt  # Ctrl+C again, while the threads are joined
+            super().shutdown(wait=wait, cancel_futures=cancel_futures)
+
+    monkeypatch.setattr(video._Numbered, "_write", slow)
+    monkeypatch.setattr(video, "ThreadPoolExecutor", Interrupted)
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    writer = video.open_clip(folder / "%d.png")
+    for _ in range(3):
+        writer.add(np.full((8, 8, 4), 90, np.uint8))
+    with pytest.raises(KeyboardInterrupt):
+        writer.abort()
+    assert folder.is_dir() and list(folder.iterdir()) == []
+    assert not [t for t in threading.enumerate() if t.name.startswith("phongview-frame")]
+    with pytest.raises(phongview.PhongviewError, match="already finished"):
+        writer.add(np.zeros((8, 8, 4), np.uint8))
 
 
 def test_a_still_webp_and_bad_clip_flags(needs_gl, tmp_path):

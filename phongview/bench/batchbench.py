@@ -17,6 +17,8 @@ import contextlib
 import importlib.util
 import json
 import os
+import select
+import signal
 import statistics
 import subprocess
 import sys
@@ -24,10 +26,14 @@ import tempfile
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from phongview.errors import PhongviewError
 from phongview.resources import asset_dir
+
+if TYPE_CHECKING:
+    from phongview.geometry.mesh import Mesh
+    from phongview.scene.data import Scene
 
 VIEWS, SIZE = "8", "256x256"
 ONE, TWO, RAY = "batch, 1 worker", "batch, 2 workers", "batch on Ray, 2 actors"
@@ -59,37 +65,48 @@ def _batch_seconds(inputs: list[str], out: Path, *extra: str) -> tuple[float, in
 
 
 def steady_rate(records: list[dict[str, Any]]) -> float:
-    """Images/s of the ok items after the first to end, over the time from its end to the
-    last's (their ``finished``); 0.0 with fewer than two."""
+    """Images/s of the ok items rendered by this run after the first to end, over the time
+    from its end to the last's (their ``finished``); 0.0 with fewer than two."""
     done = sorted((float(r["finished"]), int(r["views"])) for r in records
-                  if r.get("status") == "ok" and r.get("finished") is not None)
+                  if r.get("status") == "ok" and r.get("finished") is not None
+                  and not r.get("skipped"))  # a skipped item's stamp is an earlier run's
     span = done[-1][0] - done[0][0] if len(done) > 1 else 0.0
     return sum(views for _, views in done[1:]) / span if span > 0 else 0.0
 
 
+#: The bench's local Ray cluster: started, its workers up (a task on each CPU, so that their
+#: start does not overlap the timed command), its address printed, ended at end of input.
+_RAY_HEAD = """import ray, sys
+ray.init(num_cpus={cpus}, include_dashboard=False, log_to_driver=False)
+ray.get([ray.remote(lambda: None).remote() for _ in range({cpus})])
+print(ray.get_runtime_context().gcs_address, flush=True)
+sys.stdin.read()
+"""
+
+
 @contextlib.contextmanager
-def _ray_cluster(cpus: int = 2) -> Iterator[str]:
+def _ray_cluster(cpus: int = 2, timeout: float = 120.0) -> Iterator[str]:
     """A local Ray cluster of ``cpus`` CPUs, started (untimed, as a cluster is there before
     its jobs) by a process of its own that ends it when this context ends; yields its
-    address for ``--ray``."""
-    code = (f"import ray, sys; ray.init(num_cpus={cpus}, include_dashboard=False, "
-            "log_to_driver=False); print(ray.get_runtime_context().gcs_address, flush=True); "
-            "sys.stdin.read()")
-    head = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE,
-                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    address for ``--ray``. That process and Ray's own are one process group, killed
+    together if it does not start or end in ``timeout`` seconds."""
+    head = subprocess.Popen([sys.executable, "-c", _RAY_HEAD.format(cpus=cpus)],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True, start_new_session=True)
+    assert head.stdin is not None and head.stdout is not None
     try:
-        assert head.stdout is not None
-        address = head.stdout.readline().strip()
+        ready, _, _ = select.select([head.stdout], [], [], timeout)
+        address = head.stdout.readline().strip() if ready else ""
         if not address:
             raise PhongviewError("the local Ray cluster for the bench did not start")
         yield address
     finally:
-        assert head.stdin is not None
         head.stdin.close()
         try:
-            head.wait(timeout=120)
-        except subprocess.TimeoutExpired:  # pragma: no cover - Ray's shutdown hung
-            head.kill()
+            head.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(head.pid, signal.SIGKILL)
+            head.wait()
 
 
 def _loop_rate(files: list[Path], count: int = 8) -> float:
@@ -139,17 +156,29 @@ def _mesh_files(inputs: list[str]) -> list[Path]:
     return out
 
 
+def _read(path: str | Path, side: int = 256) -> tuple[Scene, Mesh] | None:
+    """``path``'s scene (``side`` square, MSAA off) and mesh, or None where phongview
+    cannot read it (a batch marks such an item failed and goes on)."""
+    from phongview.io.loading import load_mesh
+    from phongview.scene.data import Scene
+
+    try:
+        scene = Scene.from_mesh(Path(path), width=side, height=side, msaa=0)
+        assert scene.mesh is not None
+        return scene, load_mesh(scene.mesh)
+    except PhongviewError:
+        return None
+
+
 def _in_process_rate(files: list[str]) -> float:
     """Images/s of one process, one Renderer, no disk: every file's 8 views with
     colour and AOVs from one draw, MSAA off (what ``tools/pyrender_batch.py`` measures pyrender
     doing: colour and depth). Timed as pyrender's loop is: from a made renderer, with trimesh
     imported."""
     from phongview.gl.renderer import Renderer
-    from phongview.io.loading import load_mesh
     from phongview.io.objects import trimesh_module
     from phongview.model.motion import view_cameras
     from phongview.model.views import fibonacci_views
-    from phongview.scene.data import Scene
 
     trimesh_module()
     directions = [d for _, d in fibonacci_views(int(VIEWS))]
@@ -158,12 +187,9 @@ def _in_process_rate(files: list[str]) -> float:
     with Renderer() as renderer:
         start = time.perf_counter()
         for path in files:
-            try:
-                scene = Scene.from_mesh(path, width=side, height=side, msaa=0)
-                assert scene.mesh is not None
-                mesh = load_mesh(scene.mesh)
-            except PhongviewError:
+            if (read := _read(path, side)) is None:
                 continue
+            scene, mesh = read
             for camera in view_cameras(scene, mesh, directions):
                 renderer.render_with_aovs(scene, mesh, camera=camera)
                 images += 1
@@ -221,20 +247,8 @@ def files_both_render(python: str, files: list[Path]) -> list[str]:
     phongview reads: the two loops are timed on these, the same views of the same files.
     Each side skips different files (pyrender: .3DXML, .3mf, .zae, .dae, .xaml among the
     test models), and a skipped file's views would count on one side only."""
-    from phongview.io.loading import load_mesh
-    from phongview.scene.data import Scene
-
     _, _, rendered = _run_pyrender(python, [str(f) for f in files], 3600)
-    both = []
-    for path in rendered:
-        try:
-            source = Scene.from_mesh(Path(path)).mesh
-            assert source is not None
-            load_mesh(source)
-        except PhongviewError:
-            continue
-        both.append(path)
-    return both
+    return [path for path in rendered if _read(path) is not None]
 
 
 def _in_process_rate_fresh(files: list[str]) -> float:

@@ -42,17 +42,26 @@ def _progress(total: int) -> Any:
     return tqdm(total=total, unit="frame", disable=not sys.stderr.isatty(), leave=False)
 
 
+#: How much nicer than the renderer the encoding thread runs (Linux's nice, per thread).
+ENCODER_NICENESS = 10
+
+
 def _below_the_renderer() -> None:
-    """Put the calling thread (and the threads it starts: x264's) at Linux's idle priority,
-    so that it runs on what llvmpipe's threads leave idle rather than taking turns with
-    them: a preempted raster thread holds up the whole frame. Measured: 1.23 against 1.43x
-    the render-only loop for PNG frames (`phongview bench --clips`). The render loop does
-    not wait on it until the queue is full, and it gets the cores once the loop ends."""
-    if hasattr(os, "sched_setscheduler"):  # Linux; elsewhere the thread keeps its priority
-        try:
-            os.sched_setscheduler(0, os.SCHED_IDLE, os.sched_param(0))  # 0: this thread
-        except OSError:  # pragma: no cover - a sandbox that forbids it
-            pass
+    """Lower the calling thread's priority (and that of the threads it starts: x264's, the
+    frame writer's) by ``ENCODER_NICENESS``, so that it runs on what llvmpipe's threads
+    leave idle rather than taking turns with them: a preempted raster thread holds up the
+    whole frame. Seven interleaved rounds of the bench's turntable, against the render-only
+    loop: PNG frames 1.40x at the same priority, 1.23x at nice 10; MP4 1.41 and 1.21x.
+    SCHED_IDLE did no better (1.28, 1.30x) and would starve the clip on a machine busy
+    with other work; at nice 10 it still gets about a tenth of a contended core. Linux
+    only: elsewhere the call sets the whole process's priority, the renderer's too."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        current = os.getpriority(os.PRIO_PROCESS, 0)  # 0: this thread, on Linux
+        os.setpriority(os.PRIO_PROCESS, 0, min(19, current + ENCODER_NICENESS))
+    except OSError:  # pragma: no cover - a sandbox that forbids it
+        pass
 
 
 def render_frames(renderer: Renderer, scene: Scene, mesh: Mesh, cameras: Sequence[Camera],

@@ -7,7 +7,6 @@ inside ``with``) leaves nothing behind, not even the frames already written.
 
 from __future__ import annotations
 
-import importlib.util
 import os
 import re
 import shutil
@@ -30,7 +29,8 @@ MAX_FPS = 240.0
 #: Frames sampled (evenly) to build a GIF's one palette for the whole clip.
 PALETTE_SAMPLES = 16
 #: Threads that encode numbered frames at once (each frame is a file of its own).
-FRAME_THREADS = min(4, os.cpu_count() or 1)
+FRAME_THREADS = min(4, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity")
+                    else os.cpu_count() or 1)
 _FRAME_NUMBER = re.compile(r"%0?\d*d")
 
 
@@ -216,14 +216,17 @@ class _Numbered(ClipWriter):
         self.local = threading.local()  # each thread's own FFmpeg PNG encoder
         self.pool: ThreadPoolExecutor | None = None
         self.pending: list[Future[None]] = []
+        self.closed = False
 
     def add(self, rgba: np.ndarray) -> None:
+        if self.closed:
+            raise PhongviewError(f"{self.path}: the clip is already finished or abandoned")
         out = Path(str(self.path) % self.count)
         self.count += 1
+        self.written.append(out)  # before the thread can write it: abort must know of it
         if self.pool is None:
             self.pool = ThreadPoolExecutor(FRAME_THREADS, thread_name_prefix="phongview-frame")
-        self.pending.append(self.pool.submit(self._write, out, rgba))
-        self.written.append(out)
+        self.pending.append(self.pool.submit(self._write, out, rgba.copy()))  # kept: a copy
         if len(self.pending) >= FRAME_THREADS:  # bound the frames in hand; raise a failure
             done, _ = wait(self.pending, return_when=FIRST_COMPLETED)
             self.pending = [f for f in self.pending if f not in done]
@@ -238,33 +241,43 @@ class _Numbered(ClipWriter):
         else:
             write_image(out, rgba, self.color_space)
 
-    def _drain(self) -> None:
-        """Wait for every frame in hand; raise the first failure."""
+    def _stop(self, cancel: bool) -> list[Future[None]]:
+        """End the threads (``cancel``: frames not yet started are dropped); the frames that
+        were in hand."""
+        self.closed = True
         pending, self.pending = self.pending, []
         if self.pool is not None:
-            self.pool.shutdown(wait=True)
+            self.pool.shutdown(wait=True, cancel_futures=cancel)
             self.pool = None
-        for future in pending:
-            future.result()
+        return pending
 
     def finish(self) -> None:
         try:
-            self._drain()
+            for future in self._stop(cancel=False):
+                future.result()  # the first failure, if any
+            if not self.written:
+                raise PhongviewError(f"{self.path}: a clip needs at least one frame")
         except BaseException:
             self.abort()
             raise
-        if not self.written:
-            raise PhongviewError(f"{self.path}: a clip needs at least one frame")
 
     def abort(self) -> None:
-        try:
-            self._drain()
-        except BaseException:  # the frames go anyway
-            pass
+        """Remove every frame, after the threads have ended (a file removed while a thread
+        still writes it would come back). A Ctrl+C meanwhile waits for them too, and is
+        raised once the frames are gone."""
+        interrupted: KeyboardInterrupt | None = None
+        while True:
+            try:
+                self._stop(cancel=True)
+                break
+            except KeyboardInterrupt as exc:
+                interrupted = exc
         for out in self.written:
             out.unlink(missing_ok=True)
         if self.made_folder:
             shutil.rmtree(self.path.parent, ignore_errors=True)
+        if interrupted is not None:
+            raise interrupted
 
 
 class _FfmpegPng:
@@ -286,7 +299,12 @@ class _FfmpegPng:
 
     @staticmethod
     def available() -> bool:
-        return importlib.util.find_spec("av") is not None
+        """PyAV imports (a broken install falls back to Pillow, as a missing one does)."""
+        try:
+            import av  # noqa: F401
+        except ImportError:
+            return False
+        return True
 
     def encode(self, rgba: np.ndarray) -> bytes:
         h, w = rgba.shape[:2]
