@@ -220,6 +220,7 @@ def test_abandoned_frames_in_flight_leave_nothing_even_under_a_second_ctrl_c(tmp
     it waits for the frame threads (a file removed while one still writes it would come
     back), and a Ctrl+C during that wait is raised after the frames are gone. A writer
     abandoned or finished takes no more frames."""
+    import concurrent.futures
     import threading
     import time
     from concurrent.futures import ThreadPoolExecutor
@@ -242,7 +243,7 @@ def test_abandoned_frames_in_flight_leave_nothing_even_under_a_second_ctrl_c(tmp
             super().shutdown(wait=wait, cancel_futures=cancel_futures)
 
     monkeypatch.setattr(video._Numbered, "_write", slow)
-    monkeypatch.setattr(video, "ThreadPoolExecutor", Interrupted)
+    monkeypatch.setattr(concurrent.futures, "ThreadPoolExecutor", Interrupted)
     folder = tmp_path / "frames"
     folder.mkdir()
     writer = video.open_clip(folder / "%d.png")

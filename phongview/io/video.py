@@ -12,16 +12,18 @@ import re
 import shutil
 import tempfile
 import threading
-from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from phongview.errors import PhongviewError
 from phongview.io.atomic import write_atomic, write_atomic_with
 from phongview.io.output import PNG_COMPRESS_LEVEL, image_format, write_image
+
+if TYPE_CHECKING:  # concurrent.futures is imported by the frame writer, when it starts
+    from concurrent.futures import Future, ThreadPoolExecutor
 
 #: Frames per second a clip may have: more is a mistake (a --duration of seconds at it is
 #: already thousands of frames), and GIF counts its delays in hundredths of a second.
@@ -224,11 +226,14 @@ class _Numbered(ClipWriter):
         out = Path(str(self.path) % self.count)
         self.count += 1
         self.written.append(out)  # before the thread can write it: abort must know of it
+        from concurrent import futures
+
         if self.pool is None:
-            self.pool = ThreadPoolExecutor(FRAME_THREADS, thread_name_prefix="phongview-frame")
+            self.pool = futures.ThreadPoolExecutor(FRAME_THREADS,
+                                                   thread_name_prefix="phongview-frame")
         self.pending.append(self.pool.submit(self._write, out, rgba.copy()))  # kept: a copy
         if len(self.pending) >= FRAME_THREADS:  # bound the frames in hand; raise a failure
-            done, _ = wait(self.pending, return_when=FIRST_COMPLETED)
+            done, _ = futures.wait(self.pending, return_when=futures.FIRST_COMPLETED)
             self.pending = [f for f in self.pending if f not in done]
             for future in done:
                 future.result()
