@@ -257,6 +257,51 @@ def test_abandoned_frames_in_flight_leave_nothing_even_under_a_second_ctrl_c(tmp
         writer.add(np.zeros((8, 8, 4), np.uint8))
 
 
+def test_an_interrupted_clip_keeps_the_earlier_frames_it_would_have_replaced(gl, tmp_path,
+                                                                             caplog):
+    """Frames are staged and moved into place at the end: a clip interrupted over an
+    earlier one leaves the earlier frames as they were, a finished one replaces them (and
+    says which frames after its last are still the earlier clip's)."""
+    scene = _scene()
+    mesh = load_mesh(scene.mesh)
+    pattern = tmp_path / "fr" / "%04d.png"
+    write_clip(gl, scene, mesh, turntable_for(scene, mesh, 6), pattern)
+    before = {p.name: p.read_bytes() for p in (tmp_path / "fr").iterdir()}
+    assert sorted(before) == [f"{k:04d}.png" for k in range(6)]
+
+    original = gl.render
+    calls = {"n": 0}
+
+    def interrupted(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return original(*args, **kwargs)
+
+    gl.render = interrupted
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            write_clip(gl, scene, mesh, turntable_for(scene, mesh, 4, elevation_deg=50.0),
+                       pattern)
+    finally:
+        gl.render = original
+    assert {p.name: p.read_bytes() for p in (tmp_path / "fr").iterdir()} == before
+
+    write_clip(gl, scene, mesh, turntable_for(scene, mesh, 4, elevation_deg=50.0), pattern)
+    after = {p.name: p.read_bytes() for p in (tmp_path / "fr").iterdir()}
+    assert sorted(after) == sorted(before)  # nothing staged is left
+    assert all(after[f"{k:04d}.png"] != before[f"{k:04d}.png"] for k in range(4))
+    assert after["0004.png"] == before["0004.png"]
+    assert "frames from 4 on are an earlier clip's" in caplog.text
+
+
+def test_a_frame_pattern_has_one_number_in_the_file_name(tmp_path):
+    from phongview.io.video import open_clip
+
+    with pytest.raises(phongview.PhongviewError, match="one frame number"):
+        open_clip(tmp_path / "%d%d.png")
+
+
 def test_a_still_webp_and_bad_clip_flags(needs_gl, tmp_path):
     """``-o x.webp`` alone is one image (a .gif or .mp4 alone is a turntable); a bad --fps is
     one line, before any work."""

@@ -7,6 +7,7 @@ inside ``with``) leaves nothing behind, not even the frames already written.
 
 from __future__ import annotations
 
+import logging
 import os
 import re
 import shutil
@@ -24,6 +25,8 @@ from phongview.io.output import PNG_COMPRESS_LEVEL, image_format, write_image
 
 if TYPE_CHECKING:  # concurrent.futures is imported by the frame writer, when it starts
     from concurrent.futures import Future, ThreadPoolExecutor
+
+log = logging.getLogger("phongview")
 
 #: Frames per second a clip may have: more is a mistake (a --duration of seconds at it is
 #: already thousands of frames), and GIF counts its delays in hundredths of a second.
@@ -194,8 +197,10 @@ class _Mp4(ClipWriter):
 
 
 class _Numbered(ClipWriter):
-    """``frames/%04d.png``: one image a frame (any image extension), each written atomically;
-    ``abort`` removes them, and the folder if this writer made it.
+    """``frames/%04d.png``: one image a frame (any image extension). The frames are written
+    into a hidden folder of their own and moved into place by ``finish``: the whole folder
+    at once where it is new, frame by frame where it is there already. ``abort`` removes the
+    hidden folder, so an earlier clip's frames of the same names are kept as they were.
 
     Frames are independent, so they are encoded on up to ``FRAME_THREADS`` threads of this
     writer's own, started by the thread that adds (and so at its priority: see
@@ -205,14 +210,22 @@ class _Numbered(ClipWriter):
 
     def __init__(self, path: Path, fps: float, color_space: str = "srgb") -> None:
         super().__init__(path, fps)
+        if len(_FRAME_NUMBER.findall(self.path.name)) != 1 or "%" in self.path.parent.name:
+            raise PhongviewError(f"{path}: a frame pattern has one frame number, in the file "
+                                 "name, such as frames/%04d.png")
         fmt, _ = image_format(Path(str(path) % 0))  # an unknown extension fails before any frame
-        folder = self.path.parent
-        above = folder.parent if str(folder.parent) else Path(".")
-        if not folder.is_dir() and not above.is_dir():  # the frames' own folder, no more
+        self.folder = self.path.parent if str(self.path.parent) else Path(".")
+        above = self.folder.parent
+        if not self.folder.is_dir() and not above.is_dir():  # the frames' own folder, no more
             raise PhongviewError(f"output directory does not exist: {above}")
-        self.made_folder = not folder.exists()
-        folder.mkdir(exist_ok=True)
-        self.written: list[Path] = []
+        # New folder: staged beside it and renamed into place; else staged inside it.
+        stage_in = self.folder if self.folder.is_dir() else above
+        try:
+            self.stage = Path(tempfile.mkdtemp(prefix=f".{self.folder.name}.frames.",
+                                               dir=stage_in))
+        except OSError as exc:
+            raise PhongviewError(f"cannot write to {stage_in}: {exc.strerror}") from None
+        self.written: list[Path] = []  # staged frames
         self.color_space = color_space
         self.png = fmt == "PNG" and _FfmpegPng.available()
         self.local = threading.local()  # each thread's own FFmpeg PNG encoder
@@ -223,9 +236,9 @@ class _Numbered(ClipWriter):
     def add(self, rgba: np.ndarray) -> None:
         if self.closed:
             raise PhongviewError(f"{self.path}: the clip is already finished or abandoned")
-        out = Path(str(self.path) % self.count)
+        out = self.stage / (self.path.name % self.count)
         self.count += 1
-        self.written.append(out)  # before the thread can write it: abort must know of it
+        self.written.append(out)
         from concurrent import futures
 
         if self.pool is None:
@@ -262,14 +275,27 @@ class _Numbered(ClipWriter):
                 future.result()  # the first failure, if any
             if not self.written:
                 raise PhongviewError(f"{self.path}: a clip needs at least one frame")
+            self._move_into_place()
         except BaseException:
             self.abort()
             raise
+        if Path(str(self.path) % self.count).exists():
+            log.warning("%s: the frames from %d on are an earlier clip's", self.path,
+                        self.count)
+
+    def _move_into_place(self) -> None:
+        if not self.folder.exists():
+            os.chmod(self.stage, 0o755)  # mkdtemp's is 0o700
+            os.rename(self.stage, self.folder)
+            return
+        for staged in self.written:
+            os.replace(staged, self.folder / staged.name)
+        self.stage.rmdir()
 
     def abort(self) -> None:
-        """Remove every frame, after the threads have ended (a file removed while a thread
-        still writes it would come back). A Ctrl+C meanwhile waits for them too, and is
-        raised once the frames are gone."""
+        """Remove the staged frames, after the threads have ended (a frame removed while a
+        thread still writes it would come back). A Ctrl+C meanwhile waits for them too, and
+        is raised once the frames are gone."""
         interrupted: KeyboardInterrupt | None = None
         while True:
             try:
@@ -277,10 +303,7 @@ class _Numbered(ClipWriter):
                 break
             except KeyboardInterrupt as exc:
                 interrupted = exc
-        for out in self.written:
-            out.unlink(missing_ok=True)
-        if self.made_folder:
-            shutil.rmtree(self.path.parent, ignore_errors=True)
+        shutil.rmtree(self.stage, ignore_errors=True)
         if interrupted is not None:
             raise interrupted
 
