@@ -141,6 +141,9 @@ def test_usage_errors_exit_2(tmp_path):
     assert batch(str(tmp_path / "missing.obj"), "-o", str(tmp_path / "o")).returncode == 2
     proc = batch(str(MODELS / "sphere.obj"), "-o", str(tmp_path / "o"), "--views", "sideways")
     assert proc.returncode == 2 and "--views" in proc.stderr
+    proc = batch(str(MODELS / "sphere.obj"), "-o", str(MODELS / "sphere.obj"))
+    assert proc.returncode == 2 and proc.stderr.strip().splitlines() == [
+        f"phongview: error: the output is a file, not a folder: {MODELS / 'sphere.obj'}"]
 
 
 def _workers(pid: int) -> list[int]:
@@ -421,3 +424,27 @@ def test_ray_gives_the_local_pools_outputs(needs_gl, tmp_path):
         if name.name != "index.jsonl":  # seconds and workers differ
             assert (local / name).read_bytes() == (remote / name).read_bytes(), name
     assert all(r["worker"].startswith("ray:") for r in _index(remote).values())
+
+
+def _wait_for_a_file(folder: Path, proc: subprocess.Popen[str], limit: float = 120) -> None:
+    end = time.monotonic() + limit
+    while not any(p.is_file() for p in folder.rglob("*")):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < end, "no output appeared"
+        time.sleep(0.05)
+
+
+def test_ctrl_c_to_the_process_group_stops_the_batch_in_one_line(needs_gl, tmp_path):
+    """Ctrl+C goes to every process of the group, workers included: the batch says one
+    line and exits 130, with no worker's traceback."""
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "phongview", "batch", str(MODELS), "-o",
+                             str(out), "--views", "64", "--size", SIZE, "--msaa", "0",
+                             "--workers", "2"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    _wait_for_a_file(out, proc)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr, stderr
+    assert stderr.strip().splitlines()[-1] == "phongview: error: interrupted"

@@ -377,3 +377,41 @@ def test_the_renderer_waits_for_the_gl_with_the_gil_released(gl):
     finally:
         gl._gl_finish, gl._resolve = finish, resolve
     assert steps == ["wait", "resolve", "wait"]
+
+
+def test_sigterm_stops_a_clip_as_ctrl_c_does(needs_gl, tmp_path):
+    """``kill``, ``timeout`` and CI cancellation send SIGTERM: the clip stops as on Ctrl+C,
+    leaves no frame, and exits 128 + 15."""
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "phongview", "render", str(MESH),
+                             "--turntable", "5000", "--size", "96x72", "--msaa", "0", "-o",
+                             str(tmp_path / "fr" / "%04d.png")], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    end = time.monotonic() + 120
+    while not any(p.is_file() for p in tmp_path.rglob("*")):  # frames are being written
+        assert proc.poll() is None and time.monotonic() < end, proc.communicate()
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, stderr
+    assert stderr.strip().splitlines()[-1] == "phongview: error: interrupted"
+    assert not [p for p in tmp_path.rglob("*") if p.is_file()]
+
+
+def test_clips_of_absurd_lengths_are_one_line_before_any_work(tmp_path):
+    """A --duration in the wrong unit once ran for ten minutes and filled 3.6 GB; an
+    infinite one was an internal error; a .gif that would not fit in memory is refused."""
+    cases = [(["--turntable", "99999999999", "-o", "a.gif"], "1 to 1,000,000 frames"),
+             (["--duration", "inf", "-o", "a.gif"], "positive and finite"),
+             (["--duration", "1e9", "-o", "a.mp4"], "30,000,000,000 frames"),
+             (["--duration", "600", "--size", "800x600", "-o", "a.gif"], "32.2 GiB")]
+    for args, says in cases:
+        proc = subprocess.run([sys.executable, "-m", "phongview", "render", str(MESH), *args],
+                              capture_output=True, text=True, timeout=60, cwd=tmp_path)
+        assert proc.returncode != 0 and proc.stderr.count("\n") == 1, proc.stderr
+        assert says in proc.stderr, proc.stderr
+    assert list(tmp_path.iterdir()) == []
+    with pytest.raises(phongview.PhongviewError, match="whole number"):
+        phongview.turntable(MESH, frames=2.5)

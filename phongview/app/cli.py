@@ -6,17 +6,22 @@ Every error a user can cause is one line, ``phongview: error: ...``, and a non-z
 from __future__ import annotations
 
 import argparse
+import contextlib
 import difflib
 import logging
+import math
 import os
+import signal
 import sys
+import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 from phongview.app.options import add_scene_options, resolve_scene
 from phongview.errors import PhongviewError
-from phongview.io.video import MAX_FPS, check_fps, fps_expected
+from phongview.io.video import MAX_FPS, MAX_FRAMES, check_fps, check_frames, fps_expected
 
 log = logging.getLogger("phongview")
 
@@ -206,6 +211,10 @@ def cmd_batch(args: argparse.Namespace) -> int:
         print(f"phongview: error: {exc}", file=sys.stderr)
         return 2
     out_dir = Path(args.output)
+    if out_dir.exists() and not out_dir.is_dir():
+        print(f"phongview: error: the output is a file, not a folder: {out_dir}",
+              file=sys.stderr)
+        return 2
     out_dir.mkdir(parents=True, exist_ok=True)
     job = Job(template, [(name, list(map(float, d))) for name, d in views], out_dir,
               args.overwrite, aovs, args.device)
@@ -289,10 +298,14 @@ def _fps(text: str) -> float:
 def _clip_frames(args: argparse.Namespace) -> int | None:
     """The clip's frame count from --turntable or --duration (None for a plain image)."""
     if args.duration is not None:
-        if not args.duration > 0 or not args.fps > 0:
-            raise PhongviewError("--duration and --fps must be positive")
-        return max(1, round(float(args.duration) * float(args.fps)))
-    return None if args.turntable is None else int(args.turntable)
+        if not 0 < args.duration < math.inf or not args.fps > 0:
+            raise PhongviewError("--duration and --fps must be positive and finite")
+        count = float(args.duration) * float(args.fps)
+        if count > MAX_FRAMES:
+            raise PhongviewError(f"--duration {args.duration:g} s at {args.fps:g} fps is "
+                                 f"{count:,.0f} frames; a clip has at most {MAX_FRAMES:,}")
+        return max(1, round(count))
+    return None if args.turntable is None else check_frames(int(args.turntable))
 
 
 def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
@@ -432,6 +445,37 @@ def _setup_logging(args: argparse.Namespace) -> None:
     logger.setLevel(logging.ERROR if quiet else logging.INFO if verbose else SUCCESS)
 
 
+class Stopped(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised where Ctrl+C would be, so that the same clean-up runs: no
+    partial clip, frame or image is left (``timeout``, ``kill`` and CI cancellation send
+    SIGTERM)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def _stop_cleanly_on_signals(on: bool = True) -> Iterator[None]:
+    """With ``on``, SIGTERM and SIGHUP raise ``Stopped`` while the command runs (the
+    handlers the caller had are put back after it: ``main`` may be called in a longer-lived
+    process)."""
+    def stop(signum: int, frame: object) -> None:
+        raise Stopped(signum)
+
+    previous: dict[int, Any] = {}
+    if on and threading.current_thread() is threading.main_thread():  # signals go to it
+        for name in ("SIGTERM", "SIGHUP"):
+            if hasattr(signal, name):
+                number = getattr(signal, name)
+                previous[number] = signal.signal(number, stop)
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -440,11 +484,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     _setup_logging(args)
     try:
-        return COMMANDS[args.command](args)
+        # Not the viewer: it blocks in glfw's event wait, where Python's handlers never run,
+        # and SIGTERM must still end it.
+        with _stop_cleanly_on_signals(args.command != "view"):
+            return COMMANDS[args.command](args)
     except PhongviewError as exc:
         print(f"phongview: error: {exc}", file=sys.stderr)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # Ctrl+C, or a signal that _stop_cleanly_on_signals took
         print("phongview: error: interrupted", file=sys.stderr)
+        return 128 + getattr(exc, "signum", signal.SIGINT)  # as a shell reports a signal
     except MemoryError:
         print("phongview: error: out of memory", file=sys.stderr)
     except Exception as exc:  # a bug of ours: still one line, with a way to see more

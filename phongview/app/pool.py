@@ -10,6 +10,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import queue
+import signal
 import time
 from collections import Counter, deque
 from collections.abc import Callable, Generator, Iterator, Sequence
@@ -26,6 +27,21 @@ def threads_per_worker(workers: int) -> int:
     return max(1, (os.cpu_count() or 1) // workers)
 #: Items a worker renders before it is replaced, where the caller does not say.
 TASKS_PER_WORKER = 200
+
+
+def _start_deaf_to_ctrl_c(process: Any) -> None:
+    """Start a worker with SIGINT blocked, which it inherits through exec. Ctrl+C reaches
+    the whole process group; the parent handles it and ends the workers, where each worker
+    printed a KeyboardInterrupt traceback of its own. A Ctrl+C to the parent meanwhile
+    waits, and arrives when the block is lifted."""
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - not POSIX
+        process.start()
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        process.start()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 @dataclass
@@ -62,7 +78,7 @@ def pool_results(job: WorkerJob, items: Sequence[Any], workers: int, threads: in
         tasks = context.Queue()
         process = context.Process(target=_worker, args=(job, tasks, results, threads, max_items),
                                   daemon=True)
-        process.start()
+        _start_deaf_to_ctrl_c(process)
         return _Slot(process, tasks)
 
     pending, tries = deque(range(len(items))), Counter[int]()

@@ -14,10 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from phongview.errors import PhongviewError
 from phongview.geometry.mesh import Mesh
 from phongview.gl.renderer import Renderer
-from phongview.io.video import ClipWriter, open_clip
+from phongview.io.video import ClipWriter, check_buffered, check_frames, open_clip
 from phongview.model.motion import turntable_cameras
 from phongview.scene.data import Camera, Scene
 
@@ -28,8 +27,7 @@ QUEUE_FRAMES = 8
 def turntable_for(scene: Scene, mesh: Mesh, frames: int, turns: float = 1.0,
                   elevation_deg: float | None = None) -> list[Camera]:
     """The turntable of ``scene``'s mesh, from its framing's view (one distance for all)."""
-    if frames < 1:
-        raise PhongviewError(f"a turntable needs at least one frame, got {frames}")
+    frames = check_frames(frames)
     return turntable_cameras(mesh.view_points, frames, turns=turns, elevation_deg=elevation_deg,
                              view=scene.framing.view, up=scene.framing.up,
                              aspect=scene.render.width / scene.render.height)
@@ -102,6 +100,7 @@ def write_clip(renderer: Renderer, scene: Scene, mesh: Mesh, cameras: Sequence[C
                output: Path, fps: float = 30.0, dither: bool = False) -> None:
     """Render ``cameras`` and write them to ``output`` as a clip, atomically: an error or
     Ctrl+C leaves no file, and no frames, behind."""
+    check_buffered(output, len(cameras), scene.render.width, scene.render.height)
     writer: ClipWriter = open_clip(output, fps, dither, scene.render.color_space)
     with writer:
         render_frames(renderer, scene, mesh, cameras, writer.add)

@@ -31,6 +31,11 @@ log = logging.getLogger("phongview")
 #: Frames per second a clip may have: more is a mistake (a --duration of seconds at it is
 #: already thousands of frames), and GIF counts its delays in hundredths of a second.
 MAX_FPS = 240.0
+#: Frames a clip may have: 9 hours at 30 fps. More is a mistake (a --duration in the wrong
+#: unit), and the camera list alone would fill memory.
+MAX_FRAMES = 1_000_000
+#: Memory a .gif or .webp may hold in frames before it is written (they encode at the end).
+MAX_BUFFERED_BYTES = 4 << 30
 #: Frames sampled (evenly) to build a GIF's one palette for the whole clip.
 PALETTE_SAMPLES = 16
 #: Threads that encode numbered frames at once (each frame is a file of its own).
@@ -351,6 +356,25 @@ class _FfmpegPng:
 
 def fps_expected() -> str:
     return f"expected frames per second above 0 and at most {MAX_FPS:g}"
+
+
+def check_frames(frames: Any) -> int:
+    """``frames`` as a count a clip may have (1 to ``MAX_FRAMES``), or one line."""
+    if isinstance(frames, bool) or not isinstance(frames, int | np.integer):
+        raise PhongviewError(f"frames: expected a whole number, got {frames!r}")
+    if not 1 <= frames <= MAX_FRAMES:
+        raise PhongviewError(f"a clip has 1 to {MAX_FRAMES:,} frames, got {frames:,}")
+    return int(frames)
+
+
+def check_buffered(path: Path, frames: int, width: int, height: int) -> None:
+    """A .gif or .webp holds every frame in memory until it is written: refuse, before any
+    work, a clip whose frames would take more than ``MAX_BUFFERED_BYTES``."""
+    need = frames * width * height * 4
+    if Path(path).suffix.lower() in (".gif", ".webp") and need > MAX_BUFFERED_BYTES:
+        raise PhongviewError(f"{Path(path).name}: {frames:,} frames of {width}x{height} would "
+                             f"hold {need / 2**30:.1f} GiB in memory until the clip is "
+                             f"written; write an .mp4 or numbered frames, or fewer frames")
 
 
 def check_fps(fps: float) -> float:
