@@ -448,3 +448,21 @@ def test_ctrl_c_to_the_process_group_stops_the_batch_in_one_line(needs_gl, tmp_p
     assert proc.returncode == 130, stderr
     assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr, stderr
     assert stderr.strip().splitlines()[-1] == "phongview: error: interrupted"
+
+
+def test_a_rerun_with_other_settings_leaves_no_earlier_view_beside_the_new(needs_gl, tmp_path):
+    """Found by a new-user trial: 4 views with AOVs, then 2 views with depth only, left the
+    first run's third and fourth views and masks beside the new ones."""
+    out = tmp_path / "out"
+    assert batch(str(MODELS / "sphere.obj"), "-o", str(out), "--views", "4",
+                 "--aov", "depth,normal,mask").returncode == 0
+    first = {p.name for p in (out / "sphere.obj").iterdir()}
+    assert len(first) == 4 * 4 + 3  # 4 views x (image, depth, normal, mask) + 3 files
+    proc = batch(str(MODELS / "sphere.obj"), "-o", str(out), "--views", "2", "--aov", "depth")
+    assert proc.returncode == 0, proc.stderr
+    records = json.loads((out / "sphere.obj" / "cameras.json").read_text())
+    views = [r["view"] for r in records]
+    assert len(views) == 2
+    assert {p.name for p in (out / "sphere.obj").iterdir()} == {
+        *(f"{v}{s}" for v in views for s in (".png", ".depth.npy")),
+        "cameras.json", "transforms.json", ".phongview-settings"}

@@ -145,6 +145,7 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     cameras = view_cameras(scene, mesh, [d for _, d in job.views])
     folder = job.out_dir / item.id
     folder.mkdir(parents=True, exist_ok=True)
+    clear_earlier_outputs(folder)
     records, files = [], []
     for (name, _), camera in zip(job.views, cameras, strict=True):
         image, depth, normal = render_view(renderer, scene, mesh, camera, bool(job.aovs))
@@ -160,6 +161,26 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     return {"id": item.id, "input": str(item.path), "status": "ok", "error": None,
             "faces": mesh.triangle_count, "views": len(records),
             "seconds": round(time.perf_counter() - start, 3)}
+
+
+#: The files of one view beside its ``<view>.png``.
+VIEW_SUFFIXES = (".png", ".depth.npy", ".normal.png", ".normal.npy", ".mask.png")
+
+
+def clear_earlier_outputs(folder: Path) -> None:
+    """Before an item is rendered again: its done marker first (an interrupted rerun must
+    not count as done), then the files its earlier run listed, so that no view or AOV of
+    other settings is left beside the new ones."""
+    try:
+        earlier = json.loads((folder / DONE_MARKER).read_text())
+        views = [str(record["view"]) for record in earlier]
+    except (OSError, ValueError, KeyError, TypeError):
+        views = []
+    (folder / DONE_MARKER).unlink(missing_ok=True)
+    for name in [f"{v}{suffix}" for v in views for suffix in VIEW_SUFFIXES] + [
+            "transforms.json", SETTINGS_FILE]:
+        if Path(name).name == name:  # never outside the item's folder
+            (folder / name).unlink(missing_ok=True)
 
 
 def render_view(renderer: Any, scene: Scene, mesh: Any, camera: Any, aovs: bool
