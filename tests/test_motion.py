@@ -406,7 +406,9 @@ def test_clips_of_absurd_lengths_are_one_line_before_any_work(tmp_path):
     cases = [(["--turntable", "99999999999", "-o", "a.gif"], "1 to 1,000,000 frames"),
              (["--duration", "inf", "-o", "a.gif"], "positive and finite"),
              (["--duration", "1e9", "-o", "a.mp4"], "30,000,000,000 frames"),
-             (["--duration", "600", "--size", "800x600", "-o", "a.gif"], "32.2 GiB")]
+             (["--duration", "600", "--size", "800x600", "-o", "a.gif"], "32.2 GiB"),
+             (["--turntable", "24", "--duration", "2", "-o", "a.gif"], "give one"),
+             (["--turntable", "4", "--elevation", "nan", "-o", "a.gif"], "got (nan, nan, nan)")]
     for args, says in cases:
         proc = subprocess.run([sys.executable, "-m", "phongview", "render", str(MESH), *args],
                               capture_output=True, text=True, timeout=60, cwd=tmp_path)

@@ -231,7 +231,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
             todo.append(i)
             remade += state == "made with other settings"
     if remade:
-        log.warning("%d items were made with other settings: rendering them again", remade)
+        log.warning("%s made with other settings: rendering %s again",
+                    "1 item was" if remade == 1 else f"{remade} items were",
+                    "it" if remade == 1 else "them")
     workers = max(1, min(args.workers, len(todo) or 1))
     threads = threads_per_worker(workers)
 
@@ -297,6 +299,9 @@ def _fps(text: str) -> float:
 
 def _clip_frames(args: argparse.Namespace) -> int | None:
     """The clip's frame count from --turntable or --duration (None for a plain image)."""
+    if args.duration is not None and args.turntable is not None:
+        raise PhongviewError("--turntable N and --duration S both set the frame count: "
+                             "give one")
     if args.duration is not None:
         if not 0 < args.duration < math.inf or not args.fps > 0:
             raise PhongviewError("--duration and --fps must be positive and finite")
@@ -332,7 +337,8 @@ def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
         write_cameras(Path(args.cameras_out), cameras)
     with Renderer() as renderer:
         write_clip(renderer, scene, mesh, cameras, output, args.fps, args.dither)
-    log.log(SUCCESS, "wrote %s (%d frames)", output, len(cameras))
+    log.log(SUCCESS, "wrote %s (%d frame%s)", output, len(cameras),
+            "" if len(cameras) == 1 else "s")
     return 0
 
 

@@ -36,6 +36,15 @@ UP_AXIS_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
 DEFAULT_CREASE_ANGLE = 30.0
 
 
+def _shown(value: Any) -> str:
+    """``value`` as a message shows it: numpy's scalars as plain numbers (their repr in
+    numpy 2 is ``np.float64(nan)``)."""
+    try:
+        return "(" + ", ".join(f"{float(v):g}" for v in value) + ")"
+    except (TypeError, ValueError):
+        return repr(value)
+
+
 def as_vec3(key: str, value: Any, *, non_negative: bool = False) -> Vec3:
     """Validate ``value`` as three finite numbers (non-negative for colours)."""
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
@@ -46,9 +55,9 @@ def as_vec3(key: str, value: Any, *, non_negative: bool = False) -> Vec3:
             raise SceneError(f"{key}: expected a list of 3 numbers, got {value!r}")
         f = float(v)
         if not math.isfinite(f):
-            raise SceneError(f"{key}: components must be finite, got {value!r}")
+            raise SceneError(f"{key}: components must be finite, got {_shown(value)}")
         if non_negative and f < 0.0:
-            raise SceneError(f"{key}: colour components must be >= 0, got {value!r}")
+            raise SceneError(f"{key}: colour components must be >= 0, got {_shown(value)}")
         out.append(f)
     return (out[0], out[1], out[2])
 
