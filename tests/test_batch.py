@@ -93,7 +93,8 @@ def test_resume_skips_finished_items_and_overwrite_redoes_them(needs_gl, tmp_pat
     # rerun with those settings skips it.
     second = marker.stat().st_mtime_ns
     proc = batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--views", "front,top")
-    assert proc.returncode == 0 and "1 item was made with other settings: rendering it again" in proc.stderr
+    assert proc.returncode == 0
+    assert "1 item was made with other settings: rendering it again" in proc.stderr
     assert marker.stat().st_mtime_ns != second
     assert not (out / "featuretype.STL" / "front.png").stat().st_mtime_ns < second
     proc = batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--views", "front,top")
