@@ -467,3 +467,21 @@ def test_a_rerun_with_other_settings_leaves_no_earlier_view_beside_the_new(needs
     assert {p.name for p in (out / "sphere.obj").iterdir()} == {
         *(f"{v}{s}" for v in views for s in (".png", ".depth.npy")),
         "cameras.json", "transforms.json", ".phongview-settings"}
+
+
+def test_a_batch_view_set_plays_as_a_clip_at_its_own_size(needs_gl, tmp_path):
+    """``render --path cameras.json`` of a batch's item: the frames are its views, pixel for
+    pixel, at the size they were made (found by a new-user trial: they came out 800x600)."""
+    out = tmp_path / "out"
+    assert batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--views", "3").returncode == 0
+    item = out / "featuretype.STL"
+    proc = subprocess.run([sys.executable, "-m", "phongview", "render",
+                           str(MODELS / "featuretype.STL"), "--msaa", "0", "--path",
+                           str(item / "cameras.json"), "-o", str(tmp_path / "f" / "%d.png"),
+                           "-q"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    views = [r["view"] for r in json.loads((item / "cameras.json").read_text())]
+    for k, view in enumerate(views):
+        frame = np.asarray(Image.open(tmp_path / "f" / f"{k}.png").convert("RGBA"))
+        assert np.array_equal(frame, np.asarray(Image.open(item / f"{view}.png")
+                                                .convert("RGBA"))), view

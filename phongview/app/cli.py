@@ -315,13 +315,17 @@ def _clip_frames(args: argparse.Namespace) -> int | None:
 
 def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
     """``render --turntable`` / ``--duration`` / ``--path``: a clip on one Renderer."""
-    from phongview.app.motion import read_camera_path, write_cameras
+    from phongview.app.motion import camera_path_size, read_camera_path, write_cameras
     from phongview.gl.clips import turntable_for, write_clip
     from phongview.gl.renderer import Renderer
     from phongview.io.loading import load_mesh
     from phongview.io.video import open_clip
 
     scene = resolve_scene(args)
+    assert scene.mesh is not None
+    if args.path and args.size is None and (size := camera_path_size(Path(args.path))):
+        scene = scene.with_settings(width=size[0], height=size[1])  # as the views were made
+        log.info("playing %s at its views' size, %dx%d", args.path, *size)
     assert scene.mesh is not None
     output = Path(args.output) if args.output else Path.cwd() / f"{_stem(scene.mesh.path)}.gif"
     open_clip(output, args.fps).abort()  # an unknown kind of clip is refused before any work

@@ -20,10 +20,8 @@ from phongview.model.motion import keyframe_cameras
 from phongview.scene.data import Camera
 
 
-def read_camera_path(path: Path, frames: int | None = None) -> list[Camera]:
-    """A JSON list of cameras: ``{position, target, up, fov_y}`` objects (or a batch's view
-    records, which hold one under ``"phongview"`` or ``"camera"``). Played as they are, or,
-    with ``frames``, as keyframes of a smooth path of that many frames."""
+def _records(path: Path) -> list[Any]:
+    """The camera path file's list of records, or one line."""
     try:
         data = json.loads(Path(path).read_text("utf-8"))
     except (OSError, ValueError) as exc:
@@ -32,8 +30,29 @@ def read_camera_path(path: Path, frames: int | None = None) -> list[Camera]:
         data = data.get("cameras", data.get("views", data.get("frames")))
     if not isinstance(data, list) or not data:
         raise PhongviewError(f"{path}: expected a JSON list of cameras")
+    return data
+
+
+def camera_path_size(path: Path) -> tuple[int, int] | None:
+    """The image size that every record of the camera path names (a batch's cameras.json
+    does), or None: the views reproduce only at that size and aspect."""
+    sizes: set[tuple[int, int] | None] = set()
+    for record in _records(path):
+        size = None
+        if isinstance(record, dict):
+            w, h = record.get("width"), record.get("height")
+            if type(w) is int and type(h) is int and w > 0 and h > 0:  # not bool, not float
+                size = (w, h)
+        sizes.add(size)
+    return sizes.pop() if len(sizes) == 1 else None
+
+
+def read_camera_path(path: Path, frames: int | None = None) -> list[Camera]:
+    """A JSON list of cameras: ``{position, target, up, fov_y}`` objects (or a batch's view
+    records, which hold one under ``"phongview"`` or ``"camera"``). Played as they are, or,
+    with ``frames``, as keyframes of a smooth path of that many frames."""
     cameras = []
-    for i, item in enumerate(data):
+    for i, item in enumerate(_records(path)):
         fields = item.get("phongview", item.get("camera", item)) if isinstance(item, dict) \
             else None
         if not isinstance(fields, dict):
