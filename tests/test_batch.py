@@ -112,6 +112,17 @@ def test_a_bad_item_does_not_stop_the_batch(needs_gl, tmp_path):
     index = _index(out)
     assert index["good.stl"]["status"] == "ok" and index["bad.obj"]["status"] == "error"
     assert "\n" not in index["bad.obj"]["error"] and "bad.obj" in proc.stderr
+    warned = [line for line in proc.stderr.splitlines() if "bad.obj" in line]
+    assert len(warned) == 1 and warned[0].count("bad.obj") == 1, warned  # named once
+
+
+def test_a_failed_items_line_names_it_once():
+    from phongview.app.cli import _item_error
+
+    assert _item_error("sub/empty.stl", "empty.stl holds nothing") == "sub/empty.stl holds nothing"
+    assert _item_error("a/fuze.obj", "cannot read fuze.obj (.obj file): bad face") == \
+        "cannot read a/fuze.obj (.obj file): bad face"
+    assert _item_error("x.ply", "timed out after 5 s") == "x.ply: timed out after 5 s"
 
 
 def test_a_folder_search_finds_compressed_meshes_not_archives(tmp_path):

@@ -400,6 +400,13 @@ def test_sigterm_stops_a_clip_as_ctrl_c_does(needs_gl, tmp_path):
     assert not [p for p in tmp_path.rglob("*") if p.is_file()]
 
 
+def test_clip_flags_on_a_still_image_say_they_are_not_used(needs_gl, tmp_path):
+    proc = cli("render", str(MESH), "--size", "32x24", "--cameras-out", str(tmp_path / "c.json"),
+               "--dither", "-o", str(tmp_path / "x.png"))
+    assert proc.returncode == 0 and (tmp_path / "x.png").is_file()
+    assert "--cameras-out is for clips" in proc.stderr and "--dither is for clips" in proc.stderr
+
+
 def test_clips_of_absurd_lengths_are_one_line_before_any_work(tmp_path):
     """A --duration in the wrong unit once ran for ten minutes and filled 3.6 GB; an
     infinite one was an internal error; a .gif that would not fit in memory is refused."""

@@ -247,8 +247,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
         bar.update(1)
         if record["status"] != "ok":
             bar.set_postfix(failed=sum(1 for r in records if r and r["status"] != "ok"))
-            name = Path(str(record["id"])).name  # most errors begin with it: not twice
-            log.warning("%s: %s", record["id"], str(record["error"]).removeprefix(f"{name}: "))
+            log.warning("%s", _item_error(str(record["id"]), str(record["error"])))
 
     try:
         if args.ray:
@@ -313,6 +312,13 @@ def _clip_frames(args: argparse.Namespace) -> int | None:
     return None if args.turntable is None else check_frames(int(args.turntable))
 
 
+def _item_error(item_id: str, error: str) -> str:
+    """A failed item's line, naming it once: most errors name the file ("empty.stl holds
+    nothing", "cannot read fuze.obj (...)"), whose first mention the item's id replaces."""
+    name = Path(item_id).name
+    return error.replace(name, item_id, 1) if name in error else f"{item_id}: {error}"
+
+
 def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
     """``render --turntable`` / ``--duration`` / ``--path``: a clip on one Renderer."""
     from phongview.app.motion import camera_path_size, read_camera_path, write_cameras
@@ -355,6 +361,10 @@ def cmd_render(args: argparse.Namespace) -> int:
     frames = _clip_frames(args)
     if frames is not None or args.path or (args.output and is_clip_only(args.output)):
         return cmd_clip(args, frames or (None if args.path else 72))
+    for flag, given in (("--cameras-out", args.cameras_out), ("--dither", args.dither)):
+        if given:
+            log.warning("%s is for clips (--turntable, --duration, --path): not used for an "
+                        "image", flag)
     scene = resolve_scene(args)
     assert scene.mesh is not None
     output = Path(args.output) if args.output else Path.cwd() / f"{_stem(scene.mesh.path)}.png"
