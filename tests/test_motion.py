@@ -411,11 +411,13 @@ def test_clips_of_absurd_lengths_are_one_line_before_any_work(tmp_path):
     """A --duration in the wrong unit once ran for ten minutes and filled 3.6 GB; an
     infinite one was an internal error; a .gif that would not fit in memory is refused."""
     cases = [(["--turntable", "99999999999", "-o", "a.gif"], "1 to 1,000,000 frames"),
-             (["--duration", "inf", "-o", "a.gif"], "positive and finite"),
+             (["--duration", "inf", "-o", "a.gif"], "a positive number of seconds"),
+             (["--duration", "0", "-o", "a.gif"], "a positive number of seconds"),
+             (["--turntable", "4", "--elevation", "90", "-o", "a.gif"], "from -89 to 89"),
              (["--duration", "1e9", "-o", "a.mp4"], "30,000,000,000 frames"),
              (["--duration", "600", "--size", "800x600", "-o", "a.gif"], "32.2 GiB"),
              (["--turntable", "24", "--duration", "2", "-o", "a.gif"], "give one"),
-             (["--turntable", "4", "--elevation", "nan", "-o", "a.gif"], "got (nan, nan, nan)")]
+             (["--turntable", "4", "--elevation", "nan", "-o", "a.gif"], "from -89 to 89")]
     for args, says in cases:
         proc = subprocess.run([sys.executable, "-m", "phongview", "render", str(MESH), *args],
                               capture_output=True, text=True, timeout=60, cwd=tmp_path)
@@ -424,3 +426,8 @@ def test_clips_of_absurd_lengths_are_one_line_before_any_work(tmp_path):
     assert list(tmp_path.iterdir()) == []
     with pytest.raises(phongview.PhongviewError, match="whole number"):
         phongview.turntable(MESH, frames=2.5)
+
+
+def test_a_refused_vector_shows_its_numbers_as_numbers():
+    with pytest.raises(phongview.PhongviewError, match=r"got \(nan, 0, 1\.5\)$"):
+        phongview.Camera(position=np.array([np.nan, 0.0, 1.5]))

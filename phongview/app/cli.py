@@ -87,12 +87,12 @@ def build_parser() -> argparse.ArgumentParser:
     motion = render.add_argument_group("clips (a turntable or a camera path)")
     motion.add_argument("--turntable", type=_count, metavar="N",
                         help="N frames over a full turn about the up axis")
-    motion.add_argument("--duration", type=float, metavar="S",
+    motion.add_argument("--duration", type=_seconds, metavar="S",
                         help="seconds of clip, instead of N (N = S x fps)")
     motion.add_argument("--turns", type=float, default=1.0, help="turns over the clip (1)")
     motion.add_argument("--fps", type=_fps, default=30.0,
                         help=f"frames per second (30; at most {MAX_FPS:g})")
-    motion.add_argument("--elevation", type=float, metavar="DEG",
+    motion.add_argument("--elevation", type=_elevation, metavar="DEG",
                         help="camera elevation above the horizon (default: the view's)")
     motion.add_argument("--path", metavar="CAMERAS.json",
                         help="a list of cameras: played as they are, or with N or --duration "
@@ -294,6 +294,30 @@ def _fps(text: str) -> float:
         return check_fps(float(text))
     except (ValueError, PhongviewError):
         raise argparse.ArgumentTypeError(f"{fps_expected()}, got {text!r}") from None
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0 < value < math.inf:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
+
+
+def _elevation(text: str) -> float:
+    from phongview.model.motion import MAX_ELEVATION_DEG
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not abs(value) <= MAX_ELEVATION_DEG:  # NaN too
+        raise argparse.ArgumentTypeError(f"expected degrees from -{MAX_ELEVATION_DEG:g} to "
+                                         f"{MAX_ELEVATION_DEG:g} (at 90 the camera would look "
+                                         f"along its up axis), got {text!r}")
+    return value
 
 
 def _clip_frames(args: argparse.Namespace) -> int | None:
