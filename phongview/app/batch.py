@@ -66,7 +66,10 @@ class Job:
 
 
 #: Outputs besides the image (``--aov``), each a file per view: <view>.<name>.
-AOVS = ("depth", "normal", "normal.npy", "mask")
+#: Each AOV's file beside its view's ``<view>.png``: ``<view><suffix>``.
+AOV_SUFFIXES = {"depth": ".depth.npy", "normal": ".normal.png", "normal.npy": ".normal.npy",
+                "mask": ".mask.png"}
+AOVS = tuple(AOV_SUFFIXES)
 
 
 def parse_aovs(text: str | None) -> tuple[str, ...]:
@@ -163,8 +166,8 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
             "seconds": round(time.perf_counter() - start, 3)}
 
 
-#: The files of one view beside its ``<view>.png``.
-VIEW_SUFFIXES = (".png", ".depth.npy", ".normal.png", ".normal.npy", ".mask.png")
+#: The files of one view: its image and every AOV's.
+VIEW_SUFFIXES = (".png", *AOV_SUFFIXES.values())
 
 
 def clear_earlier_outputs(folder: Path) -> None:
@@ -204,16 +207,19 @@ def write_aovs(folder: Path, view: str, names: Sequence[str], depth: np.ndarray,
     def npy(path: Path, array: np.ndarray) -> None:
         write_atomic_with(path, lambda f: np.save(f, array.astype(np.float32)))
 
+    def out(name: str) -> Path:
+        return folder / f"{view}{AOV_SUFFIXES[name]}"
+
     covered = np.isfinite(depth)
     if "depth" in names:
-        npy(folder / f"{view}.depth.npy", depth)
+        npy(out("depth"), depth)
     if "normal" in names:  # 8-bit RGB; the background 0
         rgb = np.where(covered[..., None], np.round((normal + 1.0) * 127.5), 0).astype(np.uint8)
-        write_image(folder / f"{view}.normal.png", rgb, "linear")
+        write_image(out("normal"), rgb, "linear")
     if "normal.npy" in names:
-        npy(folder / f"{view}.normal.npy", normal)
+        npy(out("normal.npy"), normal)
     if "mask" in names:  # 8-bit, one channel: 255 where a surface covers the pixel
-        write_image(folder / f"{view}.mask.png", (covered * 255).astype(np.uint8), "linear")
+        write_image(out("mask"), (covered * 255).astype(np.uint8), "linear")
 
 
 def item_settings(job: Job, item: Item) -> str:

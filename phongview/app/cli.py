@@ -325,9 +325,7 @@ def _clip_frames(args: argparse.Namespace) -> int | None:
     if args.duration is not None and args.turntable is not None:
         raise PhongviewError("--turntable N and --duration S both set the frame count: "
                              "give one")
-    if args.duration is not None:
-        if not 0 < args.duration < math.inf or not args.fps > 0:
-            raise PhongviewError("--duration and --fps must be positive and finite")
+    if args.duration is not None:  # positive and finite, as _seconds and _fps parsed them
         count = float(args.duration) * float(args.fps)
         if count > MAX_FRAMES:
             raise PhongviewError(f"--duration {args.duration:g} s at {args.fps:g} fps is "
@@ -352,7 +350,6 @@ def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
     from phongview.io.video import open_clip
 
     scene = resolve_scene(args)
-    assert scene.mesh is not None
     if args.path and args.size is None and (size := camera_path_size(Path(args.path))):
         scene = scene.with_settings(width=size[0], height=size[1])  # as the views were made
         log.info("playing %s at its views' size, %dx%d", args.path, *size)

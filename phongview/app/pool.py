@@ -25,6 +25,8 @@ TRIES = 2  # an item whose worker crashed or hung is tried once more
 def threads_per_worker(workers: int) -> int:
     """llvmpipe's threads for each of ``workers`` processes: workers x threads = the cores."""
     return max(1, (os.cpu_count() or 1) // workers)
+
+
 #: Items a worker renders before it is replaced, where the caller does not say.
 TASKS_PER_WORKER = 200
 

@@ -48,6 +48,15 @@ MESH_CACHE_SIZE = 4
 # this many triangles before binning the next keeps one (peak 411 -> 353 MiB) but gives up the
 # overlap (5-17% of that frame): what a one-shot render wants, not a viewer or a batch.
 SOFTWARE_BATCH = 1 << 19
+
+
+def _depth_and_normal(data: bytes, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
+    """An AOV read-back (RGBA float32, GL's bottom row first) as (depth (H, W), normal
+    (H, W, 3)), row 0 at the top: the normal in rgb, the depth in a."""
+    aov = np.frombuffer(data, dtype=np.float32).reshape(height, width, 4)[::-1]
+    return np.ascontiguousarray(aov[..., 3]), np.ascontiguousarray(aov[..., :3])
+
+
 class Renderer:
     """Renders scenes headlessly (or into a given context). Use as a context manager."""
 
@@ -243,8 +252,7 @@ class Renderer:
             assert target.aovs is not None
             data = target.aovs.read(components=4, dtype="f4")
             image = read_back(target)
-        aov = np.frombuffer(data, dtype=np.float32).reshape(h, w, 4)[::-1]
-        return image, np.ascontiguousarray(aov[..., 3]), np.ascontiguousarray(aov[..., :3])
+        return (image, *_depth_and_normal(data, w, h))
 
     def _aovs(self, scene: Scene, mesh: Mesh | None) -> tuple[np.ndarray, np.ndarray]:
         import moderngl
@@ -265,9 +273,7 @@ class Renderer:
         for gpu_surface in uploaded.surfaces:
             gpu_surface.vao(self.ctx, program).render()
         self._wait()
-        data = target.output.read(components=4, dtype="f4")
-        image = np.frombuffer(data, dtype=np.float32).reshape(h, w, 4)[::-1]
-        return np.ascontiguousarray(image[..., 3]), np.ascontiguousarray(image[..., :3])
+        return _depth_and_normal(target.output.read(components=4, dtype="f4"), w, h)
 
     def _render(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
         settings = scene.render
@@ -362,6 +368,9 @@ class Renderer:
         clip_from_render, eye, camera = self._frame(scene, mesh, uploaded)
         scene = with_world_lights(scene, camera)  # camera-space lights follow the camera
         self._set_culling(self._can_cull(mesh, eye, uploaded))
+        # depth = -z in camera space, from the render-space position: one row for the view
+        depth_row = tuple(-(view_from_world(camera) @ uploaded.world_from_render)[2]) \
+            if aovs else ()
         for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
             material = scene.material.over(surface.material)
             variant, lights = self._variant(scene, surface, material, output_srgb, clamp)
@@ -372,9 +381,8 @@ class Renderer:
                                      f"limit of {self.max_lights}")
             program = self.program(variant)
             write_uniforms(program, surface_uniforms(material, scene, clip_from_render, eye))
-            if aovs:  # depth = -z in camera space, from the render-space position
-                depth_row = -(view_from_world(camera) @ uploaded.world_from_render)[2]
-                uniform(program, "u_depth_from_render").value = tuple(depth_row)
+            if aovs:
+                uniform(program, "u_depth_from_render").value = depth_row
             self._bind_lights(program, lights, uploaded)
             if gpu_surface.texture is not None and "u_diffuse_map" in program:
                 gpu_surface.texture.use(0)
