@@ -44,7 +44,11 @@ def test_quick_bench_writes_finite_records(needs_gl, tmp_path):
     shapes = proc.stdout.split("curve shapes:")[1].strip().splitlines()
     assert [line.split(":")[0].strip() for line in shapes] == ["lights"]
     goal = [r for r in records if r["case"] == "goal"]
-    assert len(goal) == 2 and all(r["ratio_to_floor"] > 0 for r in goal)
+    assert len(goal) == 4 and all(r["ratio_to_floor"] > 0 for r in goal)  # 2 spheres x 2 MSAA
+    assert {r["note"].rsplit(", ", 1)[1] for r in goal} == {"phongview's icosphere",
+                                                            "trimesh's icosphere"}
+    bounds = [r for r in records if r["case"] == "bound"]
+    assert len(bounds) == 8 and all(r["ratio_to_floor"] > 0 for r in bounds)
     assert all(r["ratio_to_floor"] is None for r in records if r["case"] == "floor")
 
 
@@ -113,3 +117,21 @@ def test_phongview_and_pyrender_are_timed_on_the_files_both_render(monkeypatch, 
     assert bb.files_both_render("py", [good, bad, models / "sphere.obj"]) == [
         str(good), str(models / "sphere.obj")]
     assert seen == [[str(good), str(bad), str(models / "sphere.obj")]]
+
+
+def test_the_minimal_phong_bound_draws_the_phong_frames_pixels(needs_gl):
+    """The goal's lower bound is a fair one: the minimal program computes the same image."""
+    import numpy as np
+
+    from phongview.bench.renderer import BenchRenderer
+    from phongview.bench.run import MATERIAL, _trimesh_icosphere, bench_scene
+    from phongview.geometry import shapes
+
+    with BenchRenderer() as renderer:
+        for mesh in (shapes.icosphere(3, material=MATERIAL), _trimesh_icosphere(3)):
+            for msaa in (0, 4):
+                scene = bench_scene(96, 64, msaa)
+                phong = renderer.render(scene, mesh).astype(np.int16)
+                bound = renderer.render_floor(scene, mesh, True, "minimal_phong")
+                assert np.abs(phong - bound).max() <= 1
+                assert (phong[..., :3] > 0).any(axis=-1).mean() > 0.3  # a lit sphere, not black

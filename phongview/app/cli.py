@@ -106,7 +106,7 @@ def build_parser() -> argparse.ArgumentParser:
     view.add_argument("--hide-panel", action="store_true", help="start with the panel hidden")
     _batch_options(sub.add_parser("batch", help="render many meshes from many views (a "
                                   "dataset), on a pool of worker processes"))
-    bench = sub.add_parser("bench", help="benchmark run time against error (about 2 minutes)")
+    bench = sub.add_parser("bench", help="benchmark run time against error (about 2.5 minutes)")
     bench.add_argument("--quick", action="store_true", help="a small run for CI (< 1 minute)")
     bench.add_argument("--json", help="write one record per configuration to this file")
     bench.add_argument("--plot", help="draw frame time against error to this PNG")

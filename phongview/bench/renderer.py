@@ -3,16 +3,17 @@ switchable, and the flat-colour floor. Production code never sees these switches
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from phongview.geometry.mesh import Mesh, Surface
 from phongview.gl import gpu
 from phongview.gl.renderer import Renderer
-from phongview.gl.uniforms import read_back, uniform
+from phongview.gl.uniforms import read_back, write_uniforms
+from phongview.model.transforms import with_world_lights
 from phongview.model.variant import Variant, generic_variant
-from phongview.scene.data import Light, Material, Scene
+from phongview.scene.data import DEFAULT_MATERIAL, DirectionalLight, Light, Material, Scene
 
 if TYPE_CHECKING:
     import moderngl
@@ -21,7 +22,12 @@ if TYPE_CHECKING:
 class BenchRenderer(Renderer):
     """``Renderer`` with its skips as switches, so that each can be measured off."""
 
-    PROGRAMS = {**Renderer.PROGRAMS, "flat_color": ("flat_color.vert", "flat_color.frag")}
+    PROGRAMS = {**Renderer.PROGRAMS, "flat_color": ("flat_color.vert", "flat_color.frag"),
+                "varyings": ("bench_minimal.vert", "bench_varyings.frag"),
+                "minimal_phong": ("bench_minimal.vert", "bench_minimal_phong.frag")}
+    #: the lower bounds ``render_floor`` draws beside the flat colour, with the culled floor
+    LOWER_BOUNDS = {"varyings": "the floor with the Phong frame's two varyings read",
+                    "minimal_phong": "a minimal Phong program (one directional light, sRGB)"}
 
     def __init__(self, ctx: moderngl.Context | None = None) -> None:
         super().__init__(ctx)
@@ -47,17 +53,24 @@ class BenchRenderer(Renderer):
         """The benchmark's floor: the same geometry, target and read-back, one flat colour.
         Without ``cull`` it is the minimal program (every triangle rasterised); with it, it
         culls exactly when the Phong frame would."""
+        return self.render_floor(scene, mesh, cull, "flat_color")
+
+    def render_floor(self, scene: Scene, mesh: Mesh, cull: bool, program_name: str) -> np.ndarray:
+        """``program_name`` (flat_color or one of LOWER_BOUNDS) on the Phong frame's
+        geometry, target, culling and read-back."""
         import moderngl
 
         with self.ctx:
             settings = scene.render
-            target = self.target(settings.width, settings.height, settings.msaa, False)
+            srgb = program_name == "minimal_phong" and settings.color_space == "srgb"
+            target = self.target(settings.width, settings.height, settings.msaa, srgb)
             uploaded = self.upload(mesh)
-            program = self._program_for("flat_color", {})
-            clip_from_render, eye, _ = self._frame(scene, mesh, uploaded)
-            matrix = clip_from_render.T.astype(np.float32).tobytes()  # GLSL: column-major
-            uniform(program, "u_clip_from_world").write(matrix)
-            uniform(program, "u_color").value = (0.8, 0.5, 0.2)
+            program = self._program_for(program_name, {})
+            clip_from_render, eye, camera = self._frame(scene, mesh, uploaded)
+            values = {"u_clip_from_world": clip_from_render.T.astype(np.float32).tobytes(),
+                      "u_color": (0.8, 0.5, 0.2), "u_eye": tuple(eye),
+                      **_minimal_phong_terms(with_world_lights(scene, camera), mesh)}
+            write_uniforms(program, values)
             fbo = target.draw_framebuffer
             fbo.use()
             self.ctx.viewport = (0, 0, *target.size)
@@ -69,3 +82,18 @@ class BenchRenderer(Renderer):
             if target.multisample is not None:
                 self._resolve(target)
             return read_back(target)
+
+
+def _minimal_phong_terms(scene: Scene, mesh: Mesh) -> dict[str, Any]:
+    """The minimal Phong program's uniforms: the first directional light and the first
+    surface's material, as products."""
+    light = next((li for li in scene.lights if isinstance(li, DirectionalLight)),
+                 DirectionalLight())
+    material = scene.material.over(mesh.surfaces[0].material).over(DEFAULT_MATERIAL)
+    assert material.ambient and material.diffuse and material.specular
+    d = np.asarray(light.direction, dtype=np.float64)
+    return {"u_to_light": tuple(-d / np.linalg.norm(d)),
+            "u_ambient_term": tuple(np.multiply(material.ambient, scene.ambient.color)),
+            "u_diffuse_term": tuple(np.multiply(material.diffuse, light.diffuse)),
+            "u_specular_term": tuple(np.multiply(material.specular, light.specular)),
+            "u_shininess": material.shininess}

@@ -21,7 +21,7 @@ import numpy as np
 
 from phongview.bench.renderer import BenchRenderer
 from phongview.geometry import shapes
-from phongview.geometry.mesh import Mesh
+from phongview.geometry.mesh import Mesh, Surface
 from phongview.gl.renderer import SOFTWARE_BATCH, Renderer
 from phongview.model.reference import render_exact_sphere
 from phongview.scene.data import (
@@ -39,6 +39,7 @@ MATERIAL = Material(ambient=(0.1, 0.1, 0.1), diffuse=(0.6, 0.45, 0.3), specular=
                     shininess=40.0)
 KEY_LIGHT = DirectionalLight(direction=(-0.4, -0.5, -1.0))
 CAMERA = Camera(position=(0.0, 0.0, 3.0), fov_y=45.0)
+GOAL_ROUNDS = 9  # interleaved frames of each program in the goal step
 
 
 @dataclasses.dataclass
@@ -79,6 +80,33 @@ def time_frames(draw: Callable[[], Any], frames: int) -> tuple[float, float, flo
         draw()
         times.append((time.perf_counter() - start) * 1000.0)
     return float(np.median(times)), float(min(times)), float(max(times))
+
+
+def interleaved(draws: list[Callable[[], Any]], rounds: int) -> list[list[float]]:
+    """Milliseconds of each of ``draws`` over ``rounds`` rounds of one call each, after two
+    warm-up rounds: a ratio between them is not skewed by the machine's drift."""
+    for _ in range(2):
+        for draw in draws:
+            draw()
+    times: list[list[float]] = [[] for _ in draws]
+    for _ in range(rounds):
+        for draw, out in zip(draws, times, strict=True):
+            start = time.perf_counter()
+            draw()
+            out.append((time.perf_counter() - start) * 1000.0)
+    return times
+
+
+def _trimesh_icosphere(subdivisions: int) -> Mesh:
+    """trimesh's icosphere with its triangles in the order trimesh writes them (its vertices
+    lie on the unit sphere: the normals are the positions)."""
+    import trimesh
+
+    sphere = trimesh.creation.icosphere(subdivisions=subdivisions)
+    vertices = np.asarray(sphere.vertices, dtype=np.float64)
+    faces = np.asarray(sphere.faces, dtype=np.uint32)
+    normals = vertices / np.linalg.norm(vertices, axis=1, keepdims=True)
+    return Mesh((Surface(vertices, normals, faces, MATERIAL),), name="trimesh icosphere")
 
 
 def _errors(image: np.ndarray, exact: np.ndarray) -> dict[str, float]:
@@ -157,14 +185,43 @@ class Bench:
                                                 lights=lights), mesh)
 
     def goal(self) -> None:
-        """The issue's reference scene: 1.31M faces at 1080p, one light, against the floor."""
-        mesh = self.sphere(5 if self.quick else 8)
+        """The issue's reference scene: 1.31M faces at 1080p, one light, against the culled
+        floor, on the bench's own icosphere and on trimesh's (in its file order), with the
+        lower bounds beside it."""
+        level = 5 if self.quick else 8
         size = (640, 360) if self.quick else (1920, 1080)
-        for msaa in (0, 4):
-            self.floor(bench_scene(*size, msaa), mesh)  # the minimal program: an extra row
-            culled = self.floor(bench_scene(*size, msaa), mesh, cull=True)
-            rec = self.measure("goal", bench_scene(*size, msaa), mesh)
-            rec.ratio_to_floor = rec.frame_ms_median / culled.frame_ms_median
+        meshes = {"phongview's icosphere": self.sphere(level),
+                  "trimesh's icosphere": _trimesh_icosphere(level)}
+        for name, mesh in meshes.items():
+            for msaa in (0, 4):
+                self._goal_rounds(name, bench_scene(*size, msaa), mesh)
+
+    def _goal_rounds(self, name: str, scene: Scene, mesh: Mesh) -> None:
+        """Each program draws one frame in turn, GOAL_ROUNDS times (interleaved, so that the
+        machine's drift falls on all of them alike): the minimal and the culled floor, the
+        lower bounds, the Phong frame; each ratio is to the culled floor of the same rounds."""
+        r = self.r
+        draws: dict[tuple[str, str, str], Callable[[], Any]] = {
+            ("floor", "flat_color", "minimal: no culling"):
+                lambda: r.render_flat_color(scene, mesh),
+            ("floor", "flat_color", "culled like the Phong frame"):
+                lambda: r.render_flat_color(scene, mesh, cull=True)}
+
+        def bound(program: str) -> Callable[[], Any]:
+            return lambda: r.render_floor(scene, mesh, True, program)
+
+        for program, what in BenchRenderer.LOWER_BOUNDS.items():
+            draws["bound", program[:10], f"lower bound: {what}"] = bound(program)
+        draws["goal", "phong", "phongview's Phong frame"] = lambda: r.render(scene, mesh)
+        times = interleaved(list(draws.values()), 3 if self.quick else GOAL_ROUNDS)
+        culled = float(np.median(times[1]))
+        for (case, mode, note), frame_ms in zip(draws, times, strict=True):
+            rec = Record(case, mode, scene.render.msaa, mesh.triangle_count, scene.render.width,
+                         scene.render.height, len(scene.lights), float(np.median(frame_ms)),
+                         min(frame_ms), max(frame_ms), note=f"{note}, {name}")
+            if case != "floor":
+                rec.ratio_to_floor = rec.frame_ms_median / culled
+            self.records.append(rec)
 
     def skips(self) -> None:
         """Each skip on against off on the same scene."""
