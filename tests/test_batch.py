@@ -149,6 +149,40 @@ def test_a_folder_search_finds_compressed_meshes_not_archives(tmp_path):
     assert "0 items rendered, 0 failed, 1 skipped" in again.stderr, again.stderr
 
 
+def test_manifest_ids_stay_inside_the_output_folder(tmp_path):
+    """An absolute or ``..`` manifest path gives an id under OUT_DIR (it had made the input
+    file itself the item's folder, or a folder beside OUT_DIR); an id of the manifest's own
+    that leaves OUT_DIR is one line."""
+    from phongview.app.batch import collect
+    from phongview.errors import PhongviewError
+
+    sphere = (MODELS / "sphere.obj").resolve()
+    (tmp_path / "m").mkdir()
+    listing = tmp_path / "m" / "items.txt"
+    listing.write_text(f"{sphere}\n../m2/a.obj\n./b.obj\n")
+    assert [i.id for i in collect([str(listing)])] == [
+        sphere.as_posix().lstrip("/"), "m2/a.obj", "b.obj"]
+    assert collect([str(listing)])[0].path == sphere
+    for bad in ("../escape", "/tmp/abs", ".", "a/../../b"):
+        jsonl = tmp_path / "m" / "items.jsonl"
+        jsonl.write_text(json.dumps({"path": str(sphere), "id": bad}) + "\n")
+        with pytest.raises(PhongviewError, match="must be a relative path inside"):
+            collect([str(jsonl)])
+    jsonl.write_text(json.dumps({"path": str(sphere), "id": "shapes/ball"}) + "\n")
+    assert [i.id for i in collect([str(jsonl)])] == ["shapes/ball"]
+
+
+def test_an_absolute_manifest_path_renders(needs_gl, tmp_path):
+    listing = tmp_path / "items.txt"
+    listing.write_text(f"{(MODELS / 'sphere.obj').resolve()}\n")
+    out = tmp_path / "o"
+    proc = batch(str(listing), "-o", str(out), "--views", "front", "--size", "32x24")
+    assert proc.returncode == 0, proc.stderr
+    (record,) = _index(out).values()
+    assert record["status"] == "ok" and (out / record["id"] / "front.png").is_file()
+    assert out.resolve() in (out / record["id"]).resolve().parents
+
+
 def test_usage_errors_exit_2(tmp_path):
     assert batch(str(tmp_path / "missing.obj"), "-o", str(tmp_path / "o")).returncode == 2
     proc = batch(str(MODELS / "sphere.obj"), "-o", str(tmp_path / "o"), "--views", "sideways")

@@ -16,8 +16,8 @@ import os
 import time
 import tomllib
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass, field, replace
+from pathlib import Path, PurePosixPath
 from typing import Any, Protocol
 
 import numpy as np
@@ -111,16 +111,35 @@ def _manifest(path: Path) -> Iterator[Item]:
         if not line.strip() or line.lstrip().startswith("#"):
             continue
         if path.suffix.lower() == ".txt":
-            mesh = path.parent / line.strip()
-            yield Item(Path(line.strip()).as_posix(), mesh)
+            yield Item(_default_id(line.strip()), path.parent / line.strip())
             continue
         try:
             record = json.loads(line)
             mesh = path.parent / record["path"]
-            yield Item(str(record.get("id", record["path"])), mesh, record.get("scene", {}))
+            item = Item(_default_id(str(record["path"])), mesh, record.get("scene", {}))
         except (ValueError, KeyError, TypeError):
             raise PhongviewError(f"{path.name}:{number}: expected a JSON object with a "
                                  '"path"') from None
+        if "id" in record:
+            item = replace(item, id=_given_id(record["id"], f"{path.name}:{number}"))
+        yield item
+
+
+def _default_id(path: str) -> str:
+    """The id of a manifest path: the path itself, kept inside OUT_DIR (an absolute path
+    loses its root, and ``..`` and ``.`` parts are dropped: /data/a.obj is data/a.obj)."""
+    parts = [p for p in PurePosixPath(path).parts if p not in ("/", "..", ".")]
+    return "/".join(parts) or Path(path).name
+
+
+def _given_id(value: object, where: str) -> str:
+    """A manifest's own id, a folder under OUT_DIR: relative, without ``..`` or ``.``."""
+    parts = PurePosixPath(str(value)).parts
+    if not parts or PurePosixPath(str(value)).is_absolute() or any(
+            p in ("..", ".") for p in parts):
+        raise PhongviewError(f"{where}: the id {value!r} must be a relative path inside the "
+                             "output folder (not absolute, no '..')")
+    return "/".join(parts)
 
 
 def item_scene(job: Job, item: Item) -> Scene:
