@@ -496,6 +496,36 @@ def test_ctrl_c_to_the_process_group_stops_the_batch_in_one_line(needs_gl, tmp_p
     assert stderr.strip().splitlines()[-1] == "phongview: error: interrupted"
 
 
+def test_sigterm_to_the_process_group_leaves_no_temporary_file(needs_gl, tmp_path):
+    """``timeout -s TERM`` signals the whole group: the workers die mid-write (SIGTERM is
+    not blocked in them, so that they can always be ended), and the batch removes what
+    their atomic writes left (found by a new-user trial: 0-byte .tmp files, 2 runs in 4)."""
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "phongview", "batch", str(MODELS), "-o",
+                             str(out), "--views", "64", "--size", SIZE, "--msaa", "0",
+                             "--aov", "depth,normal", "--workers", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    _wait_for_a_file(out, proc)
+    os.killpg(proc.pid, signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, stderr
+    assert "Traceback" not in stderr, stderr
+    assert not list(out.rglob("*.tmp")), list(out.rglob("*.tmp"))
+
+
+def test_an_abandoned_item_loses_its_temporary_files_only(tmp_path):
+    from phongview.app.batch import Item, Job
+    from phongview.scene.data import Scene
+
+    folder = tmp_path / "out" / "a"
+    folder.mkdir(parents=True)
+    (folder / "front.png").write_bytes(b"done")
+    (folder / ".side.png.x1y2z3.tmp").write_bytes(b"")
+    Job(Scene(), [], tmp_path / "out").abandoned(Item("a", tmp_path / "a.obj"))
+    assert [p.name for p in folder.iterdir()] == ["front.png"]
+
+
 def test_a_rerun_with_other_settings_leaves_no_earlier_view_beside_the_new(needs_gl, tmp_path):
     """Found by a new-user trial: 4 views with AOVs, then 2 views with depth only, left the
     first run's third and fourth views and masks beside the new ones."""

@@ -64,6 +64,13 @@ class Job:
         return {"id": item.id, "input": str(item.path), "status": "error", "error": error,
                 "faces": None, "views": 0, "seconds": None}
 
+    def abandoned(self, item: Item) -> None:
+        """A worker ended while it rendered ``item`` (killed, crashed, or a SIGTERM to the
+        process group): remove the temporary files its atomic writes left. Its finished
+        files stay; without the done marker the item is rendered again."""
+        for tmp in (self.out_dir / item.id).glob(".*.tmp"):
+            tmp.unlink(missing_ok=True)
+
 
 #: Outputs besides the image (``--aov``), each a file per view: <view>.<name>.
 #: Each AOV's file beside its view's ``<view>.png``: ``<view><suffix>``.
@@ -272,6 +279,8 @@ class WorkerJob(Protocol):
     def run(self, renderer: Any, item: Any) -> dict[str, Any]: ...
 
     def failed(self, item: Any, error: str) -> dict[str, Any]: ...
+
+    def abandoned(self, item: Any) -> None: ...
 
 
 def run_safely(renderer: Any, job: WorkerJob, item: Any) -> dict[str, Any]:

@@ -30,6 +30,9 @@ class ArraysJob:
     def failed(self, item: Any, error: str) -> dict[str, Any]:
         return {"status": "error", "error": error}
 
+    def abandoned(self, item: Any) -> None:
+        """Nothing to remove: the arrays never reached a file."""
+
 
 Rendered = tuple[Any, str, dict[str, np.ndarray]]
 #: With workers, how far past the next item to yield work is handed out (a slow item holds

@@ -124,6 +124,7 @@ def pool_results(job: WorkerJob, items: Sequence[Any], workers: int, threads: in
                 index = slot.index
                 slot.process.kill()
                 slot.process.join(timeout=5)
+                job.abandoned(items[index])
                 tries[index] += 1
                 why = f"timed out after {timeout:g} s" if late else (
                     f"worker died (exit code {slot.process.exitcode})")
@@ -141,6 +142,9 @@ def pool_results(job: WorkerJob, items: Sequence[Any], workers: int, threads: in
             slot.process.join(timeout=5)
             if slot.process.is_alive():
                 slot.process.kill()
+                slot.process.join(timeout=5)
+            if slot.index is not None:  # it ended inside an item: no half-written files
+                job.abandoned(items[slot.index])
 
 
 def _arrived(results: Any) -> list[tuple[int, dict[str, Any]]]:
