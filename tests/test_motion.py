@@ -353,6 +353,17 @@ def test_a_camera_path_passes_through_its_keyframes(tmp_path, needs_gl):
     assert len(list(ImageSequence.Iterator(Image.open(out)))) == 6
 
 
+def test_a_camera_path_eases_the_field_of_view_between_keyframes():
+    """Found by a new-user trial: fov 45, 45, 30 held 45 to the last frame, then jumped."""
+    keys = [phongview.Camera(position=(3.0, 0.0, 0.0), fov_y=45.0),
+            phongview.Camera(position=(0.0, 1.0, 3.0), fov_y=45.0),
+            phongview.Camera(position=(-3.0, 2.0, 0.0), fov_y=30.0)]
+    fov = np.array([c.fov_y for c in keyframe_cameras(keys, 13)])  # keys at frames 0, 6, 12
+    assert fov[0] == fov[6] == 45.0 and fov[12] == 30.0
+    assert np.all(np.diff(fov[6:]) < 0) and np.all((fov >= 30.0) & (fov <= 45.0))
+    assert np.abs(np.diff(fov)).max() < 4.0  # eased: no jump
+
+
 def test_the_api_turntable(needs_gl, tmp_path):
     frames = phongview.turntable(MESH, frames=5, width=40, height=30)
     assert len(frames) == 5 and frames[0].shape == (30, 40, 4)

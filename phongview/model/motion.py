@@ -125,15 +125,18 @@ def _catmull_rom(points: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 def keyframe_cameras(keys: Sequence[Camera], frames: int) -> list[Camera]:
-    """``frames`` cameras through the keyframe cameras ``keys``: position and target on a
-    Catmull-Rom spline, up and field of view from the nearest key before (kept, not turned)."""
+    """``frames`` cameras through the keyframe cameras ``keys``: position, target and field
+    of view on a Catmull-Rom spline (the field of view held within the keys' range: the
+    spline may overshoot), up from the nearest key before (kept, not turned)."""
     if len(keys) < 2:
         raise ValueError("a camera path needs at least two keyframes")
     t = np.linspace(0.0, len(keys) - 1.0, frames)
     positions = _catmull_rom(np.array([k.position for k in keys], dtype=np.float64), t)
     targets = _catmull_rom(np.array([k.target for k in keys], dtype=np.float64), t)
+    fovs = np.array([[k.fov_y] for k in keys], dtype=np.float64)
+    fov_y = np.clip(_catmull_rom(fovs, t)[:, 0], fovs.min(), fovs.max())
     out = []
-    for p, q, s in zip(positions, targets, t, strict=True):
+    for p, q, f, s in zip(positions, targets, fov_y, t, strict=True):
         key = keys[min(int(s), len(keys) - 1)]
-        out.append(Camera(position=tuple(p), target=tuple(q), up=key.up, fov_y=key.fov_y))
+        out.append(Camera(position=tuple(p), target=tuple(q), up=key.up, fov_y=float(f)))
     return out
