@@ -109,6 +109,19 @@ def test_a_typo_suggests_the_nearest(args, near):
     assert proc.returncode == 2 and f"did you mean {near}" in proc.stderr
 
 
+def test_a_subcommands_unknown_flag_names_its_help_and_where_the_flag_lives():
+    """Found by a new-user trial: render --background said "did you mean '--background'?"
+    (a batch flag) and pointed to the top-level help."""
+    proc = cli("render", "--background", "transparent")
+    assert proc.returncode == 2
+    assert "--background is an option of phongview batch" in proc.stderr
+    assert "did you mean '--background'" not in proc.stderr
+    assert proc.stderr.rstrip().endswith("(see phongview render --help)")
+    proc = cli("batch", "x", "-o", "y", "--turntabel", "3")
+    assert "(see phongview batch --help)" in proc.stderr
+    assert "--turntabel is an option" not in proc.stderr and len(proc.stderr.splitlines()) == 1
+
+
 def test_a_directory_or_a_mesh_as_scene_is_named(tmp_path):
     proc = cli("render", str(tmp_path))
     assert proc.returncode == 1 and "is a directory" in proc.stderr

@@ -48,16 +48,20 @@ class _Parser(argparse.ArgumentParser):
             wrong = message.split("invalid choice: ", 1)[1].split(" ", 1)[0].strip("'")
             known = [c for a in self._actions if a.choices for c in a.choices]
         elif message.startswith("unrecognized arguments: "):
-            # Reported by the top parser for every subcommand: search their flags too.
+            # ``main`` has the subcommand's own parser report it: its flags, not the others'.
             wrong = message.removeprefix("unrecognized arguments: ").split()[0].split("=")[0]
-            parsers = [self] + [p for a in self._actions
-                                if isinstance(a, argparse._SubParsersAction)
-                                for p in a.choices.values()]
-            known = [o for p in parsers for a in p._actions for o in a.option_strings]
+            known = [o for a in self._actions for o in a.option_strings]
+            elsewhere = [name for name, p in self.siblings.items() if p is not self
+                         and any(wrong in a.option_strings for a in p._actions)]
+            if wrong.startswith("-") and elsewhere:
+                return f" ({wrong} is an option of phongview {' and '.join(elsewhere)})"
         else:
             return ""
-        near = difflib.get_close_matches(wrong, known, n=1)
+        near = difflib.get_close_matches(wrong, [k for k in known if k != wrong], n=1)
         return f" (did you mean {near[0]!r}?)" if near else ""
+
+    #: The subcommands' parsers by name (``build_parser`` gives each of them the set).
+    siblings: dict[str, argparse.ArgumentParser] = {}  # noqa: RUF012 - replaced per parser
 
 
 class _Version(argparse.Action):
@@ -126,7 +130,16 @@ def build_parser() -> argparse.ArgumentParser:
                               help="print errors only (no warnings, no path written)")
         loudness.add_argument("-v", "--verbose", action="store_true",
                               help="also print what is loaded and how long each step takes")
+    for subparser in _subcommands(parser).values():
+        if isinstance(subparser, _Parser):
+            subparser.siblings = _subcommands(parser)
     return parser
+
+
+def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
+    """The subcommands' parsers by name."""
+    return {name: p for a in parser._actions if isinstance(a, argparse._SubParsersAction)
+            for name, p in a.choices.items()}
 
 
 def _batch_options(p: argparse.ArgumentParser) -> None:
@@ -519,7 +532,10 @@ def _stop_cleanly_on_signals(on: bool = True) -> Iterator[None]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # reported by the subcommand's parser: its help, its flags suggested
+        command = _subcommands(parser).get(args.command or "", parser)
+        command.error(f"unrecognized arguments: {' '.join(extra)}")
     if args.command is None:  # no subcommand: what there is to do, as a usage error
         parser.print_help(sys.stderr)
         return 2
