@@ -190,6 +190,11 @@ def test_usage_errors_exit_2(tmp_path):
     proc = batch(str(MODELS / "sphere.obj"), "-o", str(MODELS / "sphere.obj"))
     assert proc.returncode == 2 and proc.stderr.strip().splitlines() == [
         f"phongview: error: the output is a file, not a folder: {MODELS / 'sphere.obj'}"]
+    (tmp_path / "afile").write_text("x")  # below a file: was an internal error
+    proc = batch(str(MODELS / "sphere.obj"), "-o", str(tmp_path / "afile" / "sub"))
+    assert proc.returncode == 2 and proc.stderr.strip().splitlines() == [
+        f"phongview: error: cannot make the output folder {tmp_path / 'afile' / 'sub'}: "
+        "Not a directory"]
 
 
 def _workers(pid: int) -> list[int]:

@@ -300,6 +300,10 @@ def test_a_frame_pattern_has_one_number_in_the_file_name(tmp_path):
 
     with pytest.raises(phongview.PhongviewError, match="one frame number"):
         open_clip(tmp_path / "%d%d.png")
+    (tmp_path / "afile").write_text("x")  # found by a new-user trial: an internal error
+    with pytest.raises(phongview.PhongviewError, match="afile is a file"):
+        open_clip(tmp_path / "afile" / "%02d.png")
+    assert [p.name for p in tmp_path.iterdir()] == ["afile"]  # nothing staged beside it
 
 
 def test_a_still_webp_and_bad_clip_flags(needs_gl, tmp_path):

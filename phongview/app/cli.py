@@ -228,7 +228,12 @@ def cmd_batch(args: argparse.Namespace) -> int:
         print(f"phongview: error: the output is a file, not a folder: {out_dir}",
               file=sys.stderr)
         return 2
-    out_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # a file on the way (a/b where a is a file), no permission, /proc
+        print(f"phongview: error: cannot make the output folder {out_dir}: "
+              f"{exc.strerror or exc}", file=sys.stderr)
+        return 2
     job = Job(template, [(name, list(map(float, d))) for name, d in views], out_dir,
               args.overwrite, aovs, args.device)
     earlier = previous_records(out_dir)

@@ -221,6 +221,8 @@ class _Numbered(ClipWriter):
         fmt, _ = image_format(Path(str(path) % 0))  # an unknown extension fails before any frame
         self.folder = self.path.parent if str(self.path.parent) else Path(".")
         above = self.folder.parent
+        if self.folder.exists() and not self.folder.is_dir():
+            raise PhongviewError(f"{self.folder} is a file: the frames need a folder there")
         if not self.folder.is_dir() and not above.is_dir():  # the frames' own folder, no more
             raise PhongviewError(f"output directory does not exist: {above}")
         # New folder: staged beside it and renamed into place; else staged inside it.
