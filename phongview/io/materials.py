@@ -23,6 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+from urllib.parse import unquote
 
 import numpy as np
 
@@ -177,6 +178,27 @@ def wrap_modes(path: Path, mtl: dict[str, dict[str, Any]]) -> dict[str, tuple[st
     return out
 
 
+def missing_gltf_textures(path: Path) -> dict[str, dict[str, str]]:
+    """{material name: {"base" | "metallic": the image file}} for a .gltf's textures whose
+    image file is not there (trimesh drops them without a word)."""
+    if path.suffix.lower() != ".gltf":
+        return {}
+    doc = _gltf_json(path)
+    textures, images = doc.get("textures", []), doc.get("images", [])
+    out: dict[str, dict[str, str]] = {}
+    for material in doc.get("materials", []):
+        pbr = material.get("pbrMetallicRoughness", {}) if isinstance(material, dict) else {}
+        for role, key in (("base", "baseColorTexture"), ("metallic", "metallicRoughnessTexture")):
+            try:
+                uri = images[textures[pbr[key]["index"]]["source"]]["uri"]
+            except (KeyError, IndexError, TypeError):
+                continue  # not used, or embedded (a buffer view): nothing to miss
+            if isinstance(uri, str) and not uri.startswith("data:") and not any(
+                    (path.parent / name).is_file() for name in (uri, unquote(uri))):
+                out.setdefault(str(material.get("name", "")), {})[role] = unquote(uri)
+    return out
+
+
 def _rgb(value: Any) -> tuple[float, float, float] | None:
     """A colour from trimesh (uint8 0..255 or float 0..1); None for its placeholder grey."""
     if value is None:
@@ -277,11 +299,15 @@ def _texture_mean(image: Any, channel: int) -> float:
         return 1.0
 
 
-def _pbr(material: Any) -> Material:
+def _pbr(material: Any, metallic_map_missing: bool = False) -> Material:
+    """``metallic_map_missing``: the file's metallic-roughness image is not there; its
+    metallic is taken as 0 (with glTF's default factor of 1 the surface was black)."""
     base = _rgb(getattr(material, "baseColorFactor", None)) or (1.0, 1.0, 1.0)
     metallic = getattr(material, "metallicFactor", None)
     roughness = getattr(material, "roughnessFactor", None)
     metallic = 1.0 if metallic is None else float(metallic)  # glTF's defaults
+    if metallic_map_missing:
+        metallic = 0.0
     roughness = 1.0 if roughness is None else float(roughness)
     mr = getattr(material, "metallicRoughnessTexture", None)
     if mr is not None:  # glTF: roughness in G, metallic in B, multiplying the factors
@@ -357,21 +383,43 @@ def _resolved(material: Material, textured: bool) -> Material:
 
 
 def from_visual(geometry: Any, path: Path, mtl: dict[str, dict[str, Any]],
-                wraps: dict[str, tuple[str, str]], notes: list[str]) -> Look:
+                wraps: dict[str, tuple[str, str]], notes: list[str],
+                missing: dict[str, dict[str, str]] | None = None) -> Look:
+    """``missing``: ``missing_gltf_textures`` of the file."""
+    missing = missing or {}
     visual = getattr(geometry, "visual", None)
     kind = getattr(visual, "kind", None)
     if kind == "texture":
-        return _textured(geometry, visual, path, mtl, wraps, notes)
+        return _textured(geometry, visual, path, mtl, wraps, notes, missing)
     if kind == "vertex":
         return vertex_color_look(np.asarray(visual.vertex_colors)[:, :3])  # type: ignore[union-attr]
     if kind == "face":
         colors = srgb_to_linear(np.asarray(visual.face_colors)[:, :3] / 255.0)  # type: ignore[union-attr]
         return Look(_resolved(_simple(None, mtl), True), face_colors=colors)
-    return Look(_resolved(_simple(getattr(visual, "material", None), mtl), False))
+    material = getattr(visual, "material", None)
+    if type(material).__name__ == "PBRMaterial":
+        return Look(_resolved(_pbr(material, _note_missing(path, material, missing, notes)),
+                              False))
+    return Look(_resolved(_simple(material, mtl), False))
+
+
+def _note_missing(path: Path, material: Any, missing: dict[str, dict[str, str]],
+                  notes: list[str]) -> bool:
+    """Note each of a glTF material's missing image files once; whether its metallic map
+    is one of them."""
+    mine = missing.get(str(getattr(material, "name", None) or ""), {})
+    for role, image in mine.items():
+        what = "base colour" if role == "base" else "metallic-roughness"
+        note = (f"{path.name}: {what} texture {image!r} not found; using "
+                + ("the base colour factor" if role == "base" else "metallic 0"))
+        if note not in notes:
+            notes.append(note)
+    return "metallic" in mine
 
 
 def _textured(geometry: Any, visual: Any, path: Path, mtl: dict[str, dict[str, Any]],
-              wraps: dict[str, tuple[str, str]], notes: list[str]) -> Look:
+              wraps: dict[str, tuple[str, str]], notes: list[str],
+              missing: dict[str, dict[str, str]]) -> Look:
     material = visual.material
     is_pbr = type(material).__name__ == "PBRMaterial"
     image = getattr(material, "baseColorTexture" if is_pbr else "image", None)
@@ -380,7 +428,8 @@ def _textured(geometry: Any, visual: Any, path: Path, mtl: dict[str, dict[str, A
     texture = None
     if uv is not None and np.shape(uv) == (len(geometry.vertices), 2):
         texture = _texture(image, path.name, notes, wraps.get(name, ("repeat", "repeat")))
-    phong = _pbr(material) if is_pbr else _simple(material, mtl)
+    phong = _pbr(material, _note_missing(path, material, missing, notes)) if is_pbr else \
+        _simple(material, mtl)
     if texture is None:
         named = mtl.get(name, {}).get("map")
         if named:

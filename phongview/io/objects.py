@@ -57,6 +57,7 @@ def mesh_from_trimesh(loaded: Any, source: MeshSource, path: Path,
     Python), with its materials: the one conversion every trimesh object goes through."""
     trimesh = trimesh_module()
     mtl, wraps = mtl or {}, wraps or {}
+    missing = materials.missing_gltf_textures(path)  # trimesh drops them without a word
     notes: list[str] = []
     surfaces = []
     all_geometry = []
@@ -65,7 +66,8 @@ def mesh_from_trimesh(loaded: Any, source: MeshSource, path: Path,
         if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
             continue
         raw = RawGeometry(geometry.vertices, geometry.faces, _stored_normals(geometry),
-                          materials.from_visual(geometry, path, mtl, wraps, notes))
+                          materials.from_visual(geometry, path, mtl, wraps, notes,
+                                                missing))
         surface = build_surface(raw, world_from_model, source, path, notes)
         if surface is not None:
             surfaces.append(surface)
