@@ -122,6 +122,31 @@ def test_a_subcommands_unknown_flag_names_its_help_and_where_the_flag_lives():
     assert "--turntabel is an option" not in proc.stderr and len(proc.stderr.splitlines()) == 1
 
 
+def test_a_scene_file_given_as_the_mesh_says_to_use_scene(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text('[mesh]\npath = "x.obj"\n')
+    proc = cli("render", str(scene), "-o", str(tmp_path / "o.png"))
+    assert proc.returncode == 1 and proc.stderr.strip().splitlines() == [
+        f"phongview: error: s.toml is a scene file, not a mesh: give it as --scene {scene}"]
+
+
+def test_a_reader_trimesh_lacks_a_module_for_names_the_extra(tmp_path, monkeypatch):
+    from phongview.errors import MeshError
+    from phongview.io import loading
+
+    class Loader:
+        @staticmethod
+        def load(*args, **kwargs):
+            raise ModuleNotFoundError("No module named 'networkx'", name="networkx")
+
+    monkeypatch.setattr(loading, "trimesh_module", lambda: Loader)
+    path = tmp_path / "a.3mf"
+    path.write_bytes(b"PK")
+    with pytest.raises(MeshError, match=r"reading a.3mf needs networkx: pip install "
+                                        r"'phongview\[formats\]'"):
+        loading._read(path)
+
+
 def test_a_directory_or_a_mesh_as_scene_is_named(tmp_path):
     proc = cli("render", str(tmp_path))
     assert proc.returncode == 1 and "is a directory" in proc.stderr

@@ -420,6 +420,10 @@ def test_clip_flags_on_a_still_image_say_they_are_not_used(needs_gl, tmp_path):
                "--dither", "-o", str(tmp_path / "x.png"))
     assert proc.returncode == 0 and (tmp_path / "x.png").is_file()
     assert "--cameras-out is for clips" in proc.stderr and "--dither is for clips" in proc.stderr
+    proc = cli("render", str(MESH), "--size", "32x24", "--elevation", "80", "--turns", "2",
+               "--fps", "12", "-o", str(tmp_path / "y.png"))  # were silently ignored
+    assert proc.returncode == 0 and all(f"{flag} is for clips" in proc.stderr
+                                        for flag in ("--elevation", "--turns", "--fps"))
 
 
 def test_clips_of_absurd_lengths_are_one_line_before_any_work(tmp_path):

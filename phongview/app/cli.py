@@ -400,7 +400,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     frames = _clip_frames(args)
     if frames is not None or args.path or (args.output and is_clip_only(args.output)):
         return cmd_clip(args, frames or (None if args.path else 72))
-    for flag, given in (("--cameras-out", args.cameras_out), ("--dither", args.dither)):
+    for flag, given in (("--cameras-out", args.cameras_out), ("--dither", args.dither),
+                        ("--elevation", args.elevation is not None), ("--turns", args.turns != 1),
+                        ("--fps", args.fps != 30)):
         if given:
             log.warning("%s is for clips (--turntable, --duration, --path): not used for an "
                         "image", flag)

@@ -43,6 +43,8 @@ def _check_file(path: Path) -> None:
     size = path.stat().st_size
     if size == 0:
         raise MeshError(f"mesh file is empty: {path}")
+    if path.suffix.lower() == ".toml":
+        raise MeshError(f"{path.name} is a scene file, not a mesh: give it as --scene {path}")
     if size > MAX_FILE_BYTES:
         raise MeshError(f"mesh file is {size / 2**30:.1f} GiB, over the "
                         f"{MAX_FILE_BYTES / 2**30:.0f} GiB limit: {path}")
@@ -61,6 +63,9 @@ def _read(path: Path) -> Any:
     except BaseException as exc:
         if isinstance(exc, KeyboardInterrupt):
             raise
+        if isinstance(exc, ImportError) and exc.name:  # trimesh's optional readers
+            raise MeshError(f"reading {path.name} needs {exc.name}: pip install "
+                            "'phongview[formats]'") from None
         text = str(exc).strip().splitlines()
         detail = text[0] if text else type(exc).__name__
         ext = "".join(path.suffixes[-2:]) or path.name
