@@ -180,7 +180,15 @@ def test_an_absolute_manifest_path_renders(needs_gl, tmp_path):
     assert proc.returncode == 0, proc.stderr
     (record,) = _index(out).values()
     assert record["status"] == "ok" and (out / record["id"] / "front.png").is_file()
+    assert "1 item rendered, 0 failed" in proc.stderr  # not "1 items"
     assert out.resolve() in (out / record["id"]).resolve().parents
+
+
+def test_an_empty_folder_is_a_warning(tmp_path):
+    (tmp_path / "empty").mkdir()
+    proc = batch(str(tmp_path / "empty"), "-o", str(tmp_path / "o"))
+    assert proc.returncode == 0
+    assert f"phongview: warning: no mesh files in {tmp_path / 'empty'}" in proc.stderr
 
 
 def test_usage_errors_exit_2(tmp_path):

@@ -210,6 +210,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     try:  # what the command line asked for: a mistake here is a usage error (exit 2)
         items = collect(args.inputs)
+        if not items:
+            log.warning("no mesh files in %s", ", ".join(args.inputs))
         template = template_scene(args.scene, args.size, args.msaa, args.color_space,
                                   args.background, args.normals)
         up = template.framing.up
@@ -283,9 +285,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
     failed = sum(1 for r in records if r and r["status"] != "ok")
     wall = time.perf_counter() - start
     images = sum(int(str(r.get("views") or 0)) for r in rendered if r and r["status"] == "ok")
-    log.log(SUCCESS, "%d items rendered, %d failed, %d skipped (done before); %.1f images/s, "
-            "%.1f s", ok, failed, len(items) - len(todo), images / wall if wall > 0 else 0.0,
-            wall)
+    log.log(SUCCESS, "%d item%s rendered, %d failed, %d skipped (done before); %.1f images/s, "
+            "%.1f s", ok, "" if ok == 1 else "s", failed, len(items) - len(todo),
+            images / wall if wall > 0 else 0.0, wall)
     return 0 if failed == 0 else EXIT_ERROR
 
 
