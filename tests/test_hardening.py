@@ -122,6 +122,20 @@ def test_a_subcommands_unknown_flag_names_its_help_and_where_the_flag_lives():
     assert "--turntabel is an option" not in proc.stderr and len(proc.stderr.splitlines()) == 1
 
 
+def test_a_transparent_background_to_a_format_without_alpha_is_a_warning(needs_gl, tmp_path):
+    scene = tmp_path / "t.toml"
+    scene.write_text(f'[mesh]\npath = "{(MODELS / "sphere.obj").as_posix()}"\n[render]\n'
+                     "transparent = true\nwidth = 32\nheight = 24\n")
+    for name, warned in (("t.jpg", True), ("t.png", False), ("t.mp4", True),
+                         ("t.webp", False)):
+        clip = ["--turntable", "2"] if name == "t.mp4" else []
+        proc = cli("render", "--scene", str(scene), *clip, "-o", str(tmp_path / name))
+        if proc.returncode != 0 and "PyAV" in proc.stderr:
+            continue  # no [video] extra here
+        assert proc.returncode == 0, proc.stderr
+        assert (f"{name} keeps no transparency" in proc.stderr) == warned, proc.stderr
+
+
 def test_a_scene_file_given_as_the_mesh_says_to_use_scene(tmp_path):
     scene = tmp_path / "s.toml"
     scene.write_text('[mesh]\npath = "x.obj"\n')

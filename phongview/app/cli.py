@@ -376,6 +376,9 @@ def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
     assert scene.mesh is not None
     output = Path(args.output) if args.output else Path.cwd() / f"{_stem(scene.mesh.path)}.gif"
     open_clip(output, args.fps).abort()  # an unknown kind of clip is refused before any work
+    kind = output.suffix.lower()
+    if scene.render.transparent and kind in (".gif", ".mp4", ".jpg", ".jpeg"):
+        _no_alpha(output)
     mesh = load_mesh(scene.mesh)
     for note in mesh.warnings:
         log.warning("%s", note)
@@ -412,7 +415,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     assert scene.mesh is not None
     output = Path(args.output) if args.output else Path.cwd() / f"{_stem(scene.mesh.path)}.png"
     check_output(output)
-    image_format(output)  # an unknown extension is refused before any work
+    _, keeps_alpha = image_format(output)  # an unknown extension is refused before any work
+    if scene.render.transparent and not keeps_alpha:
+        _no_alpha(output)
     start = time.perf_counter()
     mesh = load_mesh(scene.mesh)  # first: a bad file is reported as such, GL or not
     log.info("loaded %s: %s triangles in %.2f s", scene.mesh.path, f"{mesh.triangle_count:,}",
@@ -426,6 +431,11 @@ def cmd_render(args: argparse.Namespace) -> int:
     write_image(output, image, scene.render.color_space)
     log.log(SUCCESS, "wrote %s", output)
     return 0
+
+
+def _no_alpha(output: Path) -> None:
+    log.warning("%s keeps no transparency: the transparent background is written black "
+                "(write .png or .webp)", output.name)
 
 
 def check_output(path: Path) -> None:
