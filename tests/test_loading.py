@@ -175,6 +175,25 @@ def test_a_gltfs_missing_images_are_warnings_not_a_black_metal(tmp_path, gl):
     assert covered.mean() > 0.1
 
 
+def test_trimesh_placeholder_grey_colours_are_no_colours(tmp_path):
+    """trimesh fills in (102, 102, 102, 255) where a reader found no colour it could use
+    (plane.xaml's gradient brush rendered near-black, 40% grey in sRGB); a real colour stays."""
+    import trimesh
+
+    from phongview.io.objects import mesh_from_trimesh
+    from phongview.scene.data import DEFAULT_MATERIAL
+
+    for rgba, given in (((102, 102, 102, 255), False), ((103, 102, 102, 255), True)):
+        box = trimesh.creation.box()
+        box.visual.face_colors = rgba
+        assert box.visual.kind == "face"
+        path = tmp_path / "box.xaml"
+        surface = mesh_from_trimesh(box, MeshSource(path), path).surfaces[0]
+        assert (surface.colors is not None) == given
+        if not given:
+            assert surface.material.diffuse == DEFAULT_MATERIAL.diffuse
+
+
 def test_vertex_colours_feed_kd():
     mesh = load_mesh(MeshSource(MODELS / "test_pos_color_ascii.ply"))
     s = mesh.surfaces[0]

@@ -391,9 +391,9 @@ def from_visual(geometry: Any, path: Path, mtl: dict[str, dict[str, Any]],
     kind = getattr(visual, "kind", None)
     if kind == "texture":
         return _textured(geometry, visual, path, mtl, wraps, notes, missing)
-    if kind == "vertex":
+    if kind == "vertex" and not _placeholder(visual.vertex_colors):  # type: ignore[union-attr]
         return vertex_color_look(np.asarray(visual.vertex_colors)[:, :3])  # type: ignore[union-attr]
-    if kind == "face":
+    if kind == "face" and not _placeholder(visual.face_colors):  # type: ignore[union-attr]
         colors = srgb_to_linear(np.asarray(visual.face_colors)[:, :3] / 255.0)  # type: ignore[union-attr]
         return Look(_resolved(_simple(None, mtl), True), face_colors=colors)
     material = getattr(visual, "material", None)
@@ -415,6 +415,17 @@ def _note_missing(path: Path, material: Any, missing: dict[str, dict[str, str]],
         if note not in notes:
             notes.append(note)
     return "metallic" in mine
+
+
+def _placeholder(colors: Any) -> bool:
+    """Every colour trimesh's default grey (102, 102, 102, 255): what it fills in where a
+    reader found no colour it could use (plane.xaml's gradient brush), not a colour."""
+    rgba = np.asarray(colors)
+    return bool(rgba.size) and bool(np.all(rgba == _TRIMESH_GREY))
+
+
+#: trimesh.visual.DEFAULT_COLOR, written out: importing trimesh here would cost every start.
+_TRIMESH_GREY = np.array([102, 102, 102, 255], dtype=np.uint8)
 
 
 def _textured(geometry: Any, visual: Any, path: Path, mtl: dict[str, dict[str, Any]],
