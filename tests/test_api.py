@@ -100,3 +100,13 @@ def test_in_memory_meshes_upload_once_and_again_when_edited(gl):
     assert gl.meshes.get(phongview.Scene.from_mesh(arrays).mesh) is a
     arrays[0][0, 0] += 1.0
     assert gl.meshes.get(phongview.Scene.from_mesh(arrays).mesh) is not a
+
+
+def test_a_width_or_height_alone_keeps_the_aspect_ratio():
+    """Found by a new-user trial: render(mesh, width=640) made 640x600."""
+    scene = phongview.default_scene()
+    assert (scene.with_settings(width=640).render.height, scene.with_settings(
+        height=np.int64(300)).render.width) == (480, 400)
+    assert scene.with_settings(width=64, height=64).render.height == 64
+    with pytest.raises(phongview.SceneError, match="render.width"):
+        scene.with_settings(width=2.5)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import numbers
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -345,6 +346,20 @@ _RENDER_KEYS = ("width", "height", "msaa", "background", "color_space", "two_sid
 _ARRAY_KEYS = ("normals", "colors", "uvs", "texture")
 
 
+def _keep_aspect(render: dict[str, Any], base: RenderSettings) -> None:
+    """Given a width or a height alone, the other at ``base``'s aspect ratio (width=640 of
+    an 800x600 scene is 640x480, not 640x600). Invalid values are left for the validator."""
+    for given, other, ratio in (("width", "height", base.height / base.width),
+                                ("height", "width", base.width / base.height)):
+        value = render.get(given)
+        if other in render or not isinstance(value, numbers.Real) or isinstance(value, bool):
+            continue
+        size = float(value)
+        if math.isfinite(size) and size >= 1:
+            render[other] = max(1, round(size * ratio))
+            return
+
+
 @dataclass(frozen=True, slots=True)
 class Scene:
     """Everything a frame needs. Without ``lights`` a scene has the camera rig
@@ -393,13 +408,15 @@ class Scene:
         return scene.with_settings(**settings)
 
     def with_settings(self, **settings: Any) -> Scene:
-        """This scene with the common settings changed: ``width``, ``height``, ``msaa``,
+        """This scene with the common settings changed: ``width``, ``height`` (one alone
+        keeps the scene's aspect ratio), ``msaa``,
         ``background``, ``color_space``, ``two_sided``, ``shading`` (render), ``view`` and
         ``up`` (framing; they replace a camera), ``material`` (a ``Material`` or a dict of
         its fields, over the file's), ``ambient`` (a colour), ``lights`` and ``camera`` (a
         ``Camera`` or a dict)."""
         scene = self
         render = {k: settings.pop(k) for k in _RENDER_KEYS if k in settings}
+        _keep_aspect(render, self.render)
         if render:
             scene = replace(scene, render=replace(scene.render, **render))
         if "view" in settings or "up" in settings:
