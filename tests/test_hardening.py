@@ -193,7 +193,10 @@ def test_success_prints_the_path_unless_quiet(needs_gl, tmp_path):
     quiet = cli("render", "--size", "32x24", "-q", "-o", str(out))
     assert quiet.returncode == 0 and quiet.stderr == ""
     verbose = cli("render", "--size", "32x24", "-v", "-o", str(out))
-    assert "triangles" in verbose.stderr
+    assert "triangles" in verbose.stderr  # and each step's time (the help says so):
+    for step in ("OpenGL context in", "drew 32x24 in", "encoded and wrote in"):
+        assert step in verbose.stderr, verbose.stderr
+    assert "OpenGL" not in loud.stderr
 
 
 def test_a_bad_bench_destination_is_refused_before_the_run(tmp_path):

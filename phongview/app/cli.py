@@ -424,11 +424,20 @@ def cmd_render(args: argparse.Namespace) -> int:
              time.perf_counter() - start)
     for note in mesh.warnings:
         log.warning("%s", note)
+    start = time.perf_counter()
     with Renderer() as renderer:
+        made = time.perf_counter()
+        if log.isEnabledFor(logging.INFO):  # ctx.info queries the GL: only when asked
+            log.info("OpenGL context in %.2f s (%s)", made - start,
+                     renderer.ctx.info.get("GL_RENDERER", "?"))
         if renderer.software:  # one frame: bound llvmpipe's binned memory (SOFTWARE_BATCH)
             renderer.batch_triangles = SOFTWARE_BATCH
         image = renderer.render(scene, mesh)
+        drawn = time.perf_counter()
+        log.info("drew %dx%d in %.2f s (programs and uploads included)", scene.render.width,
+                 scene.render.height, drawn - made)
     write_image(output, image, scene.render.color_space)
+    log.info("encoded and wrote in %.2f s", time.perf_counter() - drawn)
     log.log(SUCCESS, "wrote %s", output)
     return 0
 
