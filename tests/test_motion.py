@@ -450,3 +450,22 @@ def test_clips_of_absurd_lengths_are_one_line_before_any_work(tmp_path):
 def test_a_refused_vector_shows_its_numbers_as_numbers():
     with pytest.raises(phongview.PhongviewError, match=r"got \(nan, 0, 1\.5\)$"):
         phongview.Camera(position=np.array([np.nan, 0.0, 1.5]))
+
+
+def test_a_scenes_own_camera_starts_the_turntable():
+    """Found by a new-user trial: the turn started from the automatic view, not the scene's
+    camera. It starts from the camera's direction and field of view (framed at one distance,
+    as the viewer's record does)."""
+    from phongview.geometry import shapes
+    from phongview.gl.clips import turntable_for
+
+    mesh = shapes.icosphere(2)
+    camera = phongview.Camera(position=(4.0, 1.0, 0.5), target=(0.0, 0.0, 0.0), fov_y=30.0)
+    scene = phongview.Scene(camera=camera)
+    first = turntable_for(scene, mesh, 8)[0]
+    ahead = np.subtract(first.position, first.target)
+    assert np.allclose(ahead / np.linalg.norm(ahead), np.array(camera.position) / np.linalg.norm(
+        camera.position), atol=1e-9)
+    assert first.fov_y == 30.0
+    auto = turntable_for(scene.with_settings(view="iso"), mesh, 8)[0]  # --view: automatic
+    assert auto.fov_y != 30.0 or not np.allclose(auto.position, first.position)

@@ -26,11 +26,19 @@ QUEUE_FRAMES = 8
 
 def turntable_for(scene: Scene, mesh: Mesh, frames: int, turns: float = 1.0,
                   elevation_deg: float | None = None) -> list[Camera]:
-    """The turntable of ``scene``'s mesh, from its framing's view (one distance for all)."""
+    """The turntable of ``scene``'s mesh (one distance for all frames): from its camera's
+    direction, elevation and field of view where it has a camera of its own (as the
+    viewer's record starts from the window's camera), else from its framing's view."""
     frames = check_frames(frames)
+    aspect = scene.render.width / scene.render.height
+    if scene.camera is not None:
+        camera = scene.camera
+        return turntable_cameras(mesh.view_points, frames, turns=turns,
+                                 elevation_deg=elevation_deg, up=scene.framing.up,
+                                 aspect=aspect, fov_y_deg=camera.fov_y,
+                                 direction=tuple(np.subtract(camera.position, camera.target)))
     return turntable_cameras(mesh.view_points, frames, turns=turns, elevation_deg=elevation_deg,
-                             view=scene.framing.view, up=scene.framing.up,
-                             aspect=scene.render.width / scene.render.height)
+                             view=scene.framing.view, up=scene.framing.up, aspect=aspect)
 
 
 def _progress(total: int) -> Any:
