@@ -573,3 +573,38 @@ def test_a_batch_view_set_plays_as_a_clip_at_its_own_size(needs_gl, tmp_path):
         frame = np.asarray(Image.open(tmp_path / "f" / f"{k}.png").convert("RGBA"))
         assert np.array_equal(frame, np.asarray(Image.open(item / f"{view}.png")
                                                 .convert("RGBA"))), view
+
+
+def test_malformed_manifests_and_flags_are_one_line(tmp_path):
+    """Found by a fuzz run: each had been an internal error, per item or for the batch."""
+    from phongview.app.batch import collect
+    from phongview.errors import PhongviewError
+
+    sphere = str((MODELS / "sphere.obj").resolve())
+    jsonl = tmp_path / "m.jsonl"
+    for content, message in (
+            (b'{"path": "a.obj"}\n\xff\n', "is not UTF-8 text"),
+            (json.dumps({"path": sphere, "scene": 5}).encode(), '"scene" must be an object'),
+            (json.dumps({"path": sphere + "\0"}).encode(), "NUL character"),
+            (json.dumps({"path": sphere, "id": "index.jsonl"}).encode(), "not index.jsonl"),
+            (b"[" * 100_000 + b"\n", 'expected a JSON object with a "path"')):
+        jsonl.write_bytes(content)
+        with pytest.raises(PhongviewError, match=message):
+            collect([str(jsonl)])
+    for flags, name in ((["--views", "10000000"], "at most 10,000 views"),
+                        (["--timeout", "-1"], "--timeout"), (["--timeout", "nan"], "--timeout"),
+                        (["--orbit", "4", "--elevation", "90"], "--elevation")):
+        proc = batch(sphere, "-o", str(tmp_path / "o"), *flags)
+        assert proc.returncode == 2 and name in proc.stderr, proc.stderr
+        assert len(proc.stderr.splitlines()) == 1
+
+
+def test_a_manifest_lights_override_replaces_the_list(needs_gl, tmp_path):
+    """A table given for [[light]] had been merged into the template's list (TypeError)."""
+    jsonl = tmp_path / "m.jsonl"
+    jsonl.write_text(json.dumps({"path": str((MODELS / "sphere.obj").resolve()), "id": "s",
+                                 "scene": {"light": {"type": "point"}}}) + "\n")
+    proc = batch(str(jsonl), "-o", str(tmp_path / "o"), "--views", "front", "--size", "32x24")
+    assert proc.returncode == 1
+    record = _index(tmp_path / "o")["s"]
+    assert "internal error" not in record["error"] and "light" in record["error"]

@@ -229,3 +229,62 @@ def test_transparent_msaa_edges_keep_their_colour(gl):
     edge = (image[..., 3] > 0) & (image[..., 3] < 255)
     assert edge.sum() > 20 and (image[..., 3] == 0).sum() > 100
     assert image[edge][:, :3].min() >= 254
+
+
+# -- found by a fuzz run of malformed inputs (a helper) ------------------------------------
+def test_gltf_roughness_tiny_or_nan_is_a_material_not_an_error():
+    from phongview.io.materials import MAX_SHININESS, pbr_to_phong
+
+    assert pbr_to_phong((1, 1, 1), 0.0, 1e-300).shininess == MAX_SHININESS  # was 1 / 0
+    rough = pbr_to_phong((1, 1, 1), float("nan"), float("nan"))  # glTF's defaults: 1 and 1
+    assert rough == pbr_to_phong((1, 1, 1), 1.0, 1.0)
+
+
+def test_a_malformed_gltf_sampler_or_node_cycle_is_one_line(tmp_path):
+    import json
+
+    from test_loading import _gltf_with_image_files
+
+    path = _gltf_with_image_files(tmp_path)
+    doc = json.loads(path.read_text())
+    doc["samplers"], doc["textures"][0]["sampler"] = [5], 0  # not an object: repeat
+    path.write_text(json.dumps(doc))
+    proc = cli("render", str(path), "--size", "32x24", "-o", str(tmp_path / "a.png"))
+    assert proc.returncode == 0, proc.stderr
+    doc["nodes"] = [{"mesh": 0, "children": [1]}, {"mesh": 0, "children": [0]}]
+    doc["scenes"] = [{"nodes": [0]}]
+    path.write_text(json.dumps(doc))
+    proc = cli("render", str(path), "--size", "32x24", "-o", str(tmp_path / "b.png"))
+    assert proc.returncode == 1 and len(proc.stderr.splitlines()) == 1, proc.stderr
+    assert "internal error" not in proc.stderr and "box.gltf" in proc.stderr
+
+
+def test_too_long_a_file_name_is_one_line_not_an_internal_error(tmp_path):
+    proc = cli("render", str(tmp_path / ("x" * 300 + ".stl")), "-o", str(tmp_path / "a.png"))
+    assert proc.returncode == 1 and len(proc.stderr.splitlines()) == 1
+    assert proc.stderr.startswith("phongview: error: File name too long: ")
+    assert len(proc.stderr) < 200
+
+
+def test_an_infinite_vertex_skips_its_face_and_numpy_says_nothing(needs_gl, tmp_path):
+    """The zero-area bound had been taken from an extent with the infinite vertex in it, so
+    every face counted as flat and the file was refused."""
+    obj = tmp_path / "i.obj"
+    obj.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv inf inf inf\nf 1 2 3\nf 1 2 4\n")
+    proc = cli("render", str(obj), "--size", "32x24", "-o", str(tmp_path / "i.png"))
+    assert proc.returncode == 0, proc.stderr
+    assert all(line.startswith("phongview: ") for line in proc.stderr.splitlines()), proc.stderr
+    assert "skipped 1 face with NaN or infinite vertices" in proc.stderr
+
+
+def test_a_compression_bomb_is_refused_while_it_unpacks(tmp_path, monkeypatch):
+    import bz2
+
+    from phongview.errors import MeshError
+    from phongview.io import loading
+
+    bomb = tmp_path / "b.obj.bz2"
+    bomb.write_bytes(bz2.compress(b"#" * (3 << 20) + b"\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"))
+    monkeypatch.setattr(loading, "MAX_FILE_BYTES", 2 << 20)
+    with pytest.raises(MeshError, match="b.obj.bz2 unpacks to over"):
+        loading.load_mesh(phongview.MeshSource(bomb))

@@ -426,7 +426,7 @@ def test_face_colours_survive_a_skipped_face(tmp_path):
     assert s.colors is not None and mesh.triangle_count == len(box.faces)
     corner = s.colors[s.indices[:, 0]]  # each face's colour, linear
     assert np.allclose(corner[0, 1] > corner[0, 0], True) and corner[1, 0] > corner[1, 1]
-    assert any("skipped 1 faces" in note for note in mesh.warnings)
+    assert any("skipped 1 face with" in note for note in mesh.warnings)
 
 
 @pytest.mark.parametrize("roughness", [0.15, 0.3, 0.5, 0.7])

@@ -335,7 +335,7 @@ def test_mesh_warnings_show_in_the_panel(display, tmp_path, monkeypatch, scene_f
     viewer = _viewer(display, monkeypatch, scene_file, size=(320, 240))
     try:
         viewer._on_drop(viewer.window, [str(bad)])
-        assert any("skipped 1 faces" in note for note in viewer.state.warnings)
+        assert any("skipped 1 face with" in note for note in viewer.state.warnings)
         viewer.draw()
     finally:
         viewer.close()

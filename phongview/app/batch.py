@@ -74,6 +74,8 @@ class Job:
 
 #: Outputs besides the image (``--aov``), each a file per view: <view>.<name>.
 #: Each AOV's file beside its view's ``<view>.png``: ``<view><suffix>``.
+INDEX_NAME = "index.jsonl"  # the report, at the top of OUT_DIR: no item's id
+
 AOV_SUFFIXES = {"depth": ".depth.npy", "normal": ".normal.png", "normal.npy": ".normal.npy",
                 "mask": ".mask.png"}
 AOVS = tuple(AOV_SUFFIXES)
@@ -114,19 +116,26 @@ def _manifest(path: Path) -> Iterator[Item]:
         lines = path.read_text("utf-8").splitlines()
     except OSError as exc:
         raise PhongviewError(f"cannot read manifest {path}: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise PhongviewError(f"manifest {path.name} is not UTF-8 text (byte {exc.start})") \
+            from None
     for number, line in enumerate(lines, 1):
         if not line.strip() or line.lstrip().startswith("#"):
             continue
         if path.suffix.lower() == ".txt":
             yield Item(_default_id(line.strip()), path.parent / line.strip())
             continue
+        where = f"{path.name}:{number}"
         try:
             record = json.loads(line)
             mesh = path.parent / record["path"]
             item = Item(_default_id(str(record["path"])), mesh, record.get("scene", {}))
-        except (ValueError, KeyError, TypeError):
-            raise PhongviewError(f"{path.name}:{number}: expected a JSON object with a "
-                                 '"path"') from None
+        except (ValueError, KeyError, TypeError, RecursionError):
+            raise PhongviewError(f'{where}: expected a JSON object with a "path"') from None
+        if not isinstance(item.scene, dict):
+            raise PhongviewError(f'{where}: "scene" must be an object (scene-file keys)')
+        if "\0" in str(record["path"]) + str(record.get("id", "")):
+            raise PhongviewError(f"{where}: a path or id holds a NUL character")
         if "id" in record:
             item = replace(item, id=_given_id(record["id"], f"{path.name}:{number}"))
         yield item
@@ -143,9 +152,9 @@ def _given_id(value: object, where: str) -> str:
     """A manifest's own id, a folder under OUT_DIR: relative, without ``..`` or ``.``."""
     parts = PurePosixPath(str(value)).parts
     if not parts or PurePosixPath(str(value)).is_absolute() or any(
-            p in ("..", ".") for p in parts):
+            p in ("..", ".") for p in parts) or parts[0] == INDEX_NAME:
         raise PhongviewError(f"{where}: the id {value!r} must be a relative path inside the "
-                             "output folder (not absolute, no '..')")
+                             f"output folder (not absolute, no '..', not {INDEX_NAME})")
     return "/".join(parts)
 
 
@@ -154,8 +163,9 @@ def item_scene(job: Job, item: Item) -> Scene:
     document = tomllib.loads(scene_to_toml(job.template, Path.cwd()))
     document["mesh"] = {**document.get("mesh", {}), "path": str(item.path.resolve())}
     for key, value in item.scene.items():
-        merged = {**document.get(key, {}), **value} if isinstance(value, dict) else value
-        document[key] = merged
+        base = document.get(key)  # a table is merged key by key; a list (lights) replaced
+        document[key] = {**base, **value} if isinstance(value, dict) and isinstance(
+            base, dict) else value
     return parse_scene(document, Path.cwd())
 
 
@@ -345,13 +355,13 @@ def template_scene(scene_path: str | None, size: tuple[int, int] | None, msaa: i
 def write_index(out_dir: Path, records: list[dict[str, Any]]) -> None:
     """``index.jsonl``: one line per item, in input order."""
     lines = "".join(json.dumps(r) + "\n" for r in records)
-    write_atomic(out_dir / "index.jsonl", lines.encode())
+    write_atomic(out_dir / INDEX_NAME, lines.encode())
 
 
 def previous_records(out_dir: Path) -> dict[str, dict[str, Any]]:
     """The last run's index records by id, for the items a rerun skips."""
     try:
-        lines = (out_dir / "index.jsonl").read_text("utf-8").splitlines()
+        lines = (out_dir / INDEX_NAME).read_text("utf-8").splitlines()
     except OSError:
         return {}
     out = {}

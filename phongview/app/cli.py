@@ -15,6 +15,7 @@ import signal
 import sys
 import threading
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -161,14 +162,14 @@ def _batch_options(p: argparse.ArgumentParser) -> None:
                         "random:N (see --seed); default front,side,top,iso")
     p.add_argument("--orbit", type=_whole("views"), metavar="N",
                    help="instead: a ring of N views")
-    p.add_argument("--elevation", type=float, default=20.0, metavar="DEG",
-                   help="the ring's elevation (20)")
+    p.add_argument("--elevation", type=_elevation, default=20.0, metavar="DEG",
+                   help="the ring's elevation (20; -89 to 89)")
     p.add_argument("--seed", type=int, default=0, help="for --views random:N (0)")
     p.add_argument("--workers", type=_whole("workers"), default=os.cpu_count() or 1,
                    help="worker processes (default: one per core)")
     p.add_argument("--max-items-per-worker", type=_whole("items"), default=200, metavar="M",
                    help="a worker is replaced after M items, bounding its memory (200)")
-    p.add_argument("--timeout", type=float, default=300.0, metavar="S",
+    p.add_argument("--timeout", type=_seconds, default=300.0, metavar="S",
                    help="an item running longer is stopped and tried again once (300)")
     p.add_argument("--aov", metavar="LIST",
                    help="also per view: depth (.npy, float32, camera-space, inf background), "
@@ -558,6 +559,12 @@ def _stop_cleanly_on_signals(on: bool = True) -> Iterator[None]:
             signal.signal(number, handler)
 
 
+def _shortened(text: str, most: int = 120) -> str:
+    """``text`` on one line of at most ``most`` characters (a 300-character name, a newline)."""
+    text = " ".join(text.split())
+    return text if len(text) <= most else f"{text[:most // 2]}...{text[-most // 2 + 3:]}"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
@@ -568,6 +575,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     _setup_logging(args)
+    if not os.environ.get("PHONGVIEW_DEBUG"):  # numpy's overflow notes on bad input: two
+        warnings.simplefilter("ignore", RuntimeWarning)  # lines of code, not our one line
     try:
         # Not the viewer: it blocks in glfw's event wait, where Python's handlers never run,
         # and SIGTERM must still end it.
@@ -580,6 +589,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 128 + getattr(exc, "signum", signal.SIGINT)  # as a shell reports a signal
     except MemoryError:
         print("phongview: error: out of memory", file=sys.stderr)
+    except OSError as exc:  # the system refused a path: too long a name, no permission...
+        if os.environ.get("PHONGVIEW_DEBUG"):
+            raise
+        where = f": {_shortened(str(exc.filename))}" if exc.filename else ""
+        print(f"phongview: error: {exc.strerror or exc}{where}", file=sys.stderr)
     except Exception as exc:  # a bug of ours: still one line, with a way to see more
         if os.environ.get("PHONGVIEW_DEBUG"):
             raise

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from phongview.errors import MeshError
+from phongview.errors import MeshError, first_line
 from phongview.geometry.mesh import Mesh
 from phongview.io import materials
 from phongview.io.fastload import read_fast
@@ -45,9 +45,30 @@ def _check_file(path: Path) -> None:
         raise MeshError(f"mesh file is empty: {path}")
     if path.suffix.lower() == ".toml":
         raise MeshError(f"{path.name} is a scene file, not a mesh: give it as --scene {path}")
+    if path.suffix.lower() in COMPRESSED:
+        _check_unpacked_size(path)
     if size > MAX_FILE_BYTES:
         raise MeshError(f"mesh file is {size / 2**30:.1f} GiB, over the "
                         f"{MAX_FILE_BYTES / 2**30:.0f} GiB limit: {path}")
+
+
+def _check_unpacked_size(path: Path) -> None:
+    """Refuse a compressed file that unpacks to more than ``MAX_FILE_BYTES`` (a 2.6 KB
+    .obj.bz2 can hold 2 GiB), counted in a streaming pass that holds 1 MiB at a time."""
+    import bz2
+    import gzip
+
+    opener = bz2.open if path.suffix.lower() == ".bz2" else gzip.open
+    unpacked = 0
+    try:
+        with opener(path, "rb") as stream:
+            while chunk := stream.read(1 << 20):
+                unpacked += len(chunk)
+                if unpacked > MAX_FILE_BYTES:
+                    raise MeshError(f"{path.name} unpacks to over "
+                                    f"{MAX_FILE_BYTES / 2**30:.0f} GiB, the limit")
+    except (OSError, EOFError, ValueError) as exc:
+        raise MeshError(f"cannot unpack {path.name}: {first_line(exc)}") from None
 
 
 def _read(path: Path) -> Any:
@@ -90,7 +111,10 @@ def load_mesh(source: MeshSource) -> Mesh:
         return finish_mesh(fast_surfaces, path, fast_notes, "no triangles")
     loaded = _read(path)
     mtl = materials.read_mtl_overrides(path)
-    return mesh_from_trimesh(loaded, source, path, mtl, materials.wrap_modes(path, mtl))
+    try:
+        return mesh_from_trimesh(loaded, source, path, mtl, materials.wrap_modes(path, mtl))
+    except ValueError as exc:  # trimesh walking a malformed scene graph (a node cycle)
+        raise MeshError(f"cannot read {path.name}: {first_line(exc)}") from None
 
 
 #: Extensions searched for in folders. Archives (.zip, .tar.gz) only when named: they may

@@ -173,7 +173,7 @@ def wrap_modes(path: Path, mtl: dict[str, dict[str, Any]]) -> dict[str, tuple[st
             sampler = samplers[texture["sampler"]]
             out[material.get("name", "")] = (_GL_WRAP.get(sampler.get("wrapS", 10497), "repeat"),
                                              _GL_WRAP.get(sampler.get("wrapT", 10497), "repeat"))
-        except (KeyError, IndexError, TypeError):
+        except (KeyError, IndexError, TypeError, AttributeError):  # a malformed entry: repeat
             continue
     return out
 
@@ -191,7 +191,7 @@ def missing_gltf_textures(path: Path) -> dict[str, dict[str, str]]:
         for role, key in (("base", "baseColorTexture"), ("metallic", "metallicRoughnessTexture")):
             try:
                 uri = images[textures[pbr[key]["index"]]["source"]]["uri"]
-            except (KeyError, IndexError, TypeError):
+            except (KeyError, IndexError, TypeError, AttributeError):
                 continue  # not used, or embedded (a buffer view): nothing to miss
             if isinstance(uri, str) and not uri.startswith("data:") and not any(
                     (path.parent / name).is_file() for name in (uri, unquote(uri))):
@@ -278,12 +278,16 @@ def phong_exponent(blinn_exponent: float) -> float:
 def pbr_to_phong(base: tuple[float, float, float], metallic: float, roughness: float) -> Material:
     """The documented glTF metallic-roughness -> Phong rule (see the module docstring)."""
     b = np.asarray(base, dtype=np.float64)
-    m = float(np.clip(metallic, 0.0, 1.0))
-    r = float(np.clip(roughness, 0.0, 1.0))
+    # A NaN factor (a broken file) is glTF's default: metallic 1 and roughness 1.
+    m = 1.0 if math.isnan(metallic) else float(np.clip(metallic, 0.0, 1.0))
+    r = 1.0 if math.isnan(roughness) else float(np.clip(roughness, 0.0, 1.0))
     diffuse = b * (1.0 - m)
     specular = 0.04 * (1.0 - m) + b * m
-    blinn = 2.0 / r**4 - 2.0 if r > 0 else math.inf  # Beckmann's equivalent, m = r^2
-    shininess = MAX_SHININESS if r < 0.1 else min(phong_exponent(blinn), MAX_SHININESS)
+    if r < 0.1:  # so smooth that the lobe is narrower than the exponent's cap
+        shininess = MAX_SHININESS
+    else:
+        blinn = 2.0 / r**4 - 2.0  # Beckmann's equivalent, m = r^2
+        shininess = min(phong_exponent(blinn), MAX_SHININESS)
     # Fully rough gives 0 by the formula, and 0^0 = 1 would spread k_s evenly over every lit
     # pixel; the broadest real lobe, alpha = 1, is what "rough" means.
     return Material(ambient=tuple(diffuse), diffuse=tuple(diffuse), specular=tuple(specular),

@@ -121,7 +121,9 @@ def _valid_faces(vertices: np.ndarray, faces: np.ndarray, name: str,
     if finite_vertex.all():  # the common case: no per-corner gather
         return faces, everything
     keep = np.all(finite_vertex[faces], axis=1)
-    notes.append(f"{name}: skipped {int((~keep).sum())} faces with NaN or infinite vertices")
+    skipped = int((~keep).sum())
+    notes.append(f"{name}: skipped {skipped} face{'' if skipped == 1 else 's'} with NaN or "
+                 "infinite vertices")
     return faces[keep], np.flatnonzero(keep)
 
 
@@ -164,7 +166,10 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
     (source_vertex, normals, indices), volume, doubled = _normals(positions, faces, file_normals,
                                                                   source, group)
     lo, hi = extent(positions)
-    size = float(np.linalg.norm(hi - lo))
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):  # skipped faces' vertices
+        lo, hi = extent(positions[np.isfinite(positions).all(axis=1)])
+    with np.errstate(over="ignore"):
+        size = float(np.linalg.norm(hi - lo))
 
     identity = is_identity(source_vertex, len(positions))
 

@@ -77,7 +77,13 @@ def turned(views: list[View], up: str) -> list[View]:
     return [(name, rotation @ d) for name, d in views]
 
 
+#: The most views an item may have: a typo of 10,000,000 had run silently for minutes.
+MAX_VIEWS = 10_000
+
+
 def _positive(count: int) -> int:
     if count < 1:
         raise ValueError(count)
+    if count > MAX_VIEWS:
+        raise PhongviewError(f"--views: at most {MAX_VIEWS:,} views an item, got {count:,}")
     return count
