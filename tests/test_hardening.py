@@ -288,3 +288,24 @@ def test_a_compression_bomb_is_refused_while_it_unpacks(tmp_path, monkeypatch):
     monkeypatch.setattr(loading, "MAX_FILE_BYTES", 2 << 20)
     with pytest.raises(MeshError, match="b.obj.bz2 unpacks to over"):
         loading.load_mesh(phongview.MeshSource(bomb))
+
+
+def test_a_newline_in_a_name_and_a_buffer_outside_the_folder_are_one_plain_line(tmp_path):
+    folder = tmp_path / "a\nb"
+    folder.mkdir()
+    proc = cli("render", str(folder / "nope.obj"), "-o", str(tmp_path / "y.png"))
+    assert proc.returncode == 1 and len(proc.stderr.splitlines()) == 1, proc.stderr
+    import json
+
+    from test_loading import _gltf_with_image_files
+
+    inner = tmp_path / "in"
+    inner.mkdir()
+    path = _gltf_with_image_files(inner)
+    doc = json.loads(path.read_text())
+    (tmp_path / "outside.bin").write_bytes((inner / doc["buffers"][0]["uri"]).read_bytes())
+    doc["buffers"][0]["uri"] = "../outside.bin"
+    path.write_text(json.dumps(doc))
+    proc = cli("render", str(path), "-o", str(tmp_path / "z.png"))
+    assert proc.returncode == 1 and "outside its folder" in proc.stderr, proc.stderr
+    assert "allow_anywhere" not in proc.stderr

@@ -223,8 +223,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
             from phongview.gl.devices import choose_device
 
             choose_device(args.device)  # a bad index: one line naming the devices, now
-    except PhongviewError as exc:
-        print(f"phongview: error: {exc}", file=sys.stderr)
+    except PhongviewError as exc:  # one line even where a file name holds a newline
+        print(f"phongview: error: {' '.join(str(exc).splitlines())}", file=sys.stderr)
         return 2
     out_dir = Path(args.output)
     if out_dir.exists() and not out_dir.is_dir():
@@ -582,8 +582,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         # and SIGTERM must still end it.
         with _stop_cleanly_on_signals(args.command != "view"):
             return COMMANDS[args.command](args)
-    except PhongviewError as exc:
-        print(f"phongview: error: {exc}", file=sys.stderr)
+    except PhongviewError as exc:  # one line even where a file name holds a newline
+        print(f"phongview: error: {' '.join(str(exc).splitlines())}", file=sys.stderr)
     except KeyboardInterrupt as exc:  # Ctrl+C, or a signal that _stop_cleanly_on_signals took
         print("phongview: error: interrupted", file=sys.stderr)
         return 128 + getattr(exc, "signum", signal.SIGINT)  # as a shell reports a signal

@@ -89,6 +89,8 @@ def _read(path: Path) -> Any:
                             "'phongview[formats]'") from None
         text = str(exc).strip().splitlines()
         detail = text[0] if text else type(exc).__name__
+        if "allow_anywhere" in str(exc):  # trimesh's resolver refused a path: say it plainly
+            detail = "it refers to a file outside its folder, which phongview does not read"
         ext = "".join(path.suffixes[-2:]) or path.name
         raise MeshError(f"cannot read {path.name} ({ext} file): {detail}") from None
 
