@@ -94,6 +94,12 @@ def test_mtl_with_trailing_comments():
                             "map": "tex.png"}}
 
 
+def test_mtl_values_past_floating_point_are_not_values():
+    """Found by a fuzz run: Kd 1e999 (inf) failed the render as material.diffuse."""
+    mtl = parse_mtl("newmtl m\nKd 1e999 0 0\nKs 0.5 0.5 0.5\nNs 1e400\n")["m"]
+    assert "diffuse" not in mtl and "shininess" not in mtl and mtl["specular"] == (0.5,) * 3
+
+
 def test_mtl_tabs_and_ns_zero():
     # MeshLab writes tabs and "Ns 0" with "Ks 1": no exponent set, read as no highlight.
     parsed = parse_mtl("newmtl\tm\t\nKs 1.0 1.0 1.0\nNs 0.000000\n")

@@ -56,6 +56,8 @@ def parse_mtl(text: str) -> dict[str, dict[str, Any]]:
             current = out.setdefault(rest.strip(), {})
         elif current is not None and head in _MTL_KEYS:
             values = [float(v) for v in _FLOAT.findall(rest)]
+            if not all(math.isfinite(v) for v in values):  # "Kd 1e999": as "Kd nan" is,
+                continue  # a value that says nothing (it had failed as material.diffuse)
             if head == "ns" and values:
                 current["shininess"] = max(values[0], 0.0)
             elif len(values) >= 3:
