@@ -137,3 +137,11 @@ def test_scene_import_pulls_in_no_gl_or_trimesh():
             "if m in sys.modules]; "
             "print(bad); sys.exit(1 if bad else 0)")
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+def test_a_camera_beyond_floating_point_is_refused_where_it_is_made():
+    """Found by a fuzz run: a camera at 1e308 passed, then its view overflowed."""
+    with pytest.raises(phongview.SceneError, match=r"camera.position: components must lie "
+                                                   r"within \+-1e\+150"):
+        phongview.Camera(position=(1e308, 1e308, 0.0), target=(-1e308, -1e308, 0.0))
+    assert phongview.Camera(position=(1e100, 0.0, 0.0)).position[0] == 1e100

@@ -231,6 +231,11 @@ CAMERA_RIG: tuple[Light, ...] = (
 )
 
 
+#: Beyond this the view's differences, squares and cross products overflow float64 (a
+#: camera at 1e308 passed and then drew nothing, or failed naming another key).
+MAX_CAMERA_COORDINATE = 1e150
+
+
 @dataclass(frozen=True, slots=True)
 class Camera:
     """A perspective camera at ``position`` looking at ``target``; ``fov_y`` in degrees."""
@@ -243,6 +248,9 @@ class Camera:
     def __post_init__(self) -> None:
         for name in ("position", "target", "up"):
             _set(self, name, as_vec3(f"camera.{name}", getattr(self, name)))
+            if max(map(abs, getattr(self, name))) > MAX_CAMERA_COORDINATE:
+                raise SceneError(f"camera.{name}: components must lie within "
+                                 f"+-{MAX_CAMERA_COORDINATE:g}, got {list(getattr(self, name))}")
         _set(self, "fov_y", as_number("camera.fov_y", self.fov_y, low=1e-3, high=179.0))
         view = tuple(t - p for t, p in zip(self.target, self.position, strict=True))
         if _norm(view) == 0.0:
