@@ -159,10 +159,14 @@ def test_manifest_ids_stay_inside_the_output_folder(tmp_path):
     sphere = (MODELS / "sphere.obj").resolve()
     (tmp_path / "m").mkdir()
     listing = tmp_path / "m" / "items.txt"
-    listing.write_text(f"{sphere}\n../m2/a.obj\n./b.obj\n")
+    listing.write_text(f"{sphere}\n../m2/a.obj\n./b.obj\nx/../c.obj\n")
     assert [i.id for i in collect([str(listing)])] == [
-        sphere.as_posix().lstrip("/"), "m2/a.obj", "b.obj"]
+        sphere.as_posix().lstrip("/"), "m2/a.obj", "b.obj", "c.obj"]
     assert collect([str(listing)])[0].path == sphere
+    for nothing in ("..", "/"):  # found by a review: OUT_DIR/.. and OUT_DIR itself
+        listing.write_text(f"{nothing}\n")
+        with pytest.raises(PhongviewError, match="names no file"):
+            collect([str(listing)])
     for bad in ("../escape", "/tmp/abs", ".", "a/../../b"):
         jsonl = tmp_path / "m" / "items.jsonl"
         jsonl.write_text(json.dumps({"path": str(sphere), "id": bad}) + "\n")

@@ -126,14 +126,17 @@ def test_a_transparent_background_to_a_format_without_alpha_is_a_warning(needs_g
     scene = tmp_path / "t.toml"
     scene.write_text(f'[mesh]\npath = "{(MODELS / "sphere.obj").as_posix()}"\n[render]\n'
                      "transparent = true\nwidth = 32\nheight = 24\n")
-    for name, warned in (("t.jpg", True), ("t.png", False), ("t.mp4", True),
-                         ("t.webp", False)):
-        clip = ["--turntable", "2"] if name == "t.mp4" else []
+    for name, warned, clip in (("t.jpg", True, False), ("t.png", False, False),
+                               ("t.mp4", True, True), ("t.webp", False, False),
+                               ("s.webp", True, True),  # animated WebP: RGB frames
+                               ("f%02d.png", False, True)):
+        clip = ["--turntable", "2"] if clip else []
         proc = cli("render", "--scene", str(scene), *clip, "-o", str(tmp_path / name))
         if proc.returncode != 0 and "PyAV" in proc.stderr:
             continue  # no [video] extra here
         assert proc.returncode == 0, proc.stderr
         assert (f"{name} keeps no transparency" in proc.stderr) == warned, proc.stderr
+        assert not warned or ("frames/%04d.png" in proc.stderr) == bool(clip)
 
 
 def test_a_scene_file_given_as_the_mesh_says_to_use_scene(tmp_path):
@@ -156,8 +159,8 @@ def test_a_reader_trimesh_lacks_a_module_for_names_the_extra(tmp_path, monkeypat
     monkeypatch.setattr(loading, "trimesh_module", lambda: Loader)
     path = tmp_path / "a.3mf"
     path.write_bytes(b"PK")
-    with pytest.raises(MeshError, match=r"reading a.3mf needs networkx: pip install "
-                                        r"'phongview\[formats\]'"):
+    with pytest.raises(MeshError, match=r"reading a.3mf needs the module networkx \(pip "
+                                        r"install 'phongview\[formats\]'\)"):
         loading._read(path)
 
 

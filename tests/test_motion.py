@@ -469,3 +469,7 @@ def test_a_scenes_own_camera_starts_the_turntable():
     assert first.fov_y == 30.0
     auto = turntable_for(scene.with_settings(view="iso"), mesh, 8)[0]  # --view: automatic
     assert auto.fov_y != 30.0 or not np.allclose(auto.position, first.position)
+    z_up = phongview.Scene(camera=phongview.Camera(position=(0.0, -3.0, 1.0), up=(0, 0, 1)))
+    turn = turntable_for(z_up, mesh, 8)  # about the camera's own up (found by a review)
+    assert all(c.up == (0.0, 0.0, 1.0) for c in turn)
+    assert np.allclose([c.position[2] for c in turn], turn[0].position[2])

@@ -13,8 +13,10 @@ import functools
 import hashlib
 import json
 import os
+import posixpath
 import time
 import tomllib
+import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path, PurePosixPath
@@ -142,10 +144,13 @@ def _manifest(path: Path) -> Iterator[Item]:
 
 
 def _default_id(path: str) -> str:
-    """The id of a manifest path: the path itself, kept inside OUT_DIR (an absolute path
-    loses its root, and ``..`` and ``.`` parts are dropped: /data/a.obj is data/a.obj)."""
-    parts = [p for p in PurePosixPath(path).parts if p not in ("/", "..", ".")]
-    return "/".join(parts) or Path(path).name
+    """The id of a manifest path: the path itself, normalised and kept inside OUT_DIR (an
+    absolute path loses its root, leading ``..`` parts are dropped: /data/a.obj is
+    data/a.obj, ../b.obj is b.obj, x/../m.obj is m.obj)."""
+    parts = [p for p in PurePosixPath(posixpath.normpath(path)).parts if p not in ("/", "..")]
+    if not parts:
+        raise PhongviewError(f"the manifest path {path!r} names no file")
+    return "/".join(parts)
 
 
 def _given_id(value: object, where: str) -> str:
@@ -297,7 +302,10 @@ def run_safely(renderer: Any, job: WorkerJob, item: Any) -> dict[str, Any]:
     """``job.run`` of one item; any failure is the item's one-line error, never the
     worker's end."""
     try:
-        return job.run(renderer, item)
+        with warnings.catch_warnings():  # numpy's overflow notes on a bad item: not printed
+            if not os.environ.get("PHONGVIEW_DEBUG"):  # (a worker has no filter of main's)
+                warnings.simplefilter("ignore", RuntimeWarning)
+            return job.run(renderer, item)
     except PhongviewError as exc:
         return job.failed(item, str(exc))
     except Exception as exc:  # a bug of ours, or a library's: one line in the report

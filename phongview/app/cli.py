@@ -18,11 +18,16 @@ import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from phongview.app.options import add_scene_options, resolve_scene
 from phongview.errors import PhongviewError
 from phongview.io.video import MAX_FPS, MAX_FRAMES, check_fps, check_frames, fps_expected
+from phongview.model.views import MAX_VIEWS
+
+if TYPE_CHECKING:
+    from phongview.geometry.mesh import Mesh
+    from phongview.scene.data import MeshSource
 
 log = logging.getLogger("phongview")
 
@@ -160,7 +165,7 @@ def _batch_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--views", default="front,side,top,iso",
                    help="names (front,side,top,iso), N (spread evenly over the sphere) or "
                         "random:N (see --seed); default front,side,top,iso")
-    p.add_argument("--orbit", type=_whole("views"), metavar="N",
+    p.add_argument("--orbit", type=_whole("views", MAX_VIEWS), metavar="N",
                    help="instead: a ring of N views")
     p.add_argument("--elevation", type=_elevation, default=20.0, metavar="DEG",
                    help="the ring's elevation (20; -89 to 89)")
@@ -223,8 +228,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
             from phongview.gl.devices import choose_device
 
             choose_device(args.device)  # a bad index: one line naming the devices, now
-    except PhongviewError as exc:  # one line even where a file name holds a newline
-        print(f"phongview: error: {' '.join(str(exc).splitlines())}", file=sys.stderr)
+    except PhongviewError as exc:
+        _print_error(exc)
         return 2
     out_dir = Path(args.output)
     if out_dir.exists() and not out_dir.is_dir():
@@ -292,15 +297,16 @@ def cmd_batch(args: argparse.Namespace) -> int:
     return 0 if failed == 0 else EXIT_ERROR
 
 
-def _whole(what: str) -> Callable[[str], int]:
-    """An argparse type: a whole number of ``what``, 1 or more."""
+def _whole(what: str, most: int | None = None) -> Callable[[str], int]:
+    """An argparse type: a whole number of ``what``, 1 or more (and at most ``most``)."""
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             value = 0
-        if value < 1:
-            raise argparse.ArgumentTypeError(f"expected a number of {what} (1 or more), "
+        if value < 1 or (most is not None and value > most):
+            bound = "1 or more" if most is None else f"1 to {most:,}"
+            raise argparse.ArgumentTypeError(f"expected a number of {what} ({bound}), "
                                               f"got {text!r}")
         return value
 
@@ -367,7 +373,7 @@ def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
     from phongview.app.motion import camera_path_size, read_camera_path, write_cameras
     from phongview.gl.clips import turntable_for, write_clip
     from phongview.gl.renderer import Renderer
-    from phongview.io.loading import load_mesh
+    from phongview.io.output import image_format
     from phongview.io.video import open_clip
 
     scene = resolve_scene(args)
@@ -377,12 +383,11 @@ def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
     assert scene.mesh is not None
     output = Path(args.output) if args.output else Path.cwd() / f"{_stem(scene.mesh.path)}.gif"
     open_clip(output, args.fps).abort()  # an unknown kind of clip is refused before any work
-    kind = output.suffix.lower()
-    if scene.render.transparent and kind in (".gif", ".mp4", ".jpg", ".jpeg"):
-        _no_alpha(output)
-    mesh = load_mesh(scene.mesh)
-    for note in mesh.warnings:
-        log.warning("%s", note)
+    numbered = "%" in output.name  # only numbered frames of an alpha format keep it
+    if scene.render.transparent and not (numbered and image_format(
+            Path(str(output) % 0))[1]):
+        _no_alpha(output, "numbered frames such as frames/%04d.png")
+    mesh = _load(scene.mesh)
     if args.path:
         cameras = read_camera_path(Path(args.path), frames)
     else:
@@ -390,16 +395,30 @@ def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
         cameras = turntable_for(scene, mesh, frames, args.turns, args.elevation)
     if args.cameras_out:
         write_cameras(Path(args.cameras_out), cameras)
+    start = time.perf_counter()
     with Renderer() as renderer:
         write_clip(renderer, scene, mesh, cameras, output, args.fps, args.dither)
+    log.info("drew and encoded %d frames in %.2f s", len(cameras), time.perf_counter() - start)
     log.log(SUCCESS, "wrote %s (%d frame%s)", output, len(cameras),
             "" if len(cameras) == 1 else "s")
     return 0
 
 
+def _load(source: MeshSource) -> Mesh:
+    """The scene's mesh, its load time said with -v and its warnings printed."""
+    from phongview.io.loading import load_mesh
+
+    start = time.perf_counter()
+    mesh = load_mesh(source)
+    log.info("loaded %s: %s triangles in %.2f s", source.path, f"{mesh.triangle_count:,}",
+             time.perf_counter() - start)
+    for note in mesh.warnings:
+        log.warning("%s", note)
+    return mesh
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     from phongview.gl.renderer import SOFTWARE_BATCH, Renderer
-    from phongview.io.loading import load_mesh
     from phongview.io.output import image_format, write_image
     from phongview.io.video import is_clip_only
 
@@ -419,12 +438,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     _, keeps_alpha = image_format(output)  # an unknown extension is refused before any work
     if scene.render.transparent and not keeps_alpha:
         _no_alpha(output)
-    start = time.perf_counter()
-    mesh = load_mesh(scene.mesh)  # first: a bad file is reported as such, GL or not
-    log.info("loaded %s: %s triangles in %.2f s", scene.mesh.path, f"{mesh.triangle_count:,}",
-             time.perf_counter() - start)
-    for note in mesh.warnings:
-        log.warning("%s", note)
+    mesh = _load(scene.mesh)  # first: a bad file is reported as such, GL or not
     start = time.perf_counter()
     with Renderer() as renderer:
         made = time.perf_counter()
@@ -443,9 +457,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     return 0
 
 
-def _no_alpha(output: Path) -> None:
+def _no_alpha(output: Path, instead: str = ".png or .webp") -> None:
     log.warning("%s keeps no transparency: the transparent background is written black "
-                "(write .png or .webp)", output.name)
+                "(write %s)", output.name, instead)
 
 
 def check_output(path: Path) -> None:
@@ -559,6 +573,11 @@ def _stop_cleanly_on_signals(on: bool = True) -> Iterator[None]:
             signal.signal(number, handler)
 
 
+def _print_error(exc: Exception) -> None:
+    """``phongview: error: ...`` on one line, even where a file name holds a newline."""
+    print(f"phongview: error: {' '.join(str(exc).splitlines())}", file=sys.stderr)
+
+
 def _shortened(text: str, most: int = 120) -> str:
     """``text`` on one line of at most ``most`` characters (a 300-character name, a newline)."""
     text = " ".join(text.split())
@@ -568,8 +587,11 @@ def _shortened(text: str, most: int = 120) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
-    if extra:  # reported by the subcommand's parser: its help, its flags suggested
-        command = _subcommands(parser).get(args.command or "", parser)
+    if extra:  # reported by the subcommand's parser (its help, its flags suggested), unless
+        words = list(sys.argv[1:] if argv is None else argv)  # it came before the subcommand
+        before = args.command in words and words.index(extra[0]) < words.index(args.command) \
+            if extra[0] in words else False
+        command = parser if before else _subcommands(parser).get(args.command or "", parser)
         command.error(f"unrecognized arguments: {' '.join(extra)}")
     if args.command is None:  # no subcommand: what there is to do, as a usage error
         parser.print_help(sys.stderr)
@@ -582,8 +604,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         # and SIGTERM must still end it.
         with _stop_cleanly_on_signals(args.command != "view"):
             return COMMANDS[args.command](args)
-    except PhongviewError as exc:  # one line even where a file name holds a newline
-        print(f"phongview: error: {' '.join(str(exc).splitlines())}", file=sys.stderr)
+    except PhongviewError as exc:
+        _print_error(exc)
     except KeyboardInterrupt as exc:  # Ctrl+C, or a signal that _stop_cleanly_on_signals took
         print("phongview: error: interrupted", file=sys.stderr)
         return 128 + getattr(exc, "signum", signal.SIGINT)  # as a shell reports a signal

@@ -21,8 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from phongview.app.orbit import Orbit, nearest_axis
+from phongview.app.orbit import Orbit
 from phongview.errors import PhongviewError
+from phongview.model.framing import nearest_axis
 from phongview.scene.data import COLOR_SPACES, NORMALS_MODES, SHADING_MODES, Scene
 
 #: The interactive frame's scale while the pointer is down (full size when released).

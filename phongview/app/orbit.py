@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from phongview.model.framing import UP_AXES, frame_points
+from phongview.model.framing import UP_AXES, frame_points, nearest_axis
 from phongview.model.transforms import rotation_about
 from phongview.scene.data import Camera
 
@@ -31,11 +31,6 @@ def _basis(up: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     forward /= np.linalg.norm(forward)
     right = np.cross(u, forward)
     return u, forward, right
-
-
-def nearest_axis(vector: tuple[float, float, float]) -> str:
-    """The name in ``UP_AXES`` of the axis closest to ``vector``."""
-    return max(UP_AXES, key=lambda name: float(np.dot(UP_AXES[name], vector)))
 
 
 @dataclass(frozen=True)

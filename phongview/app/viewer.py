@@ -22,7 +22,7 @@ import numpy as np
 from imgui_bundle import imgui
 
 from phongview.app.options import resolve_scene
-from phongview.app.orbit import Orbit, nearest_axis
+from phongview.app.orbit import Orbit
 from phongview.app.panel import PANEL_WIDTH, PanelState, draw_panel
 from phongview.errors import PhongviewError
 from phongview.geometry.mesh import Mesh
@@ -31,7 +31,7 @@ from phongview.gl.context import attach_to_current_context
 from phongview.gl.renderer import Renderer
 from phongview.io.loading import load_mesh
 from phongview.io.output import save_scene, write_image
-from phongview.model.framing import frame_points, view_axes
+from phongview.model.framing import frame_points, nearest_axis, view_axes
 from phongview.model.motion import turntable_cameras
 from phongview.scene.data import UP_AXIS_NAMES, Camera, Scene
 from phongview.scene.file import load_scene

@@ -26,8 +26,10 @@ class BenchRenderer(Renderer):
                 "varyings": ("bench_minimal.vert", "bench_varyings.frag"),
                 "minimal_phong": ("bench_minimal.vert", "bench_minimal_phong.frag")}
     #: the lower bounds ``render_floor`` draws beside the flat colour, with the culled floor
-    LOWER_BOUNDS = {"varyings": "the floor with the Phong frame's two varyings read",
-                    "minimal_phong": "a minimal Phong program (one directional light, sRGB)"}
+    #: program: (its label in the bench's mode column, what it is)
+    LOWER_BOUNDS = {"varyings": ("varyings", "the floor with the Phong frame's two varyings read"),
+                    "minimal_phong": ("min_phong", "a minimal Phong program (one directional "
+                                                   "light, sRGB)")}
 
     def __init__(self, ctx: moderngl.Context | None = None) -> None:
         super().__init__(ctx)

@@ -210,8 +210,8 @@ class Bench:
         def bound(program: str) -> Callable[[], Any]:
             return lambda: r.render_floor(scene, mesh, True, program)
 
-        for program, what in BenchRenderer.LOWER_BOUNDS.items():
-            draws["bound", program[:10], f"lower bound: {what}"] = bound(program)
+        for program, (label, what) in BenchRenderer.LOWER_BOUNDS.items():
+            draws["bound", label, f"lower bound: {what}"] = bound(program)
         draws["goal", "phong", "phongview's Phong frame"] = lambda: r.render(scene, mesh)
         times = interleaved(list(draws.values()), 3 if self.quick else GOAL_ROUNDS)
         culled = float(np.median(times[1]))

@@ -17,6 +17,7 @@ import numpy as np
 from phongview.geometry.mesh import Mesh
 from phongview.gl.renderer import Renderer
 from phongview.io.video import ClipWriter, check_buffered, check_frames, open_clip
+from phongview.model.framing import nearest_axis
 from phongview.model.motion import turntable_cameras
 from phongview.scene.data import Camera, Scene
 
@@ -33,8 +34,8 @@ def turntable_for(scene: Scene, mesh: Mesh, frames: int, turns: float = 1.0,
     aspect = scene.render.width / scene.render.height
     if scene.camera is not None:
         camera = scene.camera
-        return turntable_cameras(mesh.view_points, frames, turns=turns,
-                                 elevation_deg=elevation_deg, up=scene.framing.up,
+        return turntable_cameras(mesh.view_points, frames, turns=turns,  # about its own up
+                                 elevation_deg=elevation_deg, up=nearest_axis(camera.up),
                                  aspect=aspect, fov_y_deg=camera.fov_y,
                                  direction=tuple(np.subtract(camera.position, camera.target)))
     return turntable_cameras(mesh.view_points, frames, turns=turns, elevation_deg=elevation_deg,

@@ -45,11 +45,15 @@ def _check_file(path: Path) -> None:
         raise MeshError(f"mesh file is empty: {path}")
     if path.suffix.lower() == ".toml":
         raise MeshError(f"{path.name} is a scene file, not a mesh: give it as --scene {path}")
-    if path.suffix.lower() in COMPRESSED:
-        _check_unpacked_size(path)
     if size > MAX_FILE_BYTES:
         raise MeshError(f"mesh file is {size / 2**30:.1f} GiB, over the "
                         f"{MAX_FILE_BYTES / 2**30:.0f} GiB limit: {path}")
+    if path.suffix.lower() in COMPRESSED:
+        _check_unpacked_size(path)
+
+
+#: What the ``[formats]`` extra installs, by import name (pyproject.toml).
+FORMATS_MODULES = frozenset({"lxml", "networkx", "collada", "charset_normalizer"})
 
 
 def _check_unpacked_size(path: Path) -> None:
@@ -85,8 +89,9 @@ def _read(path: Path) -> Any:
         if isinstance(exc, KeyboardInterrupt):
             raise
         if isinstance(exc, ImportError) and exc.name:  # trimesh's optional readers
-            raise MeshError(f"reading {path.name} needs {exc.name}: pip install "
-                            "'phongview[formats]'") from None
+            extra = " (pip install 'phongview[formats]')" if exc.name.split(".")[0] in \
+                FORMATS_MODULES else ""
+            raise MeshError(f"reading {path.name} needs the module {exc.name}{extra}") from None
         text = str(exc).strip().splitlines()
         detail = text[0] if text else type(exc).__name__
         if "allow_anywhere" in str(exc):  # trimesh's resolver refused a path: say it plainly
@@ -116,7 +121,19 @@ def load_mesh(source: MeshSource) -> Mesh:
     try:
         return mesh_from_trimesh(loaded, source, path, mtl, materials.wrap_modes(path, mtl))
     except ValueError as exc:  # trimesh walking a malformed scene graph (a node cycle)
+        if not _raised_in_a_library(exc):
+            raise  # ours (SceneError among them): as it is
         raise MeshError(f"cannot read {path.name}: {first_line(exc)}") from None
+
+
+def _raised_in_a_library(exc: BaseException) -> bool:
+    """Whether ``exc`` was raised inside trimesh or networkx (a file they cannot walk), not
+    in phongview's own code."""
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    module = str(tb.tb_frame.f_globals.get("__name__", "")) if tb is not None else ""
+    return module.split(".")[0] in ("trimesh", "networkx")
 
 
 #: Extensions searched for in folders. Archives (.zip, .tar.gz) only when named: they may

@@ -188,8 +188,12 @@ def missing_gltf_textures(path: Path) -> dict[str, dict[str, str]]:
     doc = _gltf_json(path)
     textures, images = doc.get("textures", []), doc.get("images", [])
     out: dict[str, dict[str, str]] = {}
-    for material in doc.get("materials", []):
-        pbr = material.get("pbrMetallicRoughness", {}) if isinstance(material, dict) else {}
+    materials = [m for m in doc.get("materials", []) if isinstance(m, dict)]
+    names = [str(m.get("name", "")) for m in materials]
+    for material, name in zip(materials, names, strict=True):
+        if names.count(name) > 1:  # trimesh's materials are matched by name: only unique ones
+            continue
+        pbr = material.get("pbrMetallicRoughness", {})
         for role, key in (("base", "baseColorTexture"), ("metallic", "metallicRoughnessTexture")):
             try:
                 uri = images[textures[pbr[key]["index"]]["source"]]["uri"]
@@ -197,7 +201,7 @@ def missing_gltf_textures(path: Path) -> dict[str, dict[str, str]]:
                 continue  # not used, or embedded (a buffer view): nothing to miss
             if isinstance(uri, str) and not uri.startswith("data:") and not any(
                     (path.parent / name).is_file() for name in (uri, unquote(uri))):
-                out.setdefault(str(material.get("name", "")), {})[role] = unquote(uri)
+                out.setdefault(name, {})[role] = unquote(uri)
     return out
 
 

@@ -31,6 +31,11 @@ UP_AXES = {"+X": (1.0, 0.0, 0.0), "-X": (-1.0, 0.0, 0.0), "+Y": (0.0, 1.0, 0.0),
 FILL = 0.9
 
 
+def nearest_axis(vector: tuple[float, float, float]) -> str:
+    """The name in ``UP_AXES`` of the axis closest to ``vector``."""
+    return max(UP_AXES, key=lambda name: float(np.dot(UP_AXES[name], vector)))
+
+
 def view_axes(view: str = DEFAULT_VIEW, up: str | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(direction from the target towards the camera, up vector) of a named view, its table
     entry rotated from +Y to ``up``."""
