@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
 
 import phongview
+from phongview.app.batch import Item, Job
 from phongview.model.reference import render_reference
 
 FAILURES = Path(__file__).parent / "failures"
@@ -95,3 +97,27 @@ def check_against_reference(gl, scene: phongview.Scene, mesh, name: str, full: b
     if finite:
         assert np.isfinite(gl.render_linear(scene, mesh)).all()
     return image, ref
+
+
+@dataclasses.dataclass(frozen=True)
+class DyingJob:
+    """A batch job whose worker writes half a file the way write_atomic does, then dies:
+    what the pool must clean up (importable by a spawned worker, as this module is)."""
+
+    out_dir: Path
+    device: int | None = None
+
+    def run(self, renderer: object, item: Item) -> dict[str, object]:
+        import os
+        import tempfile
+
+        folder = self.out_dir / item.id
+        folder.mkdir(parents=True, exist_ok=True)
+        tempfile.mkstemp(prefix=".front.png.", suffix=".tmp", dir=folder)
+        os._exit(9)  # a crash mid-write: no finally runs
+
+    def failed(self, item: object, error: str) -> dict[str, object]:
+        return {"status": "error", "error": error}
+
+    def abandoned(self, item: Item) -> None:
+        Job(phongview.Scene(), [], self.out_dir).abandoned(item)

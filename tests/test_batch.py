@@ -531,6 +531,21 @@ def test_sigterm_to_the_process_group_leaves_no_temporary_file(needs_gl, tmp_pat
     assert not list(out.rglob("*.tmp")), list(out.rglob("*.tmp"))
 
 
+def test_the_pool_cleans_up_after_a_worker_that_dies_mid_write(needs_gl, tmp_path):
+    """Deterministic: the worker dies inside every try; the pool removes its .tmp each time
+    and reports the item failed."""
+    from helpers import DyingJob
+
+    from phongview.app.batch import Item
+    from phongview.app.pool import pool_results
+
+    job = DyingJob(tmp_path / "out")
+    results = list(pool_results(job, [Item("a", MODELS / "sphere.obj")], 1, 1, 10, None))
+    assert [r["status"] for _, r in results] == ["error"]
+    assert "worker died" in results[0][1]["error"]
+    assert (tmp_path / "out" / "a").is_dir() and not list((tmp_path / "out").rglob("*.tmp"))
+
+
 def test_an_abandoned_item_loses_its_temporary_files_only(tmp_path):
     from phongview.app.batch import Item, Job
     from phongview.scene.data import Scene
