@@ -489,6 +489,56 @@ def test_ray_gives_the_local_pools_outputs(needs_gl, tmp_path):
     assert all(r["worker"].startswith("ray:") for r in _index(remote).values())
 
 
+def _ray_actors() -> list[int]:
+    """Pids of Ray actor processes running phongview's Renderer (by their process title)."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        try:
+            if entry.name.isdigit() and (entry / "cmdline").read_bytes().startswith(
+                    b"ray::Renderer"):
+                out.append(int(entry.name))
+        except OSError:
+            continue
+    return out
+
+
+def test_a_killed_ray_actor_is_replaced_and_every_item_completes(needs_gl, tmp_path):
+    """As on the local pool (found missing by a review: a dead actor had ended the batch)."""
+    pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
+    manifest = tmp_path / "items.jsonl"
+    manifest.write_text("".join(json.dumps({"path": str(MODELS / "featuretype.STL"),
+                                            "id": f"item{i:02d}"}) + "\n" for i in range(30)))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "phongview", "batch", str(manifest), "-o",
+                             str(out), "--size", SIZE, "--msaa", "0", "--ray"],
+                            stderr=subprocess.PIPE, text=True)
+    killed = None
+    deadline = time.time() + 180
+    while time.time() < deadline and killed is None and proc.poll() is None:
+        done = len(list(out.glob("*/cameras.json"))) if out.exists() else 0
+        actors = _ray_actors() if done >= 2 else []
+        if actors:
+            killed = actors[0]
+            os.kill(killed, signal.SIGKILL)
+        time.sleep(0.05)
+    _, err = proc.communicate(timeout=300)
+    assert killed is not None, "the batch ended before an actor could be killed"
+    assert proc.returncode == 0, err
+    index = _index(out)
+    assert len(index) == 30 and all(r["status"] == "ok" for r in index.values())
+    assert not list(out.rglob("*.tmp"))
+
+
+def test_a_ray_item_past_the_timeout_is_tried_again_then_failed(needs_gl, tmp_path):
+    pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
+    out = tmp_path / "out"
+    proc = batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--ray", "--views", "64",
+                 "--timeout", "0.001", timeout=300)
+    assert proc.returncode == 1, proc.stderr
+    record = _index(out)["featuretype.STL"]
+    assert record["status"] == "error" and "timed out" in record["error"]
+
+
 def _wait_for_a_file(folder: Path, proc: subprocess.Popen[str], limit: float = 120) -> None:
     end = time.monotonic() + limit
     while not any(p.is_file() for p in folder.rglob("*")):

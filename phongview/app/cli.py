@@ -279,7 +279,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
         if args.ray:
             from phongview.app.rayrun import run_ray
 
-            run_ray(job, [items[i] for i in todo], args.ray, workers, args.gpus_per_actor, done)
+            run_ray(job, [items[i] for i in todo], args.ray, workers, args.gpus_per_actor, done,
+                    args.timeout)
         else:
             run_pool(job, [items[i] for i in todo], workers, threads, args.max_items_per_worker,
                      args.timeout, done)

@@ -14,19 +14,25 @@ and index.jsonl names the worker that made it).
 
 from __future__ import annotations
 
+import time
+from collections import Counter, deque
 from collections.abc import Callable, Sequence
 from typing import Any
 
 from phongview.app.batch import Item, Job, run_safely
+from phongview.app.pool import TRIES
 from phongview.errors import PhongviewError
 
 
 def run_ray(job: Job, items: Sequence[Item], address: str | None, actors: int,
-            gpus_per_actor: float, on_result: Callable[[int, dict[str, Any]], None]) -> None:
-    """Render ``items`` on ``actors`` Ray actors; ``on_result(index, record)`` for each."""
+            gpus_per_actor: float, on_result: Callable[[int, dict[str, Any]], None],
+            timeout: float | None = None) -> None:
+    """Render ``items`` on ``actors`` Ray actors; ``on_result(index, record)`` for each.
+    As on the local pool, an actor that dies (a crash, a kill) or runs an item past
+    ``timeout`` seconds is replaced, what it left half-written is removed, and its item is
+    tried once more, then failed."""
     try:
         import ray
-        from ray.util import ActorPool
     except ImportError:
         raise PhongviewError("--ray needs Ray: pip install 'phongview[ray]'") from None
     if not ray.is_initialized():
@@ -38,7 +44,7 @@ def run_ray(job: Job, items: Sequence[Item], address: str | None, actors: int,
             options["address"] = address
         ray.init(**options)
 
-    @ray.remote(num_gpus=gpus_per_actor)
+    @ray.remote(num_gpus=gpus_per_actor, max_restarts=0)
     class Renderer:  # an actor: its own process, its own GL context
         def __init__(self, job: Job) -> None:
             import os
@@ -55,8 +61,49 @@ def run_ray(job: Job, items: Sequence[Item], address: str | None, actors: int,
             record = run_safely(self.renderer, self.job, item)
             return index, {**record, "worker": f"ray:{self.pid}"}
 
-    pool = ActorPool([Renderer.remote(job)  # type: ignore[attr-defined]  # ray.remote adds it
-                      for _ in range(max(1, actors))])
-    for index, record in pool.map_unordered(lambda a, task: a.render.remote(*task),
-                                            list(enumerate(items))):
-        on_result(index, record)
+    def start() -> Any:
+        return Renderer.remote(job)  # type: ignore[attr-defined]  # ray.remote adds it
+
+    slots = [start() for _ in range(max(1, min(actors, len(items))))]
+    pending, tries = deque(range(len(items))), Counter[int]()
+    running: dict[Any, tuple[int, int, float]] = {}  # task ref: (slot, index, started)
+
+    def hand_out(slot: int) -> None:
+        if pending:
+            index = pending.popleft()
+            running[slots[slot].render.remote(index, items[index])] = (
+                slot, index, time.monotonic())
+
+    def lost(slot: int, index: int, why: str) -> None:
+        """The actor in ``slot`` is gone or killed inside ``index``: replace it, clean up,
+        retry the item once."""
+        slots[slot] = start()
+        job.abandoned(items[index])
+        tries[index] += 1
+        if tries[index] >= TRIES:
+            on_result(index, {**job.failed(items[index], why), "worker": "ray"})
+        else:
+            pending.appendleft(index)
+
+    for slot in range(len(slots)):
+        hand_out(slot)
+    poll = 0.5 if timeout is None else min(0.5, max(timeout / 2, 1e-3))  # notices it in time
+    while running:
+        done, _ = ray.wait(list(running), num_returns=1, timeout=poll)
+        for ref in done:
+            slot, index, _ = running.pop(ref)
+            try:
+                _, record = ray.get(ref)
+            except ray.exceptions.RayActorError as exc:
+                lost(slot, index, f"worker died ({type(exc).__name__})")
+            else:
+                on_result(index, record)
+            hand_out(slot)
+        if timeout is not None:
+            now = time.monotonic()
+            for ref, (slot, index, started) in list(running.items()):
+                if now - started > timeout:
+                    del running[ref]
+                    ray.kill(slots[slot], no_restart=True)
+                    lost(slot, index, f"timed out after {timeout:g} s")
+                    hand_out(slot)
