@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -223,21 +224,24 @@ def _workers(pid: int) -> list[int]:
     return out
 
 
-def test_a_killed_worker_is_replaced_and_every_item_completes(needs_gl, tmp_path):
+def _thirty_items_with_one_worker_killed(tmp_path: Path, flags: list[str],
+                                        processes: Callable[[int], list[int]]) -> Path:
+    """A batch of 30 items run with ``flags``; one of ``processes(batch pid)`` SIGKILLed once
+    two items are done. Every item must still complete, with nothing half-written left."""
     manifest = tmp_path / "items.jsonl"
     manifest.write_text("".join(json.dumps({"path": str(MODELS / "featuretype.STL"),
                                             "id": f"item{i:02d}"}) + "\n" for i in range(30)))
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "phongview", "batch", str(manifest), "-o",
-                             str(out), "--size", SIZE, "--msaa", "0", "--workers", "2"],
+                             str(out), "--size", SIZE, "--msaa", "0", *flags],
                             stderr=subprocess.PIPE, text=True)
     killed = None
-    deadline = time.time() + 120
+    deadline = time.time() + 180
     while time.time() < deadline and killed is None and proc.poll() is None:
         done = len(list(out.glob("*/cameras.json"))) if out.exists() else 0
-        workers = _workers(proc.pid) if done >= 2 else []
-        if workers:
-            killed = workers[0]
+        found = processes(proc.pid) if done >= 2 else []
+        if found:
+            killed = found[0]
             os.kill(killed, signal.SIGKILL)
         time.sleep(0.05)
     _, err = proc.communicate(timeout=300)
@@ -247,6 +251,12 @@ def test_a_killed_worker_is_replaced_and_every_item_completes(needs_gl, tmp_path
     assert len(index) == 30 and all(r["status"] == "ok" for r in index.values())
     for i in range(30):
         assert (out / f"item{i:02d}" / "cameras.json").is_file()
+    assert not list(out.rglob("*.tmp"))
+    return out
+
+
+def test_a_killed_worker_is_replaced_and_every_item_completes(needs_gl, tmp_path):
+    _thirty_items_with_one_worker_killed(tmp_path, ["--workers", "2"], _workers)
 
 
 def test_an_item_past_the_timeout_is_tried_again_then_failed(needs_gl, tmp_path):
@@ -505,28 +515,7 @@ def _ray_actors() -> list[int]:
 def test_a_killed_ray_actor_is_replaced_and_every_item_completes(needs_gl, tmp_path):
     """As on the local pool (found missing by a review: a dead actor had ended the batch)."""
     pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
-    manifest = tmp_path / "items.jsonl"
-    manifest.write_text("".join(json.dumps({"path": str(MODELS / "featuretype.STL"),
-                                            "id": f"item{i:02d}"}) + "\n" for i in range(30)))
-    out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "phongview", "batch", str(manifest), "-o",
-                             str(out), "--size", SIZE, "--msaa", "0", "--ray"],
-                            stderr=subprocess.PIPE, text=True)
-    killed = None
-    deadline = time.time() + 180
-    while time.time() < deadline and killed is None and proc.poll() is None:
-        done = len(list(out.glob("*/cameras.json"))) if out.exists() else 0
-        actors = _ray_actors() if done >= 2 else []
-        if actors:
-            killed = actors[0]
-            os.kill(killed, signal.SIGKILL)
-        time.sleep(0.05)
-    _, err = proc.communicate(timeout=300)
-    assert killed is not None, "the batch ended before an actor could be killed"
-    assert proc.returncode == 0, err
-    index = _index(out)
-    assert len(index) == 30 and all(r["status"] == "ok" for r in index.values())
-    assert not list(out.rglob("*.tmp"))
+    _thirty_items_with_one_worker_killed(tmp_path, ["--ray"], lambda _pid: _ray_actors())
 
 
 def test_a_ray_item_past_the_timeout_is_tried_again_then_failed(needs_gl, tmp_path):
