@@ -470,3 +470,17 @@ def test_the_obj_readers_vectorised_steps_equal_their_plain_forms():
     assert _corners(["1 2 3 4"]).tolist() == [[1, 0, 0], [2, 0, 0], [3, 0, 0],
                                               [1, 0, 0], [3, 0, 0], [4, 0, 0]]
     assert _corners(["1  2\t3 "]).tolist() == [[1, 0, 0], [2, 0, 0], [3, 0, 0]]
+
+
+def test_a_gzipped_mesh_reads_as_its_plain_file(tmp_path):
+    """Found by a new-user trial: model.obj.gz was "file_type 'gz' not supported" (trimesh
+    opens .bz2 and .tar.gz itself, not a bare .gz)."""
+    import gzip
+
+    plain = load_mesh(MeshSource(MODELS / "sphere.obj"))
+    packed = tmp_path / "sphere.obj.gz"
+    packed.write_bytes(gzip.compress((MODELS / "sphere.obj").read_bytes()))
+    mesh = load_mesh(MeshSource(packed))
+    assert mesh.triangle_count == plain.triangle_count
+    assert np.allclose(np.sort(mesh.surfaces[0].positions, axis=0),
+                       np.sort(plain.surfaces[0].positions, axis=0))

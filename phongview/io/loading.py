@@ -75,11 +75,25 @@ def _check_unpacked_size(path: Path) -> None:
         raise MeshError(f"cannot unpack {path.name}: {first_line(exc)}") from None
 
 
+def _gzipped_mesh(path: Path) -> bool:
+    """``model.obj.gz``: one gzipped mesh file (a .tar.gz is an archive trimesh opens)."""
+    name = path.name.lower()
+    return name.endswith(".gz") and not name.endswith(".tar.gz") and bool(Path(path.stem).suffix)
+
+
 def _read(path: Path) -> Any:
     trimesh = trimesh_module()
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
+            if _gzipped_mesh(path):  # trimesh reads .bz2 and .tar.gz itself, not a bare .gz
+                import gzip
+                import io
+
+                return trimesh.load(io.BytesIO(gzip.decompress(path.read_bytes())),
+                                    file_type=Path(path.stem).suffix.lstrip(".").lower(),
+                                    resolver=trimesh.resolvers.FilePathResolver(str(path)),
+                                    process=False)
             return trimesh.load(str(path), process=False)
     except MeshError:
         raise
