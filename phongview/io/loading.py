@@ -133,7 +133,9 @@ def load_mesh(source: MeshSource) -> Mesh:
     loaded = _read(path)
     mtl = materials.read_mtl_overrides(path)
     try:
-        return mesh_from_trimesh(loaded, source, path, mtl, materials.wrap_modes(path, mtl))
+        doc = materials.gltf_json(path)  # parsed once: wrap modes and missing images
+        return mesh_from_trimesh(loaded, source, path, mtl, materials.wrap_modes(doc, mtl),
+                                 materials.missing_gltf_textures(path, doc))
     except ValueError as exc:  # trimesh walking a malformed scene graph (a node cycle)
         if not _raised_in_a_library(exc):
             raise  # ours (SceneError among them): as it is

@@ -143,8 +143,11 @@ _TRIMESH_DEFAULT = (102, 102, 102)
 _GL_WRAP = {33071: "clamp", 33648: "mirror", 10497: "repeat"}
 
 
-def _gltf_json(path: Path) -> dict[str, Any]:
-    """The JSON part of a .gltf or .glb file ({} if unreadable)."""
+def gltf_json(path: Path) -> dict[str, Any]:
+    """The JSON part of a .gltf or .glb file ({} if unreadable, or any other file), read
+    once per load for ``wrap_modes`` and ``missing_gltf_textures``."""
+    if path.suffix.lower() not in (".gltf", ".glb"):
+        return {}
     try:
         data = path.read_bytes()
         if data[:4] == b"glTF":  # GLB: 12-byte header, then the JSON chunk
@@ -156,7 +159,8 @@ def _gltf_json(path: Path) -> dict[str, Any]:
         return {}
 
 
-def wrap_modes(path: Path, mtl: dict[str, dict[str, Any]]) -> dict[str, tuple[str, str]]:
+def wrap_modes(doc: dict[str, Any], mtl: dict[str, dict[str, Any]]
+               ) -> dict[str, tuple[str, str]]:
     """{material name: (u, v) wrap, each repeat | clamp | mirror} for the diffuse map, as the
     file says (an MTL ``-clamp on`` clamps both).
 
@@ -164,9 +168,6 @@ def wrap_modes(path: Path, mtl: dict[str, dict[str, Any]]) -> dict[str, tuple[st
     """
     if mtl:
         return {name: (entry.get("wrap", "repeat"),) * 2 for name, entry in mtl.items()}
-    if path.suffix.lower() not in (".gltf", ".glb"):
-        return {}
-    doc = _gltf_json(path)
     textures, samplers = doc.get("textures", []), doc.get("samplers", [])
     out = {}
     for material in doc.get("materials", []):
@@ -180,12 +181,12 @@ def wrap_modes(path: Path, mtl: dict[str, dict[str, Any]]) -> dict[str, tuple[st
     return out
 
 
-def missing_gltf_textures(path: Path) -> dict[str, dict[str, str]]:
-    """{material name: {"base" | "metallic": the image file}} for a .gltf's textures whose
-    image file is not there (trimesh drops them without a word)."""
+def missing_gltf_textures(path: Path, doc: dict[str, Any]) -> dict[str, dict[str, str]]:
+    """{material name: {"base" | "metallic": the image file}} for the textures of ``path``
+    (its ``gltf_json``) whose image file is not beside it (trimesh drops them without a
+    word)."""
     if path.suffix.lower() != ".gltf":
         return {}
-    doc = _gltf_json(path)
     textures, images = doc.get("textures", []), doc.get("images", [])
     out: dict[str, dict[str, str]] = {}
     materials = [m for m in doc.get("materials", []) if isinstance(m, dict)]
@@ -394,9 +395,8 @@ def _resolved(material: Material, textured: bool) -> Material:
 
 def from_visual(geometry: Any, path: Path, mtl: dict[str, dict[str, Any]],
                 wraps: dict[str, tuple[str, str]], notes: list[str],
-                missing: dict[str, dict[str, str]] | None = None) -> Look:
+                missing: dict[str, dict[str, str]]) -> Look:
     """``missing``: ``missing_gltf_textures`` of the file."""
-    missing = missing or {}
     visual = getattr(geometry, "visual", None)
     kind = getattr(visual, "kind", None)
     if kind == "texture":

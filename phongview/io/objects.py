@@ -52,12 +52,12 @@ def _what(geometries: list[Any]) -> str:
 
 def mesh_from_trimesh(loaded: Any, source: MeshSource, path: Path,
                       mtl: dict[str, dict[str, Any]] | None = None,
-                      wraps: dict[str, tuple[str, str]] | None = None) -> Mesh:
+                      wraps: dict[str, tuple[str, str]] | None = None,
+                      missing: dict[str, dict[str, str]] | None = None) -> Mesh:
     """A ``Mesh`` from what trimesh loaded (a Trimesh or a Scene, from a file or made in
     Python), with its materials: the one conversion every trimesh object goes through."""
     trimesh = trimesh_module()
-    mtl, wraps = mtl or {}, wraps or {}
-    missing = materials.missing_gltf_textures(path)  # trimesh drops them without a word
+    mtl, wraps, missing = mtl or {}, wraps or {}, missing or {}
     notes: list[str] = []
     surfaces = []
     all_geometry = []
