@@ -48,22 +48,23 @@ def _check_file(path: Path) -> None:
     if size > MAX_FILE_BYTES:
         raise MeshError(f"mesh file is {size / 2**30:.1f} GiB, over the "
                         f"{MAX_FILE_BYTES / 2**30:.0f} GiB limit: {path}")
-    if path.suffix.lower() in COMPRESSED:
-        _check_unpacked_size(path)
+    if path.suffix.lower() in COMPRESSED and not _one_packed_file(path):
+        _unpacked(path, keep=False)  # an archive trimesh opens itself: its size first
 
 
 #: What the ``[formats]`` extra installs, by import name (pyproject.toml).
 FORMATS_MODULES = frozenset({"lxml", "networkx", "collada", "charset_normalizer"})
 
 
-def _check_unpacked_size(path: Path) -> None:
-    """Refuse a compressed file that unpacks to more than ``MAX_FILE_BYTES`` (a 2.6 KB
-    .obj.bz2 can hold 2 GiB), counted in a streaming pass that holds 1 MiB at a time."""
+def _unpacked(path: Path, keep: bool = True) -> bytes:
+    """The content of a compressed file, refused past ``MAX_FILE_BYTES`` (a 2.6 KB .obj.bz2
+    can hold 2 GiB) while it unpacks, 1 MiB at a time; ``keep=False`` only counts it
+    (holding 1 MiB at a time) and returns nothing."""
     import bz2
     import gzip
 
     opener = bz2.open if path.suffix.lower() == ".bz2" else gzip.open
-    unpacked = 0
+    chunks, unpacked = [], 0
     try:
         with opener(path, "rb") as stream:
             while chunk := stream.read(1 << 20):
@@ -71,14 +72,18 @@ def _check_unpacked_size(path: Path) -> None:
                 if unpacked > MAX_FILE_BYTES:
                     raise MeshError(f"{path.name} unpacks to over "
                                     f"{MAX_FILE_BYTES / 2**30:.0f} GiB, the limit")
+                if keep:
+                    chunks.append(chunk)
     except (OSError, EOFError, ValueError) as exc:
         raise MeshError(f"cannot unpack {path.name}: {first_line(exc)}") from None
+    return b"".join(chunks)
 
 
-def _gzipped_mesh(path: Path) -> bool:
-    """``model.obj.gz``: one gzipped mesh file (a .tar.gz is an archive trimesh opens)."""
-    name = path.name.lower()
-    return name.endswith(".gz") and not name.endswith(".tar.gz") and bool(Path(path.stem).suffix)
+def _one_packed_file(path: Path) -> bool:
+    """``model.obj.gz`` or ``model.obj.bz2``: one compressed mesh file, which phongview
+    unpacks once for trimesh (an archive, ``.tar.gz``, trimesh opens itself)."""
+    inner = Path(path.stem).suffix.lower()
+    return bool(inner) and inner != ".tar"
 
 
 def _read(path: Path) -> Any:
@@ -86,11 +91,10 @@ def _read(path: Path) -> Any:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            if _gzipped_mesh(path):  # trimesh reads .bz2 and .tar.gz itself, not a bare .gz
-                import gzip
-                import io
+            if path.suffix.lower() in COMPRESSED and _one_packed_file(path):
+                import io  # unpacked once, bounded (trimesh refuses a bare .gz)
 
-                return trimesh.load(io.BytesIO(gzip.decompress(path.read_bytes())),
+                return trimesh.load(io.BytesIO(_unpacked(path)),
                                     file_type=Path(path.stem).suffix.lstrip(".").lower(),
                                     resolver=trimesh.resolvers.FilePathResolver(str(path)),
                                     process=False)
