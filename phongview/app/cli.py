@@ -32,6 +32,7 @@ if TYPE_CHECKING:
 log = logging.getLogger("phongview")
 
 EXIT_ERROR = 1
+DEFAULT_FPS, DEFAULT_TURNS = 30.0, 1.0  # a clip's, as --fps and --turns give them
 #: The viewer's libraries, by the module name that fails to import.
 VIEWER_PACKAGES = {"glfw": "glfw", "imgui_bundle": "imgui-bundle"}
 
@@ -99,8 +100,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="N frames over a full turn about the up axis")
     motion.add_argument("--duration", type=_seconds, metavar="S",
                         help="seconds of clip, instead of N (N = S x fps)")
-    motion.add_argument("--turns", type=float, default=1.0, help="turns over the clip (1)")
-    motion.add_argument("--fps", type=_fps, default=30.0,
+    motion.add_argument("--turns", type=float, default=DEFAULT_TURNS,
+                        help="turns over the clip (1)")
+    motion.add_argument("--fps", type=_fps, default=DEFAULT_FPS,
                         help=f"frames per second (30; at most {MAX_FPS:g})")
     motion.add_argument("--elevation", type=_elevation, metavar="DEG",
                         help="camera elevation above the horizon (default: the view's)")
@@ -427,8 +429,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     if frames is not None or args.path or (args.output and is_clip_only(args.output)):
         return cmd_clip(args, frames or (None if args.path else 72))
     for flag, given in (("--cameras-out", args.cameras_out), ("--dither", args.dither),
-                        ("--elevation", args.elevation is not None), ("--turns", args.turns != 1),
-                        ("--fps", args.fps != 30)):
+                        ("--elevation", args.elevation is not None),
+                        ("--turns", args.turns != DEFAULT_TURNS),
+                        ("--fps", args.fps != DEFAULT_FPS)):
         if given:
             log.warning("%s is for clips (--turntable, --duration, --path): not used for an "
                         "image", flag)
@@ -590,9 +593,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args, extra = parser.parse_known_args(argv)
     if extra:  # reported by the subcommand's parser (its help, its flags suggested), unless
         words = list(sys.argv[1:] if argv is None else argv)  # it came before the subcommand
-        before = args.command in words and words.index(extra[0]) < words.index(args.command) \
-            if extra[0] in words else False
-        command = parser if before else _subcommands(parser).get(args.command or "", parser)
+        command = _subcommands(parser).get(args.command or "", parser)
+        if args.command is None or (extra[0] in words
+                                    and words.index(extra[0]) < words.index(args.command)):
+            command = parser
         command.error(f"unrecognized arguments: {' '.join(extra)}")
     if args.command is None:  # no subcommand: what there is to do, as a usage error
         parser.print_help(sys.stderr)
