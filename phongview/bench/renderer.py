@@ -70,8 +70,9 @@ class BenchRenderer(Renderer):
             program = self._program_for(program_name, {})
             clip_from_render, eye, camera = self._frame(scene, mesh, uploaded)
             values = {"u_clip_from_world": clip_from_render.T.astype(np.float32).tobytes(),
-                      "u_color": (0.8, 0.5, 0.2), "u_eye": tuple(eye),
-                      **_minimal_phong_terms(with_world_lights(scene, camera), mesh)}
+                      "u_color": (0.8, 0.5, 0.2), "u_eye": tuple(eye)}
+            if program_name == "minimal_phong":  # only its frame pays for its light terms
+                values.update(_minimal_phong_terms(with_world_lights(scene, camera), mesh))
             write_uniforms(program, values)
             fbo = target.draw_framebuffer
             fbo.use()
