@@ -121,3 +121,27 @@ class DyingJob:
 
     def abandoned(self, item: Item) -> None:
         Job(phongview.Scene(), [], self.out_dir).abandoned(item)
+
+
+def gltf_with_image_files(folder: Path) -> Path:
+    """A textured glTF box whose base colour and metallic-roughness maps are image files."""
+    import json
+
+    import trimesh
+    from PIL import Image
+
+    box = trimesh.creation.box()
+    uv = np.random.default_rng(0).random((len(box.vertices), 2))
+    material = trimesh.visual.material.PBRMaterial(
+        name="m", baseColorTexture=Image.new("RGB", (4, 4), (200, 100, 50)),
+        metallicRoughnessTexture=Image.new("RGB", (4, 4), (0, 128, 0)))
+    box.visual = trimesh.visual.TextureVisuals(uv=uv, material=material)
+    files = trimesh.exchange.gltf.export_gltf(trimesh.Scene(box))
+    doc = json.loads(files.pop("model.gltf"))
+    doc["images"] = [{"uri": "base colour.png"}, {"uri": "mr.png"}]
+    for name, data in files.items():
+        (folder / name).write_bytes(data)
+    Image.new("RGB", (4, 4), (200, 100, 50)).save(folder / "base colour.png")
+    Image.new("RGB", (4, 4), (0, 128, 0)).save(folder / "mr.png")
+    (folder / "box.gltf").write_text(json.dumps(doc))
+    return folder / "box.gltf"

@@ -246,9 +246,9 @@ def test_gltf_roughness_tiny_or_nan_is_a_material_not_an_error():
 def test_a_malformed_gltf_sampler_or_node_cycle_is_one_line(tmp_path):
     import json
 
-    from test_loading import _gltf_with_image_files
+    from helpers import gltf_with_image_files
 
-    path = _gltf_with_image_files(tmp_path)
+    path = gltf_with_image_files(tmp_path)
     doc = json.loads(path.read_text())
     doc["samplers"], doc["textures"][0]["sampler"] = [5], 0  # not an object: repeat
     path.write_text(json.dumps(doc))
@@ -300,11 +300,11 @@ def test_a_newline_in_a_name_and_a_buffer_outside_the_folder_are_one_plain_line(
     assert proc.returncode == 1 and len(proc.stderr.splitlines()) == 1, proc.stderr
     import json
 
-    from test_loading import _gltf_with_image_files
+    from helpers import gltf_with_image_files
 
     inner = tmp_path / "in"
     inner.mkdir()
-    path = _gltf_with_image_files(inner)
+    path = gltf_with_image_files(inner)
     doc = json.loads(path.read_text())
     (tmp_path / "outside.bin").write_bytes((inner / doc["buffers"][0]["uri"]).read_bytes())
     doc["buffers"][0]["uri"] = "../outside.bin"

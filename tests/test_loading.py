@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import gltf_with_image_files
 
 import phongview
 from phongview.errors import MeshError
@@ -138,34 +139,10 @@ def test_missing_texture_is_a_warning(tmp_path):
     assert mesh.surfaces[0].material.diffuse == (0.2, 0.4, 0.6)
 
 
-def _gltf_with_image_files(folder: Path) -> Path:
-    """A textured glTF box whose base colour and metallic-roughness maps are image files."""
-    import json
-
-    import trimesh
-    from PIL import Image
-
-    box = trimesh.creation.box()
-    uv = np.random.default_rng(0).random((len(box.vertices), 2))
-    material = trimesh.visual.material.PBRMaterial(
-        name="m", baseColorTexture=Image.new("RGB", (4, 4), (200, 100, 50)),
-        metallicRoughnessTexture=Image.new("RGB", (4, 4), (0, 128, 0)))
-    box.visual = trimesh.visual.TextureVisuals(uv=uv, material=material)
-    files = trimesh.exchange.gltf.export_gltf(trimesh.Scene(box))
-    doc = json.loads(files.pop("model.gltf"))
-    doc["images"] = [{"uri": "base colour.png"}, {"uri": "mr.png"}]
-    for name, data in files.items():
-        (folder / name).write_bytes(data)
-    Image.new("RGB", (4, 4), (200, 100, 50)).save(folder / "base colour.png")
-    Image.new("RGB", (4, 4), (0, 128, 0)).save(folder / "mr.png")
-    (folder / "box.gltf").write_text(json.dumps(doc))
-    return folder / "box.gltf"
-
-
 def test_a_gltfs_missing_images_are_warnings_not_a_black_metal(tmp_path, gl):
     """Found by a new-user trial: Cube.gltf without its PNGs rendered black with no word
     (no metallic map: glTF's default metallic factor 1, so k_d = 0)."""
-    path = _gltf_with_image_files(tmp_path)
+    path = gltf_with_image_files(tmp_path)
     whole = load_mesh(MeshSource(path))
     assert whole.warnings == () and whole.surfaces[0].texture is not None
     lit = gl.render(phongview.Scene(mesh=MeshSource(path), render=SMALL))
