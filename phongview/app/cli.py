@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import difflib
 import logging
 import math
 import os
@@ -64,6 +63,8 @@ class _Parser(argparse.ArgumentParser):
                 return f" ({wrong} is an option of phongview {' and '.join(elsewhere)})"
         else:
             return ""
+        import difflib  # only for a mistake: not on every start
+
         near = difflib.get_close_matches(wrong, [k for k in known if k != wrong], n=1)
         return f" (did you mean {near[0]!r}?)" if near else ""
 

@@ -15,7 +15,6 @@ Mappings (also tabled in the README):
 
 from __future__ import annotations
 
-import json
 import math
 import re
 import struct
@@ -153,6 +152,8 @@ def gltf_json(path: Path) -> dict[str, Any]:
         if data[:4] == b"glTF":  # GLB: 12-byte header, then the JSON chunk
             length = struct.unpack_from("<I", data, 12)[0]
             data = data[20:20 + length]
+        import json  # glTF only: not on every start
+
         parsed: dict[str, Any] = json.loads(data.decode("utf-8"))
         return parsed
     except (OSError, ValueError, struct.error, UnicodeDecodeError):

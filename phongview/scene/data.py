@@ -8,7 +8,6 @@ exists is a scene that can be rendered.
 
 from __future__ import annotations
 
-import difflib
 import math
 import numbers
 import os
@@ -446,6 +445,8 @@ class Scene:
         if settings:
             name = next(iter(settings))
             known = (*_RENDER_KEYS, "view", "up", "material", "ambient", "lights", "camera")
+            import difflib  # only for a mistake: not on every start
+
             near = difflib.get_close_matches(name, known, n=1)
             hint = f" (did you mean {near[0]!r}?)" if near else ""
             raise SceneError(f"unknown setting {name!r}{hint}; known: {', '.join(known)}")

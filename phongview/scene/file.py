@@ -4,7 +4,6 @@ turned back into text (tomli-w) in the same contract. Writing the file is io's
 
 from __future__ import annotations
 
-import difflib
 import os
 import tomllib
 from pathlib import Path
@@ -56,6 +55,8 @@ MESH_SUFFIXES = frozenset({".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".da
 def _check_keys(where: str, given: dict[str, Any], allowed: tuple[str, ...]) -> None:
     for key in given:
         if key not in allowed:
+            import difflib  # only for a mistake: not on every start
+
             near = difflib.get_close_matches(key, allowed, n=1)
             hint = f" (did you mean {near[0]!r}?)" if near else ""
             name = f"{where}.{key}" if where else key
