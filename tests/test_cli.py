@@ -32,8 +32,19 @@ def test_default_scene_renders(tmp_path, capsys, renderer):
     code, err = run(["render", "-o", str(out), "--size", "160x120"], capsys)
     assert code == 0, err
     image = np.asarray(Image.open(out))
-    assert image.shape == (120, 160, 4)
-    assert image[..., :3].std() > 10  # not blank
+    assert image.shape == (120, 160, 3)  # opaque: no alpha channel to say nothing
+    assert image.std() > 10  # not blank
+
+
+def test_only_a_transparent_image_keeps_its_alpha(tmp_path, capsys, renderer):
+    out, scene = tmp_path / "cow.png", tmp_path / "clear.toml"
+    cow = (Path(__file__).resolve().parents[1] / "assets" / "cow.obj").as_posix()
+    scene.write_text(f'[mesh]\npath = "{cow}"\n[render]\ntransparent = true\n')
+    code, err = run(["render", "--scene", str(scene), "-o", str(out), "--size", "160x120"],
+                    capsys)
+    assert code == 0, err
+    image = np.asarray(Image.open(out))
+    assert image.shape == (120, 160, 4) and image[0, 0, 3] == 0 and image[..., 3].max() == 255
 
 
 def test_output_defaults_to_mesh_name_in_cwd(tmp_path, capsys, monkeypatch, renderer):

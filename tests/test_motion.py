@@ -50,14 +50,17 @@ def test_png_frames_equal_single_renders(needs_gl, gl, tmp_path):
         assert np.array_equal(frame, single), f"frame {k}"
 
 
-@pytest.mark.parametrize("color_space", ["srgb", "linear"])
+@pytest.mark.parametrize(("color_space", "transparent"),
+                         [("srgb", False), ("linear", False), ("srgb", True)])
 def test_png_frames_through_ffmpeg_or_pillow_are_the_same_image(gl, tmp_path, monkeypatch,
-                                                                 color_space):
+                                                                 color_space, transparent):
     """Numbered PNG frames go through FFmpeg's encoder where PyAV is installed (twice as
-    fast as Pillow's) and through Pillow otherwise: the same pixels, odd sizes included, and
-    the colour chunks ``write_image`` writes (sRGB, or gAMA 1.0 for linear)."""
+    fast as Pillow's) and through Pillow otherwise: the same pixels, odd sizes included, RGB
+    where nothing is transparent and RGBA on a transparent background, and the colour chunks
+    ``write_image`` writes (sRGB, or gAMA 1.0 for linear)."""
     pytest.importorskip("av")
-    scene = _scene(color_space=color_space).with_settings(width=97, height=71)
+    scene = _scene(color_space=color_space).with_settings(width=97, height=71,
+                                                          transparent=transparent)
     mesh = load_mesh(scene.mesh)
     cameras = turntable_for(scene, mesh, 3)
     write_clip(gl, scene, mesh, cameras, tmp_path / "ffmpeg" / "%d.png")
@@ -65,7 +68,8 @@ def test_png_frames_through_ffmpeg_or_pillow_are_the_same_image(gl, tmp_path, mo
     write_clip(gl, scene, mesh, cameras, tmp_path / "pillow" / "%d.png")
     for k in range(3):
         a, b = (Image.open(tmp_path / kind / f"{k}.png") for kind in ("ffmpeg", "pillow"))
-        assert a.mode == b.mode == "RGBA" and np.array_equal(np.asarray(a), np.asarray(b))
+        assert a.mode == b.mode == ("RGBA" if transparent else "RGB")
+        assert np.array_equal(np.asarray(a), np.asarray(b))
         if color_space == "srgb":
             assert "srgb" in a.info and "srgb" in b.info
         else:

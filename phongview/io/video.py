@@ -21,7 +21,12 @@ import numpy as np
 
 from phongview.errors import PhongviewError
 from phongview.io.atomic import write_atomic, write_atomic_with
-from phongview.io.output import PNG_COMPRESS_LEVEL, image_format, write_image
+from phongview.io.output import (
+    PNG_COMPRESS_LEVEL,
+    image_format,
+    without_opaque_alpha,
+    write_image,
+)
 
 if TYPE_CHECKING:  # concurrent.futures is imported by the frame writer, when it starts
     from concurrent.futures import Future, ThreadPoolExecutor
@@ -342,16 +347,19 @@ class _FfmpegPng:
         return True
 
     def encode(self, rgba: np.ndarray) -> bytes:
-        h, w = rgba.shape[:2]
-        if self.ctx is None or (self.ctx.width, self.ctx.height) != (w, h):
+        image = without_opaque_alpha(rgba)  # RGB where nothing is transparent, as stills
+        h, w = image.shape[:2]
+        pix_fmt = "rgba" if image.shape[2] == 4 else "rgb24"
+        if self.ctx is None or (self.ctx.width, self.ctx.height, self.ctx.pix_fmt) != (
+                w, h, pix_fmt):
             from fractions import Fraction
 
             self.ctx = self.av.CodecContext.create("png", "w")
-            self.ctx.width, self.ctx.height, self.ctx.pix_fmt = w, h, "rgba"
+            self.ctx.width, self.ctx.height, self.ctx.pix_fmt = w, h, pix_fmt
             self.ctx.sample_aspect_ratio = Fraction(1, 1)  # square pixels (pHYs 1:1)
             self.ctx.color_trc, self.ctx.color_primaries = self.trc, 1
             self.ctx.options = {"pred": "up", "compression_level": str(PNG_COMPRESS_LEVEL)}
-        frame = self.av.VideoFrame.from_ndarray(np.ascontiguousarray(rgba), format="rgba")
+        frame = self.av.VideoFrame.from_ndarray(image, format=pix_fmt)
         frame.color_trc, frame.color_primaries = self.trc, 1
         return b"".join(bytes(packet) for packet in self.ctx.encode(frame))
 
