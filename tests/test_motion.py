@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from re import escape as re_escape
 
 import numpy as np
 import pytest
@@ -316,12 +317,15 @@ def test_a_still_webp_and_bad_clip_flags(needs_gl, tmp_path):
     proc = cli("render", str(MESH), "--size", "96x72", "-o", str(tmp_path / "s.webp"), "-q")
     assert proc.returncode == 0, proc.stderr
     assert getattr(Image.open(tmp_path / "s.webp"), "n_frames", 1) == 1
-    for fps in ("0", "-2", "1e9", "x"):
-        proc = cli("render", str(MESH), "--turntable", "4", "--fps", fps, "-o",
+    for flag, value in (("--fps", "0"), ("--fps", "-2"), ("--fps", "1e9"), ("--fps", "x"),
+                        ("--turns", "nan"), ("--turns", "inf"), ("--turns", "y")):
+        proc = cli("render", str(MESH), "--turntable", "4", flag, value, "-o",
                    str(tmp_path / "t.gif"))
         lines = proc.stderr.strip().splitlines()
-        assert proc.returncode == 2 and len(lines) == 1 and "--fps" in lines[0], lines
+        assert proc.returncode == 2 and len(lines) == 1 and f"argument {flag}" in lines[0], lines
     assert not (tmp_path / "t.gif").exists()
+    with pytest.raises(phongview.PhongviewError, match="turns"):  # and from Python
+        phongview.turntable(MESH, frames=2, turns=float("nan"), width=8, height=8)
     from phongview.io.video import open_clip
 
     with pytest.raises(phongview.PhongviewError, match="fps"):  # the API's path too
@@ -477,3 +481,21 @@ def test_a_scenes_own_camera_starts_the_turntable():
     turn = turntable_for(z_up, mesh, 8)  # about the camera's own up (found by a review)
     assert all(c.up == (0.0, 0.0, 1.0) for c in turn)
     assert np.allclose([c.position[2] for c in turn], turn[0].position[2])
+
+
+@pytest.mark.parametrize(("records", "said"), [
+    ([{"foo": 1}], "expected an object with position and target"),
+    ([{"position": [1, 1, 1]}], "expected an object with position and target"),
+    ([{"position": [1, 1, 1], "target": [0, 0, 0], "fovy": 30}],
+     "unknown key 'fovy' (did you mean 'fov_y'?)"),
+    ({"camera_angle_x": 0.7, "frames": [{"transform_matrix": [[1, 0, 0, 0]] * 4}]},
+     "a NeRF transforms.json holds no phongview cameras"),
+])
+def test_a_camera_path_is_checked_before_any_frame(tmp_path, records, said):
+    """A path of objects that are not cameras is one line, not a clip of default cameras."""
+    from phongview.app.motion import read_camera_path
+
+    path = tmp_path / "cams.json"
+    path.write_text(json.dumps(records))
+    with pytest.raises(phongview.PhongviewError, match=re_escape(said)):
+        read_camera_path(path)

@@ -101,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="N frames over a full turn about the up axis")
     motion.add_argument("--duration", type=_seconds, metavar="S",
                         help="seconds of clip, instead of N (N = S x fps)")
-    motion.add_argument("--turns", type=float, default=DEFAULT_TURNS,
+    motion.add_argument("--turns", type=_turns, default=DEFAULT_TURNS,
                         help="turns over the clip (1)")
     motion.add_argument("--fps", type=_fps, default=DEFAULT_FPS,
                         help=f"frames per second (30; at most {MAX_FPS:g})")
@@ -335,6 +335,16 @@ def _seconds(text: str) -> float:
     if not 0 < value < math.inf:
         raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
     return value
+
+
+def _turns(text: str) -> float:
+    from phongview.model.motion import check_turns
+
+    try:
+        return check_turns(float(text))
+    except (ValueError, PhongviewError):
+        raise argparse.ArgumentTypeError(f"expected a finite number of turns, got {text!r}") \
+            from None
 
 
 def _elevation(text: str) -> float:

@@ -19,6 +19,8 @@ from phongview.io.atomic import write_atomic
 from phongview.model.motion import keyframe_cameras
 from phongview.scene.data import Camera
 
+CAMERA_KEYS = ("position", "target", "up", "fov_y")
+
 
 def _records(path: Path) -> list[Any]:
     """The camera path file's list of records, or one line."""
@@ -27,6 +29,9 @@ def _records(path: Path) -> list[Any]:
     except (OSError, ValueError) as exc:
         raise PhongviewError(f"cannot read the camera path {path}: {exc}") from None
     if isinstance(data, dict):
+        if "camera_angle_x" in data:  # NeRF's layout: its frames hold matrices, no cameras
+            raise PhongviewError(f"{path}: a NeRF transforms.json holds no phongview cameras; "
+                                 "give the batch's cameras.json beside it")
         data = data.get("cameras", data.get("views", data.get("frames")))
     if not isinstance(data, list) or not data:
         raise PhongviewError(f"{path}: expected a JSON list of cameras")
@@ -55,11 +60,17 @@ def read_camera_path(path: Path, frames: int | None = None) -> list[Camera]:
     for i, item in enumerate(_records(path)):
         fields = item.get("phongview", item.get("camera", item)) if isinstance(item, dict) \
             else None
-        if not isinstance(fields, dict):
+        if not isinstance(fields, dict) or not {"position", "target"} <= fields.keys():
             raise PhongviewError(f"{path}: camera {i}: expected an object with position "
-                                 "and target")
-        known = {k: fields[k] for k in ("position", "target", "up", "fov_y") if k in fields}
-        cameras.append(Camera(**known))
+                                 "and target (and up, fov_y)")
+        for key in fields.keys() - set(CAMERA_KEYS):
+            import difflib  # only for a mistake
+
+            near = difflib.get_close_matches(key, CAMERA_KEYS, n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise PhongviewError(f"{path}: camera {i}: unknown key {key!r}{hint}; a camera "
+                                 f"has {', '.join(CAMERA_KEYS)}")
+        cameras.append(Camera(**fields))
     if frames is None:
         return cameras
     try:

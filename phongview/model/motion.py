@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from phongview.errors import PhongviewError
 from phongview.geometry.mesh import Mesh
 from phongview.geometry.topology import extent
 from phongview.model.framing import DEFAULT_FOV_Y, FILL, UP_AXES, view_axes
@@ -22,6 +23,17 @@ from phongview.scene.data import Camera, Scene
 #: A turntable's elevation stays this far from the poles (looking along the axis has no
 #: "up" to keep).
 MAX_ELEVATION_DEG = 89.0
+#: More turns than this is no turntable: frames a turn apart would land on a fraction of a degree.
+MAX_TURNS = 1e6
+
+
+def check_turns(turns: object) -> float:
+    """``turns`` as a finite number of turns (negative: the other way), or one line."""
+    if isinstance(turns, bool) or not isinstance(turns, int | float | np.integer | np.floating) \
+            or not abs(float(turns)) <= MAX_TURNS:  # NaN too
+        raise PhongviewError(f"turns: expected a number from -{MAX_TURNS:g} to {MAX_TURNS:g}, "
+                             f"got {turns!r}")
+    return float(turns)
 
 
 def _world_up(up: str | None) -> np.ndarray:
@@ -56,6 +68,7 @@ def turntable_cameras(points: np.ndarray, frames: int, *, turns: float = 1.0,
     ``points`` (K, 3), starting from ``view`` (or from ``direction``, target to camera) at
     ``elevation_deg`` (default: the start's own), all at the one distance that fits every
     frame."""
+    turns = check_turns(turns)
     up_vec = _world_up(up)  # the turn is about the world's up axis
     if direction is None:
         d0, _ = view_axes(view, up)
