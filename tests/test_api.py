@@ -79,6 +79,24 @@ def test_bad_objects_are_one_line(needs_gl, bad, expected):
 def test_an_unknown_setting_suggests_the_nearest():
     with pytest.raises(phongview.SceneError, match="did you mean 'width'"):
         phongview.Scene.from_mesh(MODELS / "sphere.obj", widht=4)
+    # ... and so does a mistyped key inside a material, camera or light given as a dict
+    for settings, nearest in (({"material": {"shine": 3}}, "shininess"),
+                              ({"camera": {"positon": (1, 1, 1)}}, "position"),
+                              ({"lights": [{"type": "point", "positon": (1, 1, 1)}]},
+                               "position")):
+        with pytest.raises(phongview.SceneError, match=f"did you mean '{nearest}'"):
+            phongview.Scene.from_mesh(MODELS / "sphere.obj", **settings)
+
+
+def test_lights_may_be_dicts_as_materials_and_cameras_may():
+    """``lights=`` takes the scene file's [[light]] tables as dicts, as ``material=`` and
+    ``camera=`` take theirs."""
+    table = {"type": "point", "position": (1.0, 2.0, 3.0), "diffuse": (0.5, 0.5, 0.5)}
+    scene = phongview.Scene.from_mesh(MODELS / "sphere.obj", lights=[table])
+    assert scene.lights == (phongview.PointLight(position=(1.0, 2.0, 3.0),
+                                                 diffuse=(0.5, 0.5, 0.5)),)
+    with pytest.raises(phongview.SceneError, match="expected a list of lights"):
+        phongview.Scene.from_mesh(MODELS / "sphere.obj", lights=table)
 
 
 def test_in_memory_meshes_upload_once_and_again_when_edited(gl):

@@ -8,6 +8,7 @@ exists is a scene that can be rendered.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 import os
@@ -205,6 +206,43 @@ class PointLight:
 
 
 Light = DirectionalLight | PointLight
+#: a light table's ``type`` -> (class, the keys its table takes)
+LIGHT_KEYS: dict[str, tuple[type, tuple[str, ...]]] = {
+    "directional": (DirectionalLight, ("type", "direction", "diffuse", "specular", "enabled",
+                                       "space")),
+    "point": (PointLight, ("type", "position", "diffuse", "specular", "enabled", "space")),
+}
+
+
+def check_keys(where: str, given: dict[str, Any], allowed: tuple[str, ...]) -> None:
+    """One line naming the first key of ``given`` not in ``allowed``, with the nearest."""
+    for key in given:
+        if key not in allowed:
+            import difflib  # only for a mistake: not on every start
+
+            near = difflib.get_close_matches(str(key), allowed, n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            name = f"{where}.{key}" if where else key
+            raise SceneError(f"unknown key {name!r}{hint}")
+
+
+def light_from_table(where: str, table: Any) -> Light:
+    """A light from a scene file's [[light]] table, or the same dict from Python."""
+    if not isinstance(table, dict):
+        raise SceneError(f"{where}: expected a table, got {table!r}")
+    kind = as_choice(f"{where}.type", table.get("type", "directional"), LIGHT_TYPES)
+    cls, keys = LIGHT_KEYS[kind]
+    check_keys("light", table, keys)
+    if kind == "point" and "position" not in table:
+        raise SceneError(f"{where}.position: a point light needs a position")
+    light: Light = cls(**{k: v for k, v in table.items() if k != "type"})
+    return light
+
+
+def _from_fields(cls: type, where: str, fields: dict[str, Any]) -> Any:
+    """``cls(**fields)`` for a dataclass, a mistyped key one line naming the nearest."""
+    check_keys(where, fields, tuple(f.name for f in dataclasses.fields(cls)))
+    return cls(**fields)
 
 
 def _from_camera_side(elevation_deg: float, azimuth_deg: float) -> Vec3:
@@ -432,16 +470,21 @@ class Scene:
             scene = replace(scene, framing=framing, camera=None)
         if "material" in settings:
             material = settings.pop("material")
-            scene = replace(scene, material=Material(**material) if isinstance(material, dict)
-                            else material)
+            scene = replace(scene, material=_from_fields(Material, "material", material)
+                            if isinstance(material, dict) else material)
         if "camera" in settings:
             camera = settings.pop("camera")
-            scene = replace(scene, camera=Camera(**camera) if isinstance(camera, dict)
-                            else camera)
+            scene = replace(scene, camera=_from_fields(Camera, "camera", camera)
+                            if isinstance(camera, dict) else camera)
         if "ambient" in settings:
             scene = replace(scene, ambient=AmbientLight(settings.pop("ambient")))
         if "lights" in settings:
-            scene = replace(scene, lights=tuple(settings.pop("lights")))
+            lights = settings.pop("lights")
+            if isinstance(lights, dict | str) or not hasattr(lights, "__iter__"):
+                raise SceneError(f"lights: expected a list of lights, got {lights!r}")
+            scene = replace(scene, lights=tuple(
+                light_from_table(f"lights[{i}]", light) if isinstance(light, dict) else light
+                for i, light in enumerate(lights)))
         if settings:
             name = next(iter(settings))
             known = (*_RENDER_KEYS, "view", "up", "material", "ambient", "lights", "camera")

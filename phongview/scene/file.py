@@ -12,19 +12,17 @@ from typing import Any
 from phongview.errors import SceneError
 from phongview.scene.data import (
     CAMERA_RIG,
-    LIGHT_TYPES,
+    LIGHT_KEYS,
     AmbientLight,
     Camera,
-    DirectionalLight,
     Framing,
-    Light,
     Material,
     MeshSource,
-    PointLight,
     RenderSettings,
     Scene,
     as_bool,
-    as_choice,
+    check_keys,
+    light_from_table,
 )
 
 # table -> (constructor, keys it accepts)
@@ -37,11 +35,6 @@ _TABLES: dict[str, tuple[type, tuple[str, ...]]] = {
     "render": (RenderSettings, ("width", "height", "msaa", "background", "color_space",
                                 "two_sided", "shading", "transparent")),
 }
-_LIGHTS: dict[str, tuple[type, tuple[str, ...]]] = {
-    "directional": (DirectionalLight, ("type", "direction", "diffuse", "specular", "enabled",
-                                       "space")),
-    "point": (PointLight, ("type", "position", "diffuse", "specular", "enabled", "space")),
-}
 #: ``light_rig = true`` adds the camera rig to the [[light]] tables; ``false`` (or
 #: ``light = []``) leaves a scene without [[light]] unlit but for the ambient term. A scene
 #: with neither gets the rig.
@@ -52,42 +45,20 @@ MESH_SUFFIXES = frozenset({".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".da
                            ".3mf", ".3dxml", ".xaml", ".bz2", ".gz", ".zip"})
 
 
-def _check_keys(where: str, given: dict[str, Any], allowed: tuple[str, ...]) -> None:
-    for key in given:
-        if key not in allowed:
-            import difflib  # only for a mistake: not on every start
-
-            near = difflib.get_close_matches(key, allowed, n=1)
-            hint = f" (did you mean {near[0]!r}?)" if near else ""
-            name = f"{where}.{key}" if where else key
-            raise SceneError(f"unknown key {name!r}{hint}")
-
-
 def _table(name: str, value: Any) -> dict[str, Any]:
     if not isinstance(value, dict):
         raise SceneError(f"{name}: expected a table, got {value!r}")
     return value
 
 
-def _light(index: int, table: Any) -> Light:
-    table = _table(f"light[{index}]", table)
-    kind = as_choice(f"light[{index}].type", table.get("type", "directional"), LIGHT_TYPES)
-    cls, keys = _LIGHTS[kind]
-    _check_keys("light", table, keys)
-    if kind == "point" and "position" not in table:
-        raise SceneError(f"light[{index}].position: a point light needs a position")
-    light: Light = cls(**{k: v for k, v in table.items() if k != "type"})
-    return light
-
-
 def parse_scene(data: dict[str, Any], base_dir: Path) -> Scene:
     """Validate a parsed TOML document into a ``Scene``; relative paths are against base_dir."""
-    _check_keys("", data, _TOP_KEYS)
+    check_keys("", data, _TOP_KEYS)
     parts: dict[str, Any] = {}
     for name, (cls, keys) in _TABLES.items():
         if name in data:
             table = _table(name, data[name])
-            _check_keys(name, table, keys)
+            check_keys(name, table, keys)
             for key in _REQUIRED.get(name, ()):
                 if key not in table:
                     raise SceneError(f"{name}.{key}: missing (required in [{name}])")
@@ -99,7 +70,7 @@ def parse_scene(data: dict[str, Any], base_dir: Path) -> Scene:
     listed = data.get("light", [])
     if not isinstance(listed, list):
         raise SceneError(f"light: expected an array of tables ([[light]]), got {listed!r}")
-    lights = tuple(_light(i, t) for i, t in enumerate(listed))
+    lights = tuple(light_from_table(f"light[{i}]", t) for i, t in enumerate(listed))
     rig = as_bool("light_rig", data["light_rig"]) if "light_rig" in data else "light" not in data
     parts["lights"] = lights + CAMERA_RIG if rig else lights
     return Scene(**parts)
@@ -155,7 +126,7 @@ def scene_to_toml(scene: Scene, base_dir: Path) -> str:
         if value is not None:
             document[name] = _fields(value, _TABLES[name][1])
     # Always written, [] included: a file without [[light]] means the camera rig.
-    document["light"] = [_fields(light, _LIGHTS[light.type][1]) for light in scene.lights]
+    document["light"] = [_fields(light, LIGHT_KEYS[light.type][1]) for light in scene.lights]
     return tomli_w.dumps(document)
 
 
