@@ -124,6 +124,10 @@ def test_a_failed_items_line_names_it_once():
     assert _item_error("a/fuze.obj", "cannot read fuze.obj (.obj file): bad face") == \
         "cannot read a/fuze.obj (.obj file): bad face"
     assert _item_error("x.ply", "timed out after 5 s") == "x.ply: timed out after 5 s"
+    # An error that names the file by its path keeps it: a manifest's absolute path, whose
+    # id is that path inside OUT_DIR, is not written twice.
+    assert _item_error("data/nope.obj", "mesh file not found: /data/nope.obj") == \
+        "mesh file not found: /data/nope.obj"
 
 
 def test_a_folder_search_finds_compressed_meshes_not_archives(tmp_path):
@@ -666,3 +670,24 @@ def test_a_manifest_lights_override_replaces_the_list(needs_gl, tmp_path):
     assert proc.returncode == 1
     record = _index(tmp_path / "o")["s"]
     assert "internal error" not in record["error"] and "light" in record["error"]
+
+
+def test_a_folder_that_cannot_be_written_is_one_line_before_any_item(tmp_path, capsys,
+                                                                      monkeypatch):
+    """A read-only OUT_DIR (a mount) is said once, as a usage error, not once an item."""
+    import errno
+    import tempfile
+
+    from phongview.app.cli import main
+
+    def read_only(*args: object, **kwargs: object) -> None:
+        raise OSError(errno.EROFS, "Read-only file system")
+
+    monkeypatch.setattr(tempfile, "TemporaryFile", read_only)
+    out = tmp_path / "out"
+    code = main(["batch", str(MODELS / "Duck.glb"), str(MODELS / "sphere.obj"), "-o", str(out),
+                 "--views", "front", "--size", "16x16"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.strip() == f"phongview: error: cannot write to {out}: " \
+                                        "Read-only file system"
+    assert list(out.iterdir()) == []

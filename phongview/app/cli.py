@@ -245,6 +245,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
         print(f"phongview: error: cannot make the output folder {out_dir}: "
               f"{exc.strerror or exc}", file=sys.stderr)
         return 2
+    if (unwritable := _unwritable(out_dir)) is not None:
+        print(f"phongview: error: cannot write to {out_dir}: {unwritable}", file=sys.stderr)
+        return 2
     job = Job(template, [(name, list(map(float, d))) for name, d in views], out_dir,
               args.overwrite, aovs, args.device)
     earlier = previous_records(out_dir)
@@ -375,11 +378,30 @@ def _clip_frames(args: argparse.Namespace) -> int | None:
     return None if args.turntable is None else check_frames(int(args.turntable))
 
 
+def _unwritable(folder: Path) -> str | None:
+    """Why nothing can be written in ``folder`` (a read-only mount, no permission), found by
+    writing: a batch says it once, before any item, not once an item."""
+    import tempfile
+
+    try:
+        with tempfile.TemporaryFile(dir=folder):
+            return None
+    except OSError as exc:
+        return str(exc.strerror or exc)
+
+
 def _item_error(item_id: str, error: str) -> str:
     """A failed item's line, naming it once: most errors name the file ("empty.stl holds
     nothing", "cannot read fuze.obj (...)"), whose first mention the item's id replaces."""
     name = Path(item_id).name
-    return error.replace(name, item_id, 1) if name in error else f"{item_id}: {error}"
+    if item_id in error:
+        return error
+    if name not in error:
+        return f"{item_id}: {error}"
+    at = error.index(name)
+    if at > 0 and error[at - 1] in "/\\":  # the error names the file by its path already
+        return error
+    return error.replace(name, item_id, 1)
 
 
 def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:

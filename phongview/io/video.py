@@ -153,8 +153,11 @@ class _Mp4(ClipWriter):
         directory = self.path.parent if str(self.path.parent) else Path(".")
         if not directory.is_dir():
             raise PhongviewError(f"output directory does not exist: {directory}")
-        fd, self.tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".mp4",
-                                        dir=directory)
+        try:
+            fd, self.tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".mp4",
+                                            dir=directory)
+        except OSError as exc:  # a read-only folder: named, not the hidden file's name
+            raise PhongviewError(f"cannot write to {directory}: {exc.strerror}") from None
         os.close(fd)
         self.av = av
         self.container = av.open(self.tmp, mode="w", format="mp4")
