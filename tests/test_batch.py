@@ -691,3 +691,21 @@ def test_a_folder_that_cannot_be_written_is_one_line_before_any_item(tmp_path, c
     assert code == 2 and err.strip() == f"phongview: error: cannot write to {out}: " \
                                         "Read-only file system"
     assert list(out.iterdir()) == []
+
+
+def test_a_rerun_removes_the_views_an_interrupted_run_left(needs_gl, tmp_path):
+    """An interrupted run lists its views before its first file (the pending list); the
+    next run of the item removes them, so no stale view stays beside the new ones."""
+    from phongview.app.batch import PENDING_FILE
+
+    folder = tmp_path / "out" / "featuretype.STL"
+    folder.mkdir(parents=True)
+    (folder / PENDING_FILE).write_text(json.dumps(["view000", "view001"]))
+    for name in ("view000.png", "view000.depth.npy", "view001.png"):
+        (folder / name).write_bytes(b"left by an interrupted run")
+    (folder / "mine.txt").write_text("not phongview's")
+    proc = batch(str(MODELS / "featuretype.STL"), "-o", str(tmp_path / "out"), "--views",
+                 "front")
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in folder.iterdir()) == [
+        ".phongview-settings", "cameras.json", "front.png", "mine.txt", "transforms.json"]

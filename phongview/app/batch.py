@@ -32,6 +32,9 @@ from phongview.scene.file import parse_scene, scene_to_toml
 
 DONE_MARKER = "cameras.json"  # written last: its presence means every output exists
 SETTINGS_FILE = ".phongview-settings"  # item_settings of the run that made the outputs
+#: The views an item's run is writing, listed before its first file and removed with the done
+#: marker's writing: an interrupted run's views are known to the next, which removes them.
+PENDING_FILE = ".phongview-pending"
 
 
 @dataclass(frozen=True)
@@ -190,6 +193,7 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     folder = job.out_dir / item.id
     folder.mkdir(parents=True, exist_ok=True)
     clear_earlier_outputs(folder)
+    write_atomic(folder / PENDING_FILE, json.dumps([name for name, _ in job.views]).encode())
     records, files = [], []
     for (name, _), camera in zip(job.views, cameras, strict=True):
         image, depth, normal = render_view(renderer, scene, mesh, camera, bool(job.aovs))
@@ -202,6 +206,7 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
                  json.dumps(nerf_transforms(records, files), indent=1).encode())
     write_atomic(folder / SETTINGS_FILE, item_settings(job, item).encode())
     write_atomic(folder / DONE_MARKER, json.dumps(records, indent=1).encode())
+    (folder / PENDING_FILE).unlink(missing_ok=True)
     return {"id": item.id, "input": str(item.path), "status": "ok", "error": None,
             "faces": mesh.triangle_count, "views": len(records),
             "seconds": round(time.perf_counter() - start, 3)}
@@ -211,18 +216,25 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
 VIEW_SUFFIXES = (".png", *AOV_SUFFIXES.values())
 
 
+def _listed_views(path: Path, done: bool) -> list[str]:
+    """The view names a done marker (records with "view") or a pending list names."""
+    try:
+        listed = json.loads(path.read_text())
+        return [str(record["view"]) if done else str(record) for record in listed]
+    except (OSError, ValueError, KeyError, TypeError):
+        return []
+
+
 def clear_earlier_outputs(folder: Path) -> None:
     """Before an item is rendered again: its done marker first (an interrupted rerun must
-    not count as done), then the files its earlier run listed, so that no view or AOV of
-    other settings is left beside the new ones."""
-    try:
-        earlier = json.loads((folder / DONE_MARKER).read_text())
-        views = [str(record["view"]) for record in earlier]
-    except (OSError, ValueError, KeyError, TypeError):
-        views = []
+    not count as done), then the files its earlier runs listed (the finished run's and an
+    interrupted one's), so that no view or AOV of other settings is left beside the new
+    ones."""
+    views = _listed_views(folder / DONE_MARKER, True) + _listed_views(folder / PENDING_FILE,
+                                                                      False)
     (folder / DONE_MARKER).unlink(missing_ok=True)
-    for name in [f"{v}{suffix}" for v in views for suffix in VIEW_SUFFIXES] + [
-            "transforms.json", SETTINGS_FILE]:
+    for name in [f"{v}{suffix}" for v in dict.fromkeys(views) for suffix in VIEW_SUFFIXES] + [
+            "transforms.json", SETTINGS_FILE, PENDING_FILE]:
         if Path(name).name == name:  # never outside the item's folder
             (folder / name).unlink(missing_ok=True)
 
