@@ -709,3 +709,29 @@ def test_a_rerun_removes_the_views_an_interrupted_run_left(needs_gl, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert sorted(p.name for p in folder.iterdir()) == [
         ".phongview-settings", "cameras.json", "front.png", "mine.txt", "transforms.json"]
+
+
+def test_an_items_own_up_axis_and_the_templates_field_of_view_make_its_views(needs_gl,
+                                                                              tmp_path):
+    """A manifest item's [framing] up turns the views as a template's does (its "front"
+    looks along the item's own horizon, not down its up axis), and a template camera's
+    fov_y is the views' (its position and target are the views', with a warning)."""
+    def cameras(folder: Path) -> list[dict]:
+        return [r["phongview"] for r in json.loads((folder / "cameras.json").read_text())]
+
+    manifest = tmp_path / "items.jsonl"
+    manifest.write_text(json.dumps({"path": str(MODELS / "featuretype.STL"), "id": "own",
+                                    "scene": {"framing": {"up": "+Z"}}}) + "\n")
+    template = tmp_path / "z.toml"
+    template.write_text('[framing]\nup = "+Z"\n')
+    assert batch(str(manifest), "-o", str(tmp_path / "a"), "--views", "front,iso").returncode == 0
+    assert batch(str(MODELS / "featuretype.STL"), "-o", str(tmp_path / "b"), "--scene",
+                 str(template), "--views", "front,iso").returncode == 0
+    own, templated = cameras(tmp_path / "a" / "own"), cameras(tmp_path / "b" / "featuretype.STL")
+    assert own == templated and own[0]["up"] == [0.0, 0.0, 1.0]
+    narrow = tmp_path / "narrow.toml"
+    narrow.write_text("[camera]\nposition = [1, 1, 1]\ntarget = [0, 0, 0]\nfov_y = 30\n")
+    proc = batch(str(MODELS / "featuretype.STL"), "-o", str(tmp_path / "c"), "--scene",
+                 str(narrow), "--views", "front")
+    assert proc.returncode == 0 and "its fov_y (30) is kept" in proc.stderr
+    assert cameras(tmp_path / "c" / "featuretype.STL")[0]["fov_y"] == 30.0

@@ -183,13 +183,15 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     from phongview.io.output import write_image
     from phongview.model.cameras import camera_record, nerf_transforms
     from phongview.model.motion import view_cameras
+    from phongview.model.views import turned
 
     start = time.perf_counter()
     scene = item_scene(job, item)
     assert scene.mesh is not None
     mesh = load_mesh(scene.mesh)
     w, h = scene.render.width, scene.render.height
-    cameras = view_cameras(scene, mesh, [d for _, d in job.views])
+    views = turned(job.views, scene.framing.up, job.template.framing.up)  # the item's own up
+    cameras = view_cameras(scene, mesh, [d for _, d in views])
     folder = job.out_dir / item.id
     folder.mkdir(parents=True, exist_ok=True)
     clear_earlier_outputs(folder)

@@ -223,6 +223,9 @@ def cmd_batch(args: argparse.Namespace) -> int:
             log.warning("no mesh files in %s", ", ".join(args.inputs))
         template = template_scene(args.scene, args.size, args.msaa, args.color_space,
                                   args.background, args.normals)
+        if template.camera is not None:
+            log.warning("the batch's views replace the scene's camera position and target; "
+                        "its fov_y (%g) is kept", template.camera.fov_y)
         up = template.framing.up
         views = turned(orbit_views(args.orbit, args.elevation), up) if args.orbit else \
             parse_views(args.views, args.seed, up)

@@ -85,11 +85,14 @@ def turntable_cameras(points: np.ndarray, frames: int, *, turns: float = 1.0,
 
 def view_cameras(scene: Scene, mesh: Mesh, directions: Sequence[Any]) -> list[Camera]:
     """A dataset's cameras: one per direction (target to camera), framing ``mesh`` at the
-    scene's size about its up axis, all at one distance (``shared_distance_cameras``)."""
+    scene's size about its up axis, all at one distance (``shared_distance_cameras``), with
+    the field of view of the scene's camera where it has one (the views replace its
+    position and target)."""
+    fov_y = scene.camera.fov_y if scene.camera is not None else DEFAULT_FOV_Y
     return shared_distance_cameras(mesh.view_points,
                                    [np.asarray(d, dtype=np.float64) for d in directions],
                                    _world_up(scene.framing.up),
-                                   scene.render.width / scene.render.height)
+                                   scene.render.width / scene.render.height, fov_y)
 
 
 def _up_for(d: np.ndarray, up_vec: np.ndarray) -> np.ndarray:

@@ -69,11 +69,13 @@ def parse_views(spec: str, seed: int = 0, up: str = "+Y") -> list[View]:
     return turned(views, up)
 
 
-def turned(views: list[View], up: str) -> list[View]:
-    """``views`` (defined for +Y up) rotated so that +Y becomes ``up``."""
-    if up == "+Y":
+def turned(views: list[View], up: str, defined_for: str = "+Y") -> list[View]:
+    """``views`` (defined for ``defined_for`` up) rotated so that it becomes ``up``: a batch
+    item whose own framing names another up axis than the template's turns the template's."""
+    if up == defined_for:
         return views
-    rotation = rotation_from_y_to(np.asarray(UP_AXES[up]))
+    rotation = rotation_from_y_to(np.asarray(UP_AXES[up])) @ rotation_from_y_to(
+        np.asarray(UP_AXES[defined_for])).T  # a rotation's inverse is its transpose
     return [(name, rotation @ d) for name, d in views]
 
 
