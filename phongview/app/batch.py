@@ -190,7 +190,8 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     assert scene.mesh is not None
     mesh = load_mesh(scene.mesh)
     w, h = scene.render.width, scene.render.height
-    views = turned(job.views, scene.framing.up, job.template.framing.up)  # the item's own up
+    views = turned([(name, np.asarray(d)) for name, d in job.views],  # the item's own up
+                   scene.framing.up, job.template.framing.up)
     cameras = view_cameras(scene, mesh, [d for _, d in views])
     folder = job.out_dir / item.id
     folder.mkdir(parents=True, exist_ok=True)
