@@ -219,3 +219,20 @@ def test_no_viewer_extra_is_needed():
     project = tomllib.loads((Path(__file__).parent.parent / "pyproject.toml").read_text())
     names = {d.split(">")[0].split("=")[0].strip() for d in project["project"]["dependencies"]}
     assert {"glfw", "imgui-bundle", "pyrr", "tomli-w"} <= names
+
+
+def test_background_flag_as_batch_has_it(tmp_path, capsys, renderer):
+    """``render --background``: a linear colour, or transparent (RGBA), as for a batch."""
+    out = tmp_path / "b.png"
+    code, err = run(["render", "-o", str(out), "--size", "40x30", "--background",
+                     "transparent"], capsys)
+    assert code == 0, err
+    assert np.asarray(Image.open(out))[0, 0, 3] == 0
+    code, err = run(["render", "-o", str(out), "--size", "40x30", "--background", "1,0,0",
+                     "--color-space", "linear"], capsys)
+    assert code == 0, err
+    assert tuple(np.asarray(Image.open(out))[0, 0]) == (255, 0, 0)
+    with pytest.raises(SystemExit) as exited:
+        run(["render", "-o", str(out), "--background", "red"], capsys)
+    assert exited.value.code == 2
+    assert "argument --background: expected R,G,B" in capsys.readouterr().err

@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from phongview.app.options import add_scene_options, resolve_scene
+from phongview.app.options import BACKGROUND_HELP, add_scene_options, background, resolve_scene
 from phongview.errors import PhongviewError
 from phongview.io.video import MAX_FPS, MAX_FRAMES, check_fps, check_frames, fps_expected
 from phongview.model.views import MAX_VIEWS
@@ -162,8 +162,7 @@ def _batch_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--size", type=_size, help="WIDTHxHEIGHT in pixels")
     p.add_argument("--msaa", type=_samples, help="MSAA samples (0 or 1 = off)")
     p.add_argument("--color-space", choices=("srgb", "linear"))
-    p.add_argument("--background", type=_colour, metavar="R,G,B",
-                   help="linear RGB, 0..1, or 'transparent' (RGBA, coverage in alpha)")
+    p.add_argument("--background", type=background, metavar="R,G,B", help=BACKGROUND_HELP)
     p.add_argument("--normals", choices=("auto", "smooth", "flat"))
     p.add_argument("--views", default="front,side,top,iso",
                    help="names (front,side,top,iso), N (spread evenly over the sphere) or "
@@ -191,16 +190,6 @@ def _batch_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--device", type=int, metavar="K",
                    help="the EGL device to render on (default: the CUDA_VISIBLE_DEVICES one, "
                         "else 0); GLCONTEXT_DEVICE_INDEX overrides it")
-
-
-def _colour(text: str) -> tuple[float, float, float] | str:
-    if text == "transparent":
-        return text
-    try:
-        r, g, b = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected R,G,B such as 0,0,0, got {text!r}") from None
-    return r, g, b
 
 
 def cmd_batch(args: argparse.Namespace) -> int:

@@ -56,12 +56,28 @@ def _degrees(text: str) -> float:
     return value
 
 
+def background(text: str) -> tuple[float, float, float] | str:
+    """``--background``: linear R,G,B, or "transparent"."""
+    if text == "transparent":
+        return text
+    try:
+        r, g, b = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected R,G,B such as 0,0,0, or transparent, got "
+                                         f"{text!r}") from None
+    return r, g, b
+
+
+BACKGROUND_HELP = "linear RGB, 0..1, or 'transparent' (RGBA, coverage in alpha)"
+
+
 def add_scene_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("mesh", nargs="?", help="mesh file (overrides the scene's mesh)")
     p.add_argument("--scene", help="scene file (TOML); default: the bundled default scene")
     p.add_argument("--size", type=_size, help="WIDTHxHEIGHT in pixels")
     p.add_argument("--msaa", type=_samples, help="MSAA samples (0 or 1 = off)")
     p.add_argument("--color-space", choices=COLOR_SPACES)
+    p.add_argument("--background", type=background, metavar="R,G,B", help=BACKGROUND_HELP)
     p.add_argument("--normals", choices=NORMALS_MODES, help="normals mode for the mesh")
     p.add_argument("--crease-angle", type=_degrees, metavar="DEG",
                    help="split normals where faces meet at a sharper angle (default for "
@@ -93,6 +109,10 @@ def _apply_flags(scene: Scene, args: argparse.Namespace) -> Scene:
         render["msaa"] = args.msaa
     if args.color_space:
         render["color_space"] = args.color_space
+    if args.background == "transparent":
+        render["transparent"] = True
+    elif args.background is not None:
+        render["background"], render["transparent"] = args.background, False
     if render:
         scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render, **render))
     if scene.mesh is not None and (args.normals or args.crease_angle is not None):
