@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -570,6 +571,7 @@ def test_sigterm_to_the_process_group_leaves_no_temporary_file(needs_gl, tmp_pat
     os.killpg(proc.pid, signal.SIGTERM)
     _, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 128 + signal.SIGTERM, stderr
+    assert stderr.strip().splitlines()[-1] == "phongview: error: stopped by SIGTERM"
     assert "Traceback" not in stderr, stderr
     assert not list(out.rglob("*.tmp")), list(out.rglob("*.tmp"))
 
@@ -649,9 +651,11 @@ def test_malformed_manifests_and_flags_are_one_line(tmp_path):
             (json.dumps({"path": sphere, "scene": 5}).encode(), '"scene" must be an object'),
             (json.dumps({"path": sphere + "\0"}).encode(), "NUL character"),
             (json.dumps({"path": sphere, "id": "index.jsonl"}).encode(), "not index.jsonl"),
-            (b"[" * 100_000 + b"\n", 'expected a JSON object with a "path"')):
+            (b"[" * 100_000 + b"\n", "not valid JSON (too deeply nested)"),
+            (b'{"path": "a.obj", "id": "x\n', "not valid JSON (Unterminated string"),
+            (b'["a.obj"]\n', 'expected a JSON object with a "path"')):
         jsonl.write_bytes(content)
-        with pytest.raises(PhongviewError, match=message):
+        with pytest.raises(PhongviewError, match=re.escape(message)):
             collect([str(jsonl)])
     for flags, name in ((["--views", "10000000"], "at most 10,000 views"),
                         (["--timeout", "-1"], "--timeout"), (["--timeout", "nan"], "--timeout"),

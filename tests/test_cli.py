@@ -149,6 +149,8 @@ BAD_INPUTS = {
     "no workers": (lambda t: ["batch", str(t), "--workers", "0"], "number of workers"),
     "missing output dir": (lambda t: ["render", "-o", str(t / "no" / "x.png")], "directory"),
     "missing scene": (lambda t: ["render", "--scene", str(t / "none.toml")], "not found"),
+    "a device": (lambda t: ["render", os.devnull], "is not a regular file"),
+    "an unsigned up axis of no name": (lambda t: ["render", "--up", "W"], "argument --up"),
 }
 
 

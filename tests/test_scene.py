@@ -145,3 +145,13 @@ def test_a_camera_beyond_floating_point_is_refused_where_it_is_made():
                                                    r"within \+-1e\+150"):
         phongview.Camera(position=(1e308, 1e308, 0.0), target=(-1e308, -1e308, 0.0))
     assert phongview.Camera(position=(1e100, 0.0, 0.0)).position[0] == 1e100
+
+
+def test_an_up_axis_may_be_written_without_its_sign_or_in_lower_case():
+    """``Z`` means +Z (a new user typed ``--up Z`` and was offered -Z)."""
+    from phongview.scene.data import Framing
+
+    assert [Framing(up=u).up for u in ("Z", "z", "+z", "-y", " x ")] == ["+Z", "+Z", "+Z", "-Y",
+                                                                        "+X"]
+    with pytest.raises(phongview.SceneError, match="framing.up"):
+        Framing(up="w")

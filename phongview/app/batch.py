@@ -109,10 +109,12 @@ def collect(inputs: Sequence[str]) -> list[Item]:
             items.append(Item(path.name, path))
         else:
             raise PhongviewError(f"batch input not found: {path}")
-    ids = [item.id for item in items]
-    if len(set(ids)) != len(ids):
-        twice = next(i for i in ids if ids.count(i) > 1)
-        raise PhongviewError(f"two items have the id {twice!r}: give manifest ids")
+    seen: dict[str, Item] = {}
+    for item in items:
+        if (first := seen.setdefault(item.id, item)) is not item:
+            inputs_of = "" if first.path == item.path else f" ({first.path} and {item.path})"
+            raise PhongviewError(f"two items have the id {item.id!r}{inputs_of}: each needs "
+                                 "its own (a manifest's \"id\" sets it)")
     return items
 
 
@@ -133,6 +135,10 @@ def _manifest(path: Path) -> Iterator[Item]:
         where = f"{path.name}:{number}"
         try:
             record = json.loads(line)
+        except (ValueError, RecursionError) as exc:
+            message = exc.msg if isinstance(exc, json.JSONDecodeError) else "too deeply nested"
+            raise PhongviewError(f"{where}: not valid JSON ({message})") from None
+        try:
             mesh = path.parent / record["path"]
             item = Item(_default_id(str(record["path"])), mesh, record.get("scene", {}))
         except (ValueError, KeyError, TypeError, RecursionError):

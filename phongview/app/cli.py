@@ -637,8 +637,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PhongviewError as exc:
         _print_error(exc)
     except KeyboardInterrupt as exc:  # Ctrl+C, or a signal that _stop_cleanly_on_signals took
-        print("phongview: error: interrupted", file=sys.stderr)
-        return 128 + getattr(exc, "signum", signal.SIGINT)  # as a shell reports a signal
+        signum = getattr(exc, "signum", signal.SIGINT)
+        said = "interrupted" if signum == signal.SIGINT else \
+            f"stopped by {signal.Signals(signum).name}"
+        print(f"phongview: error: {said}", file=sys.stderr)
+        return 128 + signum  # as a shell reports a signal
     except MemoryError:
         print("phongview: error: out of memory", file=sys.stderr)
     except OSError as exc:  # the system refused a path: too long a name, no permission...

@@ -19,6 +19,7 @@ from phongview.scene.data import (
     MeshSource,
     Scene,
     as_samples,
+    up_axis_name,
 )
 from phongview.scene.file import default_scene, load_scene
 
@@ -83,7 +84,8 @@ def add_scene_options(p: argparse.ArgumentParser) -> None:
                    help="split normals where faces meet at a sharper angle (default for "
                         f"meshes without stored normals: {DEFAULT_CREASE_ANGLE:g})")
     p.add_argument("--view", choices=VIEW_NAMES, help="framing direction when there is no camera")
-    p.add_argument("--up", choices=UP_AXIS_NAMES, help="up axis for the automatic framing")
+    p.add_argument("--up", type=up_axis_name, choices=UP_AXIS_NAMES,
+                   help="up axis for the automatic framing (Z alone is +Z)")
 
 
 def resolve_scene(args: argparse.Namespace) -> Scene:

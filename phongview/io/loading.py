@@ -39,7 +39,8 @@ def _check_file(path: Path) -> None:
     if path.is_dir():
         raise MeshError(f"{path} is a directory, not a mesh file")
     if not path.is_file():
-        raise MeshError(f"mesh file not found: {path}")
+        raise MeshError(f"{path} is not a regular file (a device or a pipe), not a mesh file"
+                        if path.exists() else f"mesh file not found: {path}")
     size = path.stat().st_size
     if size == 0:
         raise MeshError(f"mesh file is empty: {path}")

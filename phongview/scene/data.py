@@ -32,6 +32,16 @@ LIGHT_TYPES = ("directional", "point")
 LIGHT_SPACES = ("world", "camera")
 VIEW_NAMES = ("front", "back", "side", "top", "iso")
 UP_AXIS_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
+
+
+def up_axis_name(value: Any) -> Any:
+    """An up axis as written by people: ``z`` and ``Z`` are ``+Z`` (anything else as given,
+    for the check to name)."""
+    if isinstance(value, str) and value.strip().upper().lstrip("+") in ("X", "Y", "Z"):
+        return "+" + value.strip().upper().lstrip("+")
+    if isinstance(value, str) and value.strip().upper() in UP_AXIS_NAMES:
+        return value.strip().upper()
+    return value
 #: Degrees: ``auto`` normals split where faces meet at a sharper angle (VTK's
 #: vtkPolyDataNormals feature angle and Blender's auto smooth use about this value).
 DEFAULT_CREASE_ANGLE = 30.0
@@ -377,7 +387,7 @@ class Framing:
 
     def __post_init__(self) -> None:
         _set(self, "view", as_choice("framing.view", self.view, VIEW_NAMES))
-        _set(self, "up", as_choice("framing.up", self.up, UP_AXIS_NAMES))
+        _set(self, "up", as_choice("framing.up", up_axis_name(self.up), UP_AXIS_NAMES))
 
 
 #: What a mesh shown alone gets (``Scene.from_mesh``): the bundled scene states the same
