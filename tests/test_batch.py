@@ -282,8 +282,11 @@ def test_view_sets_are_deterministic():
     assert all(np.array_equal(x[1], y[1]) for x, y in zip(r1, r2, strict=True))
     assert not np.array_equal(parse_views("random:5", seed=4)[0][1], r1[0][1])
     assert [n for n, _ in parse_views("front,top")] == ["front", "top"]
-    with pytest.raises(phongview.PhongviewError):
+    with pytest.raises(phongview.PhongviewError, match="a count N >= 1"):
         parse_views("0")
+    with pytest.raises(phongview.PhongviewError, match="front is named twice"):
+        parse_views("front,top,front")  # both would write front.png
+    assert [n for n, _ in parse_views("front, top")] == ["front", "top"]
 
 
 #: AOV bounds: depth within 1e-4 of the sphere's radius (float32 on the GPU, and the

@@ -62,10 +62,14 @@ def parse_views(spec: str, seed: int = 0, up: str = "+Y") -> list[View]:
         elif text.startswith("random:"):
             views = random_views(_positive(int(text.removeprefix("random:"))), seed)
         else:
-            views = [(name, _unit(np.asarray(VIEWS[name][0]))) for name in text.split(",")]
+            names = [name.strip() for name in text.split(",")]
+            views = [(name, _unit(np.asarray(VIEWS[name][0]))) for name in names]
     except (KeyError, ValueError):
-        raise PhongviewError(f"--views: expected names ({', '.join(VIEWS)}), a count N or "
-                             f"random:N, got {spec!r}") from None
+        raise PhongviewError(f"--views: expected names ({', '.join(VIEWS)}), a count N >= 1 "
+                             f"or random:N, got {spec!r}") from None
+    twice = [name for name, _ in views if [n for n, _ in views].count(name) > 1]
+    if twice:  # both would write <name>.png
+        raise PhongviewError(f"--views: {twice[0]} is named twice, got {spec!r}")
     return turned(views, up)
 
 
