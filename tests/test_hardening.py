@@ -110,12 +110,12 @@ def test_a_typo_suggests_the_nearest(args, near):
 
 
 def test_a_subcommands_unknown_flag_names_its_help_and_where_the_flag_lives():
-    """Found by a new-user trial: render --background said "did you mean '--background'?"
-    (a batch flag) and pointed to the top-level help."""
-    proc = cli("render", "--background", "transparent")
+    """Found by a new-user trial: render --background (then a batch flag) said "did you
+    mean '--background'?" and pointed to the top-level help. --workers is batch's alone."""
+    proc = cli("render", "--workers", "2")
     assert proc.returncode == 2
-    assert "--background is an option of phongview batch" in proc.stderr
-    assert "did you mean '--background'" not in proc.stderr
+    assert "--workers is an option of phongview batch" in proc.stderr
+    assert "did you mean '--workers'" not in proc.stderr
     assert proc.stderr.rstrip().endswith("(see phongview render --help)")
     proc = cli("batch", "x", "-o", "y", "--turntabel", "3")
     assert "(see phongview batch --help)" in proc.stderr

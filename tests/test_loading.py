@@ -461,3 +461,42 @@ def test_a_gzipped_mesh_reads_as_its_plain_file(tmp_path):
     assert mesh.triangle_count == plain.triangle_count
     assert np.allclose(np.sort(mesh.surfaces[0].positions, axis=0),
                        np.sort(plain.surfaces[0].positions, axis=0))
+
+
+def _load(path: Path) -> phongview.geometry.mesh.Mesh:
+    return load_mesh(phongview.MeshSource(path))
+
+
+def test_what_a_file_names_and_is_not_there_is_a_warning(tmp_path):
+    """A missing MTL library (on the fast path and on trimesh's) and a PLY's missing
+    TextureFile had rendered without a word; a found one says nothing."""
+    triangle = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+    (tmp_path / "plain.obj").write_text("mtllib gone.mtl\n" + triangle)
+    (tmp_path / "coloured.obj").write_text("mtllib gone.mtl\n" + triangle.replace(
+        "0\n", "0 1 0 0\n"))  # vertex colours: trimesh's path
+    (tmp_path / "found.obj").write_text("mtllib here.mtl\n" + triangle)
+    (tmp_path / "here.mtl").write_text("newmtl m\nKd 1 0 0\n")
+    (tmp_path / "a.ply").write_text(
+        "ply\nformat ascii 1.0\ncomment TextureFile gone uv.png\nelement vertex 3\n"
+        "property float x\nproperty float y\nproperty float z\nelement face 1\n"
+        "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+    for name, said in (("plain.obj", "material library 'gone.mtl' not found"),
+                       ("coloured.obj", "material library 'gone.mtl' not found"),
+                       ("a.ply", "texture 'gone uv.png' not found")):
+        assert any(said in w for w in _load(tmp_path / name).warnings), name
+    assert _load(tmp_path / "found.obj").warnings == ()
+
+
+def test_a_missing_buffer_and_a_face_past_the_vertices_are_said_plainly(tmp_path):
+    gltf = tmp_path / "cube.gltf"
+    gltf.write_text('{"asset": {"version": "2.0"}, "buffers": [{"uri": "cube.bin", '
+                    '"byteLength": 36}], "bufferViews": [{"buffer": 0, "byteLength": 36}], '
+                    '"accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, '
+                    '"type": "VEC3"}], "meshes": [{"primitives": [{"attributes": '
+                    '{"POSITION": 0}}]}], "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}]}')
+    with pytest.raises(MeshError, match="the file cube.bin it refers to is not beside it"):
+        _load(gltf)
+    obj = tmp_path / "past.obj"
+    obj.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 12//1\n")
+    with pytest.raises(MeshError, match="a face refers to a vertex that is not there"):
+        _load(obj)

@@ -252,8 +252,8 @@ def _obj(path: Path) -> FastRead:
     v = _floats(parsed.v, 3)
     vt = _floats([" ".join(line.split()[:2]) for line in parsed.vt], 2)
     vn = _floats(parsed.vn, 3)
-    mtl = materials.read_mtl_libraries(path, parsed.mtllibs)  # the OBJ is read once
     read = FastRead([])
+    mtl = materials.read_mtl_libraries(path, parsed.mtllibs, read.notes)  # read once
     for name, faces in parsed.faces.items():
         if faces:
             look_for = materials.mtl_look_factory(path, mtl, name, read.notes)

@@ -8,6 +8,7 @@ coordinates in float64 (node transforms, inverse-transpose normals, mirrored win
 from __future__ import annotations
 
 import logging
+import re
 import warnings
 from collections import OrderedDict
 from pathlib import Path
@@ -115,6 +116,12 @@ def _read(path: Path) -> Any:
         detail = text[0] if text else type(exc).__name__
         if "allow_anywhere" in str(exc):  # trimesh's resolver refused a path: say it plainly
             detail = "it refers to a file outside its folder, which phongview does not read"
+        elif isinstance(exc, IndexError) and (bad := re.search(
+                r"index (-?\d+) is out of bounds for axis 0 with size (\d+)", str(exc))):
+            detail = (f"a face refers to a vertex that is not there (index {bad.group(1)}, "
+                      f"counting from 0, of {bad.group(2)} vertices)")
+        elif isinstance(exc, FileNotFoundError) and exc.args and exc.filename is None:
+            detail = f"the file {exc.args[0]!s} it refers to is not beside it"  # a buffer
         ext = "".join(path.suffixes[-2:]) or path.name
         raise MeshError(f"cannot read {path.name} ({ext} file): {detail}") from None
 
@@ -130,17 +137,19 @@ def load_mesh(source: MeshSource) -> Mesh:
     path = Path(source.path)
     _check_file(path)
     fast = read_fast(path)
+    header_notes = materials.ply_texture_notes(path)  # trimesh would say nothing
     if fast is not None:
-        fast_notes = list(fast.notes)
+        fast_notes = [*header_notes, *fast.notes]
         fast_surfaces = [s for raw in fast.geometries if (s := build_surface(
             raw, np.eye(4), source, path, fast_notes)) is not None]
         return finish_mesh(fast_surfaces, path, fast_notes, "no triangles")
     loaded = _read(path)
-    mtl = materials.read_mtl_overrides(path)
+    notes = list(header_notes)
+    mtl = materials.read_mtl_overrides(path, notes)
     try:
         doc = materials.gltf_json(path)  # parsed once: wrap modes and missing images
         return mesh_from_trimesh(loaded, source, path, mtl, materials.wrap_modes(doc, mtl),
-                                 materials.missing_gltf_textures(path, doc))
+                                 materials.missing_gltf_textures(path, doc), notes)
     except ValueError as exc:  # trimesh walking a malformed scene graph (a node cycle)
         if not _raised_in_a_library(exc):
             raise  # ours (SceneError among them): as it is

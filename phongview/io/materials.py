@@ -107,8 +107,29 @@ def missing_texture_note(model: Path, name: str) -> str:
     return f"{model.name}: texture {name!r} could not be loaded; using plain diffuse"
 
 
-def read_mtl_overrides(obj_path: Path) -> dict[str, dict[str, Any]]:
-    """The MTL values for an OBJ file, read from its mtllib lines (same directory only)."""
+def ply_texture_notes(path: Path) -> list[str]:
+    """A note for each texture a PLY header names (``comment TextureFile NAME``) that is not
+    there to read: trimesh then renders without it, saying nothing."""
+    if path.suffix.lower() != ".ply":
+        return []
+    try:
+        with open(path, "rb") as f:
+            head = f.read(1 << 16)
+    except OSError:
+        return []
+    head = head.split(b"end_header", 1)[0]
+    names = [m.group(1).decode("utf-8", "replace").strip()
+             for m in re.finditer(rb"^comment[ \t]+TextureFile[ \t]+(.+?)[ \t]*\r?$", head,
+                                  re.MULTILINE)]
+    return [missing_texture_note(path, name) for name in names
+            if not ((path.parent / name).resolve().is_relative_to(path.parent.resolve())
+                    and (path.parent / name).is_file())]
+
+
+def read_mtl_overrides(obj_path: Path, notes: list[str] | None = None
+                       ) -> dict[str, dict[str, Any]]:
+    """The MTL values for an OBJ file, read from its mtllib lines (same directory only); a
+    library that is not there is a note."""
     if obj_path.suffix.lower() != ".obj":
         return {}
     try:
@@ -118,20 +139,29 @@ def read_mtl_overrides(obj_path: Path) -> dict[str, dict[str, Any]]:
         return {}
     names = [m.group(1).decode("utf-8", "replace").strip()
              for m in re.finditer(rb"^mtllib[ \t]+(.+?)[ \t]*$", head, re.MULTILINE)]
-    return read_mtl_libraries(obj_path, names)
+    return read_mtl_libraries(obj_path, names, notes)
 
 
-def read_mtl_libraries(obj_path: Path, names: list[str]) -> dict[str, dict[str, Any]]:
-    """The MTL files ``names`` beside ``obj_path`` (never outside its folder), parsed."""
+def read_mtl_libraries(obj_path: Path, names: list[str], notes: list[str] | None = None
+                       ) -> dict[str, dict[str, Any]]:
+    """The MTL files ``names`` beside ``obj_path`` (never outside its folder), parsed; one
+    that is missing, outside or unreadable is a note (its materials are the defaults)."""
     out: dict[str, dict[str, Any]] = {}
     for name in names:
         mtl = (obj_path.parent / name).resolve()
-        if not mtl.is_relative_to(obj_path.parent.resolve()) or not mtl.is_file():
-            continue  # never read outside the model's directory
-        try:
-            out.update(parse_mtl(mtl.read_text("utf-8", "replace")))
-        except OSError:
-            continue
+        why = None
+        if not mtl.is_relative_to(obj_path.parent.resolve()):
+            why = "is outside the model's folder (not read)"  # never read outside it
+        elif not mtl.is_file():
+            why = "not found"
+        else:
+            try:
+                out.update(parse_mtl(mtl.read_text("utf-8", "replace")))
+            except OSError as exc:
+                why = f"unreadable ({exc.strerror})"
+        if why is not None and notes is not None:
+            notes.append(f"{obj_path.name}: material library {name!r} {why}; using the "
+                         "default material")
     return out
 
 

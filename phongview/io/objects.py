@@ -53,12 +53,14 @@ def _what(geometries: list[Any]) -> str:
 def mesh_from_trimesh(loaded: Any, source: MeshSource, path: Path,
                       mtl: dict[str, dict[str, Any]] | None = None,
                       wraps: dict[str, tuple[str, str]] | None = None,
-                      missing: dict[str, dict[str, str]] | None = None) -> Mesh:
+                      missing: dict[str, dict[str, str]] | None = None,
+                      notes: list[str] | None = None) -> Mesh:
     """A ``Mesh`` from what trimesh loaded (a Trimesh or a Scene, from a file or made in
-    Python), with its materials: the one conversion every trimesh object goes through."""
+    Python), with its materials: the one conversion every trimesh object goes through.
+    ``notes``: the loader's warnings so far (a missing MTL library)."""
     trimesh = trimesh_module()
     mtl, wraps, missing = mtl or {}, wraps or {}, missing or {}
-    notes: list[str] = []
+    notes = list(notes or [])
     surfaces = []
     all_geometry = []
     for world_from_model, geometry in _instances(loaded):
