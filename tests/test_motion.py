@@ -419,7 +419,7 @@ def test_sigterm_stops_a_clip_as_ctrl_c_does(needs_gl, tmp_path):
     proc.send_signal(signal.SIGTERM)
     _, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 128 + signal.SIGTERM, stderr
-    assert stderr.strip().splitlines()[-1] == "phongview: error: interrupted"
+    assert stderr.strip().splitlines()[-1] == "phongview: error: stopped by SIGTERM"
     assert not [p for p in tmp_path.rglob("*") if p.is_file()]
 
 
