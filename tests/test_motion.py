@@ -499,3 +499,27 @@ def test_a_camera_path_is_checked_before_any_frame(tmp_path, records, said):
     path.write_text(json.dumps(records))
     with pytest.raises(phongview.PhongviewError, match=re_escape(said)):
         read_camera_path(path)
+
+
+@pytest.mark.parametrize("encoder", ["ffmpeg", "pillow"])
+def test_a_transparent_renders_frames_stay_rgba_where_the_model_fills_them(tmp_path,
+                                                                          monkeypatch, encoder):
+    """RGB or RGBA follows the render's setting, not the pixels: a close-up frame of a
+    transparent clip, opaque everywhere, is RGBA like its other frames (a review found a
+    mixed sequence)."""
+    from phongview.io.output import write_image
+    from phongview.io.video import open_clip
+
+    if encoder == "pillow":
+        monkeypatch.setitem(sys.modules, "av", None)
+    else:
+        pytest.importorskip("av")
+    opaque = np.full((6, 8, 4), 200, np.uint8)
+    opaque[..., 3] = 255
+    for transparent, mode in ((True, "RGBA"), (False, "RGB")):
+        folder = tmp_path / f"{transparent}"
+        with open_clip(folder / "%d.png", transparent=transparent) as clip:
+            clip.add(opaque)
+        assert Image.open(folder / "0.png").mode == mode
+        write_image(folder / "still.png", opaque, transparent=transparent)
+        assert Image.open(folder / "still.png").mode == mode

@@ -208,7 +208,8 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
         image, depth, normal = render_view(renderer, scene, mesh, camera, bool(job.aovs))
         if depth is not None and normal is not None:
             write_aovs(folder, name, job.aovs, depth, normal)
-        write_image(folder / f"{name}.png", image, scene.render.color_space)
+        write_image(folder / f"{name}.png", image, scene.render.color_space,
+                    scene.render.transparent)
         records.append({"view": name, **camera_record(camera, mesh.view_bounds, w, h)})
         files.append(f"{name}.png")
     write_atomic(folder / "transforms.json",

@@ -480,7 +480,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         drawn = time.perf_counter()
         log.info("drew %dx%d in %.2f s (programs and uploads included)", scene.render.width,
                  scene.render.height, drawn - made)
-    write_image(output, image, scene.render.color_space)
+    write_image(output, image, scene.render.color_space, scene.render.transparent)
     log.info("encoded and wrote in %.2f s", time.perf_counter() - drawn)
     log.log(SUCCESS, "wrote %s", output)
     return 0

@@ -168,7 +168,8 @@ class Viewer:
         path = Path.cwd() / f"{stem}-screenshot.png"
         try:
             scene = self.frame_scene()
-            write_image(path, self.renderer.render(scene, self.mesh), scene.render.color_space)
+            write_image(path, self.renderer.render(scene, self.mesh), scene.render.color_space,
+                        scene.render.transparent)
             self.state.message = f"screenshot {path}"
         except PhongviewError as exc:
             self.state.message = f"error: {exc}"

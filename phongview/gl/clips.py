@@ -110,7 +110,8 @@ def write_clip(renderer: Renderer, scene: Scene, mesh: Mesh, cameras: Sequence[C
     """Render ``cameras`` and write them to ``output`` as a clip, atomically: an error or
     Ctrl+C leaves no file, and no frames, behind."""
     check_buffered(output, len(cameras), scene.render.width, scene.render.height)
-    writer: ClipWriter = open_clip(output, fps, dither, scene.render.color_space)
+    writer: ClipWriter = open_clip(output, fps, dither, scene.render.color_space,
+                                   scene.render.transparent)
     with writer:
         render_frames(renderer, scene, mesh, cameras, writer.add)
 
@@ -122,7 +123,8 @@ class ClipJob:
     def __init__(self, scene: Scene, mesh: Mesh, cameras: Sequence[Camera], output: Path,
                  fps: float = 30.0) -> None:
         self.scene, self.mesh, self.cameras, self.output = scene, mesh, list(cameras), output
-        self.writer = open_clip(output, fps, color_space=scene.render.color_space)
+        self.writer = open_clip(output, fps, color_space=scene.render.color_space,
+                                transparent=scene.render.transparent)
         self.done = 0
 
     def step(self, renderer: Renderer) -> bool:

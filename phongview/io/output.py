@@ -40,14 +40,16 @@ def image_format(path: Path) -> tuple[str, bool]:
     return found
 
 
-def write_image(path: Path, rgba: np.ndarray, color_space: str = "srgb") -> None:
+def write_image(path: Path, rgba: np.ndarray, color_space: str = "srgb",
+                transparent: bool = False) -> None:
     """Write an (H, W, 4) uint8 image atomically (or (H, W, 3), or (H, W) for one channel),
-    in the format ``path``'s extension names; RGB where no pixel is transparent. PNGs say how
-    to read their values: an sRGB chunk for sRGB output, gAMA 1.0 for linear."""
+    in the format ``path``'s extension names: RGBA for a ``transparent`` render (where the
+    format keeps alpha), else RGB. PNGs say how to read their values: an sRGB chunk for sRGB
+    output, gAMA 1.0 for linear."""
     from PIL import Image
 
     fmt, alpha = image_format(path)
-    array = without_opaque_alpha(np.asarray(rgba), keep=alpha)
+    array = channels_to_write(np.asarray(rgba), keep_alpha=transparent and alpha)
     image = Image.fromarray(array, "L" if array.ndim == 2 else "RGBA" if array.shape[2] == 4
                             else "RGB")
     options: dict[str, object] = {}
@@ -60,11 +62,12 @@ def write_image(path: Path, rgba: np.ndarray, color_space: str = "srgb") -> None
     write_atomic_with(path, lambda f: image.save(f, format=fmt, **options))
 
 
-def without_opaque_alpha(image: np.ndarray, keep: bool = True) -> np.ndarray:
-    """``image`` C-contiguous, RGB where it is RGBA and its alpha says nothing: every pixel
-    opaque (or ``keep`` False: a format without alpha). An opaque render's alpha is all 255;
-    dropping it makes a PNG frame 15% smaller and a fifth faster to encode."""
-    if image.ndim == 3 and image.shape[2] == 4 and (not keep or image[..., 3].min() == 255):
+def channels_to_write(image: np.ndarray, keep_alpha: bool) -> np.ndarray:
+    """``image`` C-contiguous, RGB where it is RGBA and its alpha is not to be kept. Decided
+    by the render's setting, not by the pixels: a transparent render's frames stay RGBA when
+    the model fills one of them. An opaque render's alpha is all 255; dropping it makes a PNG
+    frame 15% smaller and a fifth faster to encode."""
+    if image.ndim == 3 and image.shape[2] == 4 and not keep_alpha:
         image = image[..., :3]
     return np.ascontiguousarray(image)
 

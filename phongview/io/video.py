@@ -23,8 +23,8 @@ from phongview.errors import PhongviewError
 from phongview.io.atomic import write_atomic, write_atomic_with
 from phongview.io.output import (
     PNG_COMPRESS_LEVEL,
+    channels_to_write,
     image_format,
-    without_opaque_alpha,
     write_image,
 )
 
@@ -221,8 +221,10 @@ class _Numbered(ClipWriter):
     left a core idle whenever the renderer waited for it: 1.28 against 1.20x the render-only
     loop with two, medians of nine interleaved rounds of the bench's turntable."""
 
-    def __init__(self, path: Path, fps: float, color_space: str = "srgb") -> None:
+    def __init__(self, path: Path, fps: float, color_space: str = "srgb",
+                 transparent: bool = False) -> None:
         super().__init__(path, fps)
+        self.transparent = transparent
         if len(_FRAME_NUMBER.findall(self.path.name)) != 1 or "%" in self.path.parent.name:
             raise PhongviewError(f"{path}: a frame pattern has one frame number, in the file "
                                  "name, such as frames/%04d.png")
@@ -269,10 +271,10 @@ class _Numbered(ClipWriter):
     def _write(self, out: Path, rgba: np.ndarray) -> None:
         if self.png:
             if getattr(self.local, "png", None) is None:
-                self.local.png = _FfmpegPng(self.color_space)
+                self.local.png = _FfmpegPng(self.color_space, self.transparent)
             write_atomic(out, self.local.png.encode(rgba))
         else:
-            write_image(out, rgba, self.color_space)
+            write_image(out, rgba, self.color_space, self.transparent)
 
     def _stop(self, cancel: bool) -> list[Future[None]]:
         """End the threads (``cancel``: frames not yet started are dropped); the frames that
@@ -332,10 +334,11 @@ class _FfmpegPng:
     for linear), with FFmpeg's cHRM beside them. A frame of another size than the one before
     gets an encoder of its own (one would rescale it)."""
 
-    def __init__(self, color_space: str) -> None:
+    def __init__(self, color_space: str, transparent: bool = False) -> None:
         import av
 
         self.av = av
+        self.transparent = transparent  # RGBA frames; else RGB
         self.ctx: Any = None  # the codec context, made at the first frame of each size
         # ITU-T H.273 code points: transfer 13 is sRGB, 8 linear; primaries 1 are BT.709/sRGB.
         self.trc = 13 if color_space == "srgb" else 8
@@ -350,7 +353,7 @@ class _FfmpegPng:
         return True
 
     def encode(self, rgba: np.ndarray) -> bytes:
-        image = without_opaque_alpha(rgba)  # RGB where nothing is transparent, as stills
+        image = channels_to_write(rgba, self.transparent)  # RGBA for transparent, as stills
         h, w = image.shape[:2]
         pix_fmt = "rgba" if image.shape[2] == 4 else "rgb24"
         if self.ctx is None or (self.ctx.width, self.ctx.height, self.ctx.pix_fmt) != (
@@ -405,13 +408,14 @@ def is_clip_only(path: str | Path) -> bool:
 
 
 def open_clip(path: str | Path, fps: float = 30.0, dither: bool = False,
-              color_space: str = "srgb") -> ClipWriter:
+              color_space: str = "srgb", transparent: bool = False) -> ClipWriter:
     """The writer for ``path``: .gif, .webp, .mp4, or a pattern with a frame number such
-    as ``frames/%04d.png`` (whose files say ``color_space``). One line for anything else."""
+    as ``frames/%04d.png`` (whose files say ``color_space``, RGBA where ``transparent``).
+    One line for anything else."""
     check_fps(fps)
     path = Path(path)
     if _FRAME_NUMBER.search(str(path)):
-        return _Numbered(path, fps, color_space)
+        return _Numbered(path, fps, color_space, transparent)
     suffix = path.suffix.lower()
     if suffix == ".gif":
         return _Gif(path, fps, dither)
