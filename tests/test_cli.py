@@ -238,3 +238,21 @@ def test_background_flag_as_batch_has_it(tmp_path, capsys, renderer):
         run(["render", "-o", str(out), "--background", "red"], capsys)
     assert exited.value.code == 2
     assert "argument --background: expected R,G,B" in capsys.readouterr().err
+
+
+def test_a_background_colour_is_opaque_over_a_transparent_scene_in_render_and_batch(
+        tmp_path, capsys, renderer):
+    """One meaning of --background for render and batch (a review found batch kept the
+    scene file's transparency under a colour)."""
+    from phongview.app.batch import template_scene
+
+    cow = (Path(__file__).resolve().parents[1] / "assets" / "cow.obj").as_posix()
+    scene = tmp_path / "clear.toml"
+    scene.write_text(f'[mesh]\npath = "{cow}"\n[render]\ntransparent = true\n')
+    batch_scene = template_scene(str(scene), None, None, None, (1.0, 0.0, 0.0), None)
+    assert not batch_scene.render.transparent and batch_scene.render.background == (1, 0, 0)
+    out = tmp_path / "r.png"
+    code, err = run(["render", "--scene", str(scene), "-o", str(out), "--size", "40x30",
+                     "--background", "1,0,0"], capsys)
+    assert code == 0, err
+    assert Image.open(out).mode == "RGB"

@@ -356,6 +356,7 @@ def template_scene(scene_path: str | None, size: tuple[int, int] | None, msaa: i
                    normals: str | None) -> Scene:
     """The settings every item shares: a scene file's (its mesh replaced by each item's),
     or what a mesh alone gets, with the flags applied."""
+    from phongview.app.options import background_settings
     from phongview.scene.data import MESH_AMBIENT, MESH_RENDER, AmbientLight, RenderSettings
     from phongview.scene.file import load_scene
 
@@ -366,10 +367,7 @@ def template_scene(scene_path: str | None, size: tuple[int, int] | None, msaa: i
     settings: dict[str, Any] = {}
     if size:
         settings["width"], settings["height"] = size
-    if background == "transparent":
-        settings["transparent"] = True
-    elif background is not None:
-        settings["background"] = background
+    settings.update(background_settings(background))
     for key, value in (("msaa", msaa), ("color_space", color_space)):
         if value is not None:
             settings[key] = value

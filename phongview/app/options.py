@@ -72,6 +72,16 @@ def background(text: str) -> tuple[float, float, float] | str:
 BACKGROUND_HELP = "linear RGB, 0..1, or 'transparent' (RGBA, coverage in alpha)"
 
 
+def background_settings(value: tuple[float, float, float] | str | None) -> dict[str, Any]:
+    """The render settings ``--background`` stands for (render, view and batch alike): a
+    colour is an opaque background, over a scene file's ``transparent = true`` too."""
+    if value is None:
+        return {}
+    if value == "transparent":
+        return {"transparent": True}
+    return {"background": value, "transparent": False}
+
+
 def add_scene_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("mesh", nargs="?", help="mesh file (overrides the scene's mesh)")
     p.add_argument("--scene", help="scene file (TOML); default: the bundled default scene")
@@ -111,10 +121,7 @@ def _apply_flags(scene: Scene, args: argparse.Namespace) -> Scene:
         render["msaa"] = args.msaa
     if args.color_space:
         render["color_space"] = args.color_space
-    if args.background == "transparent":
-        render["transparent"] = True
-    elif args.background is not None:
-        render["background"], render["transparent"] = args.background, False
+    render.update(background_settings(args.background))
     if render:
         scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render, **render))
     if scene.mesh is not None and (args.normals or args.crease_angle is not None):
