@@ -129,6 +129,12 @@ def test_a_failed_items_line_names_it_once():
     # id is that path inside OUT_DIR, is not written twice.
     assert _item_error("data/nope.obj", "mesh file not found: /data/nope.obj") == \
         "mesh file not found: /data/nope.obj"
+    # A name inside another word is not the file's, and a manifest's own id is no file name.
+    assert _item_error("obj", "cannot read fuze.obj") == "obj: cannot read fuze.obj"
+    assert _item_error("m/a.obj", "cannot read data.obj") == "m/a.obj: cannot read data.obj"
+    assert _item_error("m/c.obj", "texture 'c.obj.png' not found") == \
+        "m/c.obj: texture 'c.obj.png' not found"
+    assert _item_error("1", "index 1 of 2") == "1: index 1 of 2"
 
 
 def test_a_folder_search_finds_compressed_meshes_not_archives(tmp_path):
@@ -656,10 +662,16 @@ def test_malformed_manifests_and_flags_are_one_line(tmp_path):
             (json.dumps({"path": sphere, "id": "index.jsonl"}).encode(), "not index.jsonl"),
             (b"[" * 100_000 + b"\n", "not valid JSON (too deeply nested)"),
             (b'{"path": "a.obj", "id": "x\n', "not valid JSON (Unterminated string"),
-            (b'["a.obj"]\n', 'expected a JSON object with a "path"')):
+            (b'["a.obj"]\n', 'expected a JSON object with a "path"'),
+            (b'{"n": 1' + b"0" * 5000 + b"}\n", "not valid JSON (Exceeds the limit"),
+            ((json.dumps({"path": sphere, "id": "x"}) + "\n" + json.dumps(
+                {"path": sphere, "id": "x/view000.png"})).encode(),
+             "the id 'x/view000.png' lies inside the folder of the item 'x'")):
         jsonl.write_bytes(content)
         with pytest.raises(PhongviewError, match=re.escape(message)):
             collect([str(jsonl)])
+    with pytest.raises(PhongviewError, match="not a regular file"):
+        collect([os.devnull])
     for flags, name in ((["--views", "10000000"], "at most 10,000 views"),
                         (["--timeout", "-1"], "--timeout"), (["--timeout", "nan"], "--timeout"),
                         (["--orbit", "4", "--elevation", "90"], "--elevation")):

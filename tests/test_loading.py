@@ -494,7 +494,7 @@ def test_a_missing_buffer_and_a_face_past_the_vertices_are_said_plainly(tmp_path
                     '"accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, '
                     '"type": "VEC3"}], "meshes": [{"primitives": [{"attributes": '
                     '{"POSITION": 0}}]}], "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}]}')
-    with pytest.raises(MeshError, match="the file cube.bin it refers to is not beside it"):
+    with pytest.raises(MeshError, match="the file cube.bin it refers to is missing"):
         _load(gltf)
     obj = tmp_path / "past.obj"
     obj.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 12//1\n")

@@ -487,7 +487,7 @@ def test_a_scenes_own_camera_starts_the_turntable():
     ([{"foo": 1}], "expected an object with position and target"),
     ([{"position": [1, 1, 1]}], "expected an object with position and target"),
     ([{"position": [1, 1, 1], "target": [0, 0, 0], "fovy": 30}],
-     "unknown key 'fovy' (did you mean 'fov_y'?)"),
+     "unknown key 'camera[0].fovy' (did you mean 'fov_y'?)"),
     ({"camera_angle_x": 0.7, "frames": [{"transform_matrix": [[1, 0, 0, 0]] * 4}]},
      "a NeRF transforms.json holds no phongview cameras"),
 ])

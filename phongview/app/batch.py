@@ -107,15 +107,29 @@ def collect(inputs: Sequence[str]) -> list[Item]:
             items += list(_manifest(path))
         elif path.is_file():
             items.append(Item(path.name, path))
+        elif path.exists():
+            raise PhongviewError(f"batch input is not a regular file (a device or a pipe): "
+                                 f"{path}")
         else:
             raise PhongviewError(f"batch input not found: {path}")
+    _check_ids(items)
+    return items
+
+
+def _check_ids(items: list[Item]) -> None:
+    """Each item needs a folder of its own: no two ids alike, and none inside another's
+    folder (``x`` and ``x/front.png`` would write into each other)."""
     seen: dict[str, Item] = {}
     for item in items:
         if (first := seen.setdefault(item.id, item)) is not item:
             inputs_of = "" if first.path == item.path else f" ({first.path} and {item.path})"
             raise PhongviewError(f"two items have the id {item.id!r}{inputs_of}: each needs "
                                  "its own (a manifest's \"id\" sets it)")
-    return items
+    for item in items:
+        for folder in PurePosixPath(item.id).parents:
+            if str(folder) in seen:
+                raise PhongviewError(f"the id {item.id!r} lies inside the folder of the item "
+                                     f"{str(folder)!r}: give ids that do not nest")
 
 
 def _manifest(path: Path) -> Iterator[Item]:
@@ -136,7 +150,8 @@ def _manifest(path: Path) -> Iterator[Item]:
         try:
             record = json.loads(line)
         except (ValueError, RecursionError) as exc:
-            message = exc.msg if isinstance(exc, json.JSONDecodeError) else "too deeply nested"
+            message = "too deeply nested" if isinstance(exc, RecursionError) else \
+                exc.msg if isinstance(exc, json.JSONDecodeError) else first_line(exc)
             raise PhongviewError(f"{where}: not valid JSON ({message})") from None
         try:
             mesh = path.parent / record["path"]
@@ -201,8 +216,7 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     cameras = view_cameras(scene, mesh, [d for _, d in views])
     folder = job.out_dir / item.id
     folder.mkdir(parents=True, exist_ok=True)
-    clear_earlier_outputs(folder)
-    write_atomic(folder / PENDING_FILE, json.dumps([name for name, _ in job.views]).encode())
+    clear_earlier_outputs(folder, [name for name, _ in job.views])
     records, files = [], []
     for (name, _), camera in zip(job.views, cameras, strict=True):
         image, depth, normal = render_view(renderer, scene, mesh, camera, bool(job.aovs))
@@ -226,25 +240,32 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
 VIEW_SUFFIXES = (".png", *AOV_SUFFIXES.values())
 
 
-def _listed_views(path: Path, done: bool) -> list[str]:
-    """The view names a done marker (records with "view") or a pending list names."""
+def _json_list(path: Path) -> list[Any]:
     try:
         listed = json.loads(path.read_text())
-        return [str(record["view"]) if done else str(record) for record in listed]
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError):
         return []
+    return listed if isinstance(listed, list) else []
 
 
-def clear_earlier_outputs(folder: Path) -> None:
-    """Before an item is rendered again: its done marker first (an interrupted rerun must
-    not count as done), then the files its earlier runs listed (the finished run's and an
-    interrupted one's), so that no view or AOV of other settings is left beside the new
-    ones."""
-    views = _listed_views(folder / DONE_MARKER, True) + _listed_views(folder / PENDING_FILE,
-                                                                      False)
+def _done_views(folder: Path) -> list[str]:
+    """The views a finished run's done marker (cameras.json) records."""
+    return [str(r["view"]) for r in _json_list(folder / DONE_MARKER)
+            if isinstance(r, dict) and "view" in r]
+
+
+def clear_earlier_outputs(folder: Path, planned: list[str]) -> None:
+    """Before an item is rendered (again): list every view that may have files here (an
+    earlier finished run's, an interrupted one's, and the ``planned`` ones) in the pending
+    file, then remove the done marker (a run stopped from here on must not count as done)
+    and the earlier views' files, so that no view or AOV of other settings stays beside the
+    new ones, whenever the run stops."""
+    earlier = [*_done_views(folder), *map(str, _json_list(folder / PENDING_FILE))]
+    write_atomic(folder / PENDING_FILE, json.dumps(list(dict.fromkeys(
+        [*earlier, *planned]))).encode())
     (folder / DONE_MARKER).unlink(missing_ok=True)
-    for name in [f"{v}{suffix}" for v in dict.fromkeys(views) for suffix in VIEW_SUFFIXES] + [
-            "transforms.json", SETTINGS_FILE, PENDING_FILE]:
+    for name in [f"{v}{suffix}" for v in dict.fromkeys(earlier) for suffix in VIEW_SUFFIXES] + [
+            "transforms.json", SETTINGS_FILE]:
         if Path(name).name == name:  # never outside the item's folder
             (folder / name).unlink(missing_ok=True)
 

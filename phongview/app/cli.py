@@ -337,9 +337,10 @@ def _turns(text: str) -> float:
 
     try:
         return check_turns(float(text))
-    except (ValueError, PhongviewError):
-        raise argparse.ArgumentTypeError(f"expected a finite number of turns, got {text!r}") \
-            from None
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of turns, got {text!r}") from None
+    except PhongviewError as exc:  # out of range: the rule's own words
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("turns: ")) from None
 
 
 def _elevation(text: str) -> float:
@@ -385,15 +386,19 @@ def _unwritable(folder: Path) -> str | None:
 def _item_error(item_id: str, error: str) -> str:
     """A failed item's line, naming it once: most errors name the file ("empty.stl holds
     nothing", "cannot read fuze.obj (...)"), whose first mention the item's id replaces."""
+    import re
+
     name = Path(item_id).name
-    if item_id in error:
-        return error
-    if name not in error:
+    after = r"(?![\w/\\-]|\.\w)"  # the name ends there: not "c.obj" of "c.obj.png"
+    if "." not in name:  # a manifest's own id ("1", "duck_red"): no file name to find
         return f"{item_id}: {error}"
-    at = error.index(name)
-    if at > 0 and error[at - 1] in "/\\":  # the error names the file by its path already
-        return error
-    return error.replace(name, item_id, 1)
+    # The file's name as a word of its own: not inside another ("a.obj" in "data.obj"),
+    # and not the end of a path, where the error names the file in full already.
+    found = re.search(rf"(?<![\w./\\-]){re.escape(name)}{after}", error)
+    if found is None:
+        return error if re.search(rf"[/\\]{re.escape(name)}{after}", error) else \
+            f"{item_id}: {error}"
+    return error[:found.start()] + item_id + error[found.end():]
 
 
 def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:

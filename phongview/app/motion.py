@@ -13,13 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from phongview.errors import PhongviewError
+from phongview.errors import PhongviewError, SceneError
 from phongview.gl.clips import render_frames, turntable_for, write_clip
 from phongview.io.atomic import write_atomic
 from phongview.model.motion import keyframe_cameras
-from phongview.scene.data import Camera
-
-CAMERA_KEYS = ("position", "target", "up", "fov_y")
+from phongview.scene.data import Camera, camera_from_fields
 
 
 def _records(path: Path) -> list[Any]:
@@ -63,14 +61,10 @@ def read_camera_path(path: Path, frames: int | None = None) -> list[Camera]:
         if not isinstance(fields, dict) or not {"position", "target"} <= fields.keys():
             raise PhongviewError(f"{path}: camera {i}: expected an object with position "
                                  "and target (and up, fov_y)")
-        for key in fields.keys() - set(CAMERA_KEYS):
-            import difflib  # only for a mistake
-
-            near = difflib.get_close_matches(key, CAMERA_KEYS, n=1)
-            hint = f" (did you mean {near[0]!r}?)" if near else ""
-            raise PhongviewError(f"{path}: camera {i}: unknown key {key!r}{hint}; a camera "
-                                 f"has {', '.join(CAMERA_KEYS)}")
-        cameras.append(Camera(**fields))
+        try:
+            cameras.append(camera_from_fields(f"camera[{i}]", fields))
+        except SceneError as exc:
+            raise PhongviewError(f"{path}: {exc}") from None
     if frames is None:
         return cameras
     try:

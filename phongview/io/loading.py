@@ -113,15 +113,18 @@ def _read(path: Path) -> Any:
                 FORMATS_MODULES else ""
             raise MeshError(f"reading {path.name} needs the module {exc.name}{extra}") from None
         text = str(exc).strip().splitlines()
-        detail = text[0] if text else type(exc).__name__
+        detail = text[0] if text else f"malformed data ({type(exc).__name__} in the reader)"
         if "allow_anywhere" in str(exc):  # trimesh's resolver refused a path: say it plainly
             detail = "it refers to a file outside its folder, which phongview does not read"
         elif isinstance(exc, IndexError) and (bad := re.search(
                 r"index (-?\d+) is out of bounds for axis 0 with size (\d+)", str(exc))):
             detail = (f"a face refers to a vertex that is not there (index {bad.group(1)}, "
                       f"counting from 0, of {bad.group(2)} vertices)")
-        elif isinstance(exc, FileNotFoundError) and exc.args and exc.filename is None:
-            detail = f"the file {exc.args[0]!s} it refers to is not beside it"  # a buffer
+        elif isinstance(exc, FileNotFoundError) and exc.filename is None and len(
+                exc.args) == 1 and isinstance(exc.args[0], str):  # trimesh's resolver's
+            detail = (f"it is not a valid {path.suffix.lstrip('.')} file" if exc.args[0] ==
+                      path.name else f"the file {exc.args[0]} it refers to is missing (its "
+                      "path is relative to the model's folder)")
         ext = "".join(path.suffixes[-2:]) or path.name
         raise MeshError(f"cannot read {path.name} ({ext} file): {detail}") from None
 

@@ -23,7 +23,8 @@ from phongview.scene.data import Camera, Scene
 #: A turntable's elevation stays this far from the poles (looking along the axis has no
 #: "up" to keep).
 MAX_ELEVATION_DEG = 89.0
-#: More turns than this is no turntable: frames a turn apart would land on a fraction of a degree.
+#: A bound on --turns: beyond it the frames' angles (2 pi turns k / N) lose the precision
+#: that places each frame, and no clip has a use for more.
 MAX_TURNS = 1e6
 
 

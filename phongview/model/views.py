@@ -64,12 +64,12 @@ def parse_views(spec: str, seed: int = 0, up: str = "+Y") -> list[View]:
         else:
             names = [name.strip() for name in text.split(",")]
             views = [(name, _unit(np.asarray(VIEWS[name][0]))) for name in names]
+            if len(set(names)) != len(names):  # both would write <name>.png
+                twice = next(name for name in names if names.count(name) > 1)
+                raise PhongviewError(f"--views: {twice} is named twice, got {spec!r}")
     except (KeyError, ValueError):
         raise PhongviewError(f"--views: expected names ({', '.join(VIEWS)}), a count N >= 1 "
                              f"or random:N, got {spec!r}") from None
-    twice = [name for name, _ in views if [n for n, _ in views].count(name) > 1]
-    if twice:  # both would write <name>.png
-        raise PhongviewError(f"--views: {twice[0]} is named twice, got {spec!r}")
     return turned(views, up)
 
 

@@ -224,8 +224,10 @@ LIGHT_KEYS: dict[str, tuple[type, tuple[str, ...]]] = {
 }
 
 
-def check_keys(where: str, given: dict[str, Any], allowed: tuple[str, ...]) -> None:
-    """One line naming the first key of ``given`` not in ``allowed``, with the nearest."""
+def check_keys(where: str, given: dict[str, Any], allowed: tuple[str, ...],
+               what: str = "key", listed: bool = False) -> None:
+    """One line naming the first key of ``given`` not in ``allowed``, with the nearest (and,
+    ``listed``, all that are allowed)."""
     for key in given:
         if key not in allowed:
             import difflib  # only for a mistake: not on every start
@@ -233,7 +235,8 @@ def check_keys(where: str, given: dict[str, Any], allowed: tuple[str, ...]) -> N
             near = difflib.get_close_matches(str(key), allowed, n=1)
             hint = f" (did you mean {near[0]!r}?)" if near else ""
             name = f"{where}.{key}" if where else key
-            raise SceneError(f"unknown key {name!r}{hint}")
+            known = f"; known: {', '.join(allowed)}" if listed else ""
+            raise SceneError(f"unknown {what} {name!r}{hint}{known}")
 
 
 def light_from_table(where: str, table: Any) -> Light:
@@ -242,7 +245,7 @@ def light_from_table(where: str, table: Any) -> Light:
         raise SceneError(f"{where}: expected a table, got {table!r}")
     kind = as_choice(f"{where}.type", table.get("type", "directional"), LIGHT_TYPES)
     cls, keys = LIGHT_KEYS[kind]
-    check_keys("light", table, keys)
+    check_keys(where, table, keys)
     if kind == "point" and "position" not in table:
         raise SceneError(f"{where}.position: a point light needs a position")
     light: Light = cls(**{k: v for k, v in table.items() if k != "type"})
@@ -253,6 +256,12 @@ def _from_fields(cls: type, where: str, fields: dict[str, Any]) -> Any:
     """``cls(**fields)`` for a dataclass, a mistyped key one line naming the nearest."""
     check_keys(where, fields, tuple(f.name for f in dataclasses.fields(cls)))
     return cls(**fields)
+
+
+def camera_from_fields(where: str, fields: dict[str, Any]) -> Camera:
+    """A ``Camera`` from a dict of its fields (a camera path's record, ``camera=``)."""
+    camera: Camera = _from_fields(Camera, where, fields)
+    return camera
 
 
 def _from_camera_side(elevation_deg: float, azimuth_deg: float) -> Vec3:
@@ -495,12 +504,6 @@ class Scene:
             scene = replace(scene, lights=tuple(
                 light_from_table(f"lights[{i}]", light) if isinstance(light, dict) else light
                 for i, light in enumerate(lights)))
-        if settings:
-            name = next(iter(settings))
-            known = (*_RENDER_KEYS, "view", "up", "material", "ambient", "lights", "camera")
-            import difflib  # only for a mistake: not on every start
-
-            near = difflib.get_close_matches(name, known, n=1)
-            hint = f" (did you mean {near[0]!r}?)" if near else ""
-            raise SceneError(f"unknown setting {name!r}{hint}; known: {', '.join(known)}")
+        check_keys("", settings, (*_RENDER_KEYS, "view", "up", "material", "ambient", "lights",
+                                  "camera"), "setting", listed=True)
         return scene
