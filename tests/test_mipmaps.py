@@ -74,3 +74,38 @@ def test_without_the_loader_nothing_is_uploaded(gl):
     image = np.zeros((4, 4, 4), np.uint8)
     assert not upload_mipmaps(NoLoader(), None, image)
     assert not upload_mipmaps(NullLoader(), None, image)
+
+
+def _reference_levels(image: np.ndarray) -> list[np.ndarray]:
+    """The chain's definition in float64, written plainly: decode, 2x2 box (1x2 or 2x1 at a
+    1-wide edge, an odd last row or column left out), encode each level."""
+    from phongview.model.color import linear_to_srgb, srgb_to_linear
+
+    linear = np.concatenate([srgb_to_linear(image[..., :3] / 255.0), image[..., 3:] / 255.0],
+                            axis=2)
+    levels = []
+    while linear.shape[0] > 1 or linear.shape[1] > 1:
+        h, w = linear.shape[:2]
+        if h > 1:
+            linear = (linear[0:h // 2 * 2:2] + linear[1:h // 2 * 2:2]) / 2
+        if w > 1:
+            linear = (linear[:, 0:w // 2 * 2:2] + linear[:, 1:w // 2 * 2:2]) / 2
+        rgb = np.round(linear_to_srgb(linear[..., :3]) * 255)
+        levels.append(np.concatenate([rgb, np.round(linear[..., 3:] * 255)], axis=2))
+    return levels
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (1, 9), (7, 1), (2, 2), (3, 5), (6, 17), (64, 33)])
+@pytest.mark.parametrize("alpha", ["opaque", "random"])
+def test_levels_match_a_plain_float64_box_filter(shape, alpha):
+    """Against an independent definition (not the code under test): within one 8-bit level
+    (the chain rounds linear light to 16 bits), the same level sizes, odd and 1-wide ones
+    included, with and without alpha."""
+    rng = np.random.default_rng(sum(shape))
+    image = rng.integers(0, 256, (*shape, 4), dtype=np.uint8)
+    if alpha == "opaque":
+        image[..., 3] = 255
+    ours, reference = mip_levels(image), _reference_levels(image)
+    assert [level.shape for level in ours] == [level.shape for level in reference]
+    for level, expected in zip(ours, reference, strict=True):
+        assert np.abs(level.astype(int) - expected).max() <= 1

@@ -9,11 +9,14 @@ glGenerateMipmap would do the same, but on llvmpipe its first call in a process 
 from __future__ import annotations
 
 import functools
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from phongview.model.color import linear_to_srgb, srgb_to_linear
+
+if TYPE_CHECKING:
+    from PIL.Image import Image
 
 #: 8-bit sRGB -> linear, as Pillow's point table for an "L" band to an "F" one
 _DECODE_LUT = [float(v) for v in srgb_to_linear(np.arange(256) / 255.0).astype(np.float32)]
@@ -25,9 +28,10 @@ def _encode_table() -> np.ndarray:
     return np.round(linear_to_srgb(steps) * 255.0).astype(np.uint8)
 
 
-def _encoded(linear: list[Any], alpha: Any | None) -> np.ndarray:
+def _encoded(linear: list[Image], alpha: Image | None) -> np.ndarray:
     """One level as 8-bit sRGB: three linear float bands (Pillow "F") and alpha (0-255, "F")
-    or None for an opaque image. The bands stay in [0, 1]: each is a mean of decoded texels."""
+    or None for an opaque image. The bands need no clip to [0, 1] before the table: each
+    texel is a mean of decoded texels, and a mean of values in [0, 1] stays there."""
     width, height = linear[0].size
     level = np.empty((height, width, 4), dtype=np.uint8)
     table = _encode_table()

@@ -33,18 +33,18 @@ LIGHT_SPACES = ("world", "camera")
 VIEW_NAMES = ("front", "back", "side", "top", "iso")
 UP_AXIS_NAMES = ("+X", "-X", "+Y", "-Y", "+Z", "-Z")
 
-
-def up_axis_name(value: Any) -> Any:
-    """An up axis as written by people: ``z`` and ``Z`` are ``+Z`` (anything else as given,
-    for the check to name)."""
-    if isinstance(value, str) and value.strip().upper().lstrip("+") in ("X", "Y", "Z"):
-        return "+" + value.strip().upper().lstrip("+")
-    if isinstance(value, str) and value.strip().upper() in UP_AXIS_NAMES:
-        return value.strip().upper()
-    return value
 #: Degrees: ``auto`` normals split where faces meet at a sharper angle (VTK's
 #: vtkPolyDataNormals feature angle and Blender's auto smooth use about this value).
 DEFAULT_CREASE_ANGLE = 30.0
+
+
+def up_axis_name(value: object) -> object:
+    """An up axis as people write it: ``z`` and ``Z`` are ``+Z``, ``-y`` is ``-Y``; anything
+    else as given, for the check to name."""
+    if not isinstance(value, str):
+        return value
+    text = value.strip().upper()
+    return f"+{text}" if text in ("X", "Y", "Z") else text if text in UP_AXIS_NAMES else value
 
 
 def _shown(value: Any) -> str:
