@@ -523,3 +523,29 @@ def test_a_transparent_renders_frames_stay_rgba_where_the_model_fills_them(tmp_p
         assert Image.open(folder / "0.png").mode == mode
         write_image(folder / "still.png", opaque, transparent=transparent)
         assert Image.open(folder / "still.png").mode == mode
+
+
+def test_a_camera_paths_count_and_values_are_checked_and_cameras_out_follows_the_clip(
+        tmp_path, monkeypatch, capsys):
+    """Found by a fuzz run: a path of more cameras than a clip may have frames ran for
+    minutes; a camera's bad value did not name its camera; --cameras-out was written before
+    the clip, and stayed when the clip failed."""
+    import phongview.io.video as video
+    from phongview.app.cli import main
+    from phongview.app.motion import read_camera_path
+
+    camera = {"position": [0, 0, 3], "target": [0, 0, 0]}
+    path = tmp_path / "cams.json"
+    path.write_text(json.dumps([camera] * 4))
+    monkeypatch.setattr(video, "MAX_FRAMES", 3)
+    with pytest.raises(phongview.PhongviewError, match="a clip has 1 to 3 frames, got 4"):
+        read_camera_path(path)
+    monkeypatch.undo()
+    path.write_text(json.dumps([camera, {**camera, "fov_y": 0}]))
+    with pytest.raises(phongview.PhongviewError, match=re_escape("camera[1]: camera.fov_y")):
+        read_camera_path(path)
+    path.write_text(json.dumps([camera] * 2))
+    out = tmp_path / "cameras-out.json"
+    code = main(["render", str(MESH), "--path", str(path), "--cameras-out", str(out), "-o",
+                 str(tmp_path / "missing" / "x.gif")])
+    assert code != 0 and not out.exists(), capsys.readouterr().err

@@ -420,17 +420,23 @@ def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
     if scene.render.transparent and not (numbered and image_format(
             Path(str(output) % 0))[1]):
         _no_alpha(output, "numbered frames such as frames/%04d.png")
+    if args.cameras_out:
+        check_output(Path(args.cameras_out))  # refused before any work; written after it
+    for flag, given in (("--turns", args.turns != DEFAULT_TURNS),
+                        ("--elevation", args.elevation is not None)):
+        if args.path and given:
+            log.warning("%s is for turntables: a camera path's cameras are used as given", flag)
     mesh = _load(scene.mesh)
     if args.path:
         cameras = read_camera_path(Path(args.path), frames)
     else:
         assert frames is not None
         cameras = turntable_for(scene, mesh, frames, args.turns, args.elevation)
-    if args.cameras_out:
-        write_cameras(Path(args.cameras_out), cameras)
     start = time.perf_counter()
     with Renderer() as renderer:
         write_clip(renderer, scene, mesh, cameras, output, args.fps, args.dither)
+    if args.cameras_out:  # only for a clip that was written: nothing left behind by a failure
+        write_cameras(Path(args.cameras_out), cameras)
     log.info("drew and encoded %d frames in %.2f s", len(cameras), time.perf_counter() - start)
     log.log(SUCCESS, "wrote %s (%d frame%s)", output, len(cameras),
             "" if len(cameras) == 1 else "s")

@@ -16,6 +16,7 @@ import numpy as np
 from phongview.errors import PhongviewError, SceneError
 from phongview.gl.clips import render_frames, turntable_for, write_clip
 from phongview.io.atomic import write_atomic
+from phongview.io.video import check_frames
 from phongview.model.motion import keyframe_cameras
 from phongview.scene.data import Camera, camera_from_fields
 
@@ -54,8 +55,14 @@ def read_camera_path(path: Path, frames: int | None = None) -> list[Camera]:
     """A JSON list of cameras: ``{position, target, up, fov_y}`` objects (or a batch's view
     records, which hold one under ``"phongview"`` or ``"camera"``). Played as they are, or,
     with ``frames``, as keyframes of a smooth path of that many frames."""
+    records = _records(path)
+    if frames is None:  # played as they are: as many frames as cameras
+        try:
+            check_frames(len(records))
+        except PhongviewError as exc:
+            raise PhongviewError(f"{path}: {exc}") from None
     cameras = []
-    for i, item in enumerate(_records(path)):
+    for i, item in enumerate(records):
         fields = item.get("phongview", item.get("camera", item)) if isinstance(item, dict) \
             else None
         if not isinstance(fields, dict) or not {"position", "target"} <= fields.keys():
@@ -63,8 +70,9 @@ def read_camera_path(path: Path, frames: int | None = None) -> list[Camera]:
                                  "and target (and up, fov_y)")
         try:
             cameras.append(camera_from_fields(f"camera[{i}]", fields))
-        except SceneError as exc:
-            raise PhongviewError(f"{path}: {exc}") from None
+        except SceneError as exc:  # a key names its camera; a value is named here
+            said = str(exc) if f"camera[{i}]" in str(exc) else f"camera[{i}]: {exc}"
+            raise PhongviewError(f"{path}: {said}") from None
     if frames is None:
         return cameras
     try:
