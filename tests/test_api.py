@@ -128,3 +128,17 @@ def test_a_width_or_height_alone_keeps_the_aspect_ratio():
     assert scene.with_settings(width=64, height=64).render.height == 64
     with pytest.raises(phongview.SceneError, match="render.width"):
         scene.with_settings(width=2.5)
+
+
+@pytest.mark.parametrize("settings", [
+    {"material": {"diffuse": np.ones((3, 1))}},
+    {"material": {"diffuse": np.array(["a", "b", "c"])}},
+    {"camera": {"position": [0, 0, 3], "target": np.zeros((3, 1))}},
+    {"lights": [{"type": "directional", "direction": np.ones((3, 1))}]},
+])
+def test_arrays_of_the_wrong_shape_or_kind_are_one_line(settings):
+    """Found by a fuzz run: a (3, 1) array or an array of strings raised numpy's TypeError
+    or ValueError from inside the validator."""
+    with pytest.raises(phongview.SceneError, match="expected a list of 3 numbers") as info:
+        phongview.Scene.from_mesh(MODELS / "sphere.obj", **settings)
+    assert "\n" not in str(info.value)

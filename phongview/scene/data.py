@@ -48,23 +48,28 @@ def up_axis_name(value: object) -> object:
 
 
 def _shown(value: Any) -> str:
-    """``value`` as a message shows it: numpy's scalars as plain numbers (their repr in
-    numpy 2 is ``np.float64(nan)``)."""
+    """``value`` as a message shows it, on one line: numpy's scalars as plain numbers (their
+    repr in numpy 2 is ``np.float64(nan)``), an array's rows run together."""
     try:
         return "(" + ", ".join(f"{float(v):g}" for v in value) + ")"
     except (TypeError, ValueError):
-        return repr(value)
+        return " ".join(repr(value).split())
 
 
 def as_vec3(key: str, value: Any, *, non_negative: bool = False) -> Vec3:
     """Validate ``value`` as three finite numbers (non-negative for colours)."""
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
-        raise SceneError(f"{key}: expected a list of 3 numbers, got {value!r}")
+        raise SceneError(f"{key}: expected a list of 3 numbers, got {_shown(value)}")
     out = []
     for v in value:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) and not hasattr(v, "__float__"):
-            raise SceneError(f"{key}: expected a list of 3 numbers, got {value!r}")
-        f = float(v)
+        if isinstance(v, (bool, str, bytes)) or np.ndim(v) != 0 or not isinstance(
+                v, (int, float)) and not hasattr(v, "__float__"):  # (3, 1) arrays too
+            raise SceneError(f"{key}: expected a list of 3 numbers, got {_shown(value)}")
+        try:
+            f = float(v)
+        except (TypeError, ValueError):  # a numpy string, an object that will not convert
+            raise SceneError(f"{key}: expected a list of 3 numbers, got {_shown(value)}") \
+                from None
         if not math.isfinite(f):
             raise SceneError(f"{key}: components must be finite, got {_shown(value)}")
         if non_negative and f < 0.0:
