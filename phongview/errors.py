@@ -15,6 +15,10 @@ class MeshError(PhongviewError):
     """A mesh file is missing, unreadable, or holds no renderable triangles."""
 
 
+class UsageError(PhongviewError):
+    """Flags that contradict each other, found after parsing: exit 2, as argparse's are."""
+
+
 class ContextError(PhongviewError):
     """No OpenGL 3.3 context could be made."""
 

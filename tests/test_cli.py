@@ -256,3 +256,22 @@ def test_a_background_colour_is_opaque_over_a_transparent_scene_in_render_and_ba
                      "--background", "1,0,0"], capsys)
     assert code == 0, err
     assert Image.open(out).mode == "RGB"
+
+
+def test_values_that_begin_with_a_dash_and_usage_conflicts(tmp_path, capsys, renderer):
+    """Found by a fuzz run: ``--up -Z`` said "expected one argument" (only ``--up=-Z``
+    worked); ``--background nan,0,0`` failed late, as a scene error with exit 1; and
+    ``--turntable`` with ``--duration`` is a usage error (exit 2)."""
+    out = tmp_path / "u.png"
+    code, err = run(["render", str(MODELS / "featuretype.STL"), "--up", "-Z", "--size",
+                     "24x18", "-o", str(out)], capsys)
+    assert code == 0, err
+    for value, said in (("nan,0,0", "components must be finite"),
+                        ("-1,0,0", "colour components must be >= 0")):
+        with pytest.raises(SystemExit) as exited:
+            run(["render", "--background", value, "-o", str(out)], capsys)
+        err = capsys.readouterr().err
+        assert exited.value.code == 2 and f"argument --background: {said}" in err, err
+    code, err = run(["render", "--turntable", "2", "--duration", "1", "-o",
+                     str(tmp_path / "x.gif")], capsys)
+    assert code == 2 and "give one" in err

@@ -10,6 +10,7 @@ import contextlib
 import logging
 import math
 import os
+import re
 import signal
 import sys
 import threading
@@ -20,7 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from phongview.app.options import BACKGROUND_HELP, add_scene_options, background, resolve_scene
-from phongview.errors import PhongviewError
+from phongview.errors import PhongviewError, UsageError
 from phongview.io.video import MAX_FPS, MAX_FRAMES, check_fps, check_frames, fps_expected
 from phongview.model.views import MAX_VIEWS
 
@@ -43,6 +44,13 @@ class _Parser(argparse.ArgumentParser):
     """argparse with our one-line error format (no usage block: that is ``--help``), and the
     nearest subcommand or flag suggested for a mistyped one (argparse does this from Python
     3.14)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        # Values that begin with "-" and are no flag: an axis (--up -Z) and numbers with
+        # commas (--background -1,0,0), as argparse already takes -2 (it had said "expected
+        # one argument"). No flag of ours is a dash and one letter of X, Y, Z.
+        self._negative_number_matcher = re.compile(r"^-([XYZxyz]|[\d.][\d.,eE+-]*)$")
 
     def error(self, message: str) -> None:  # type: ignore[override]
         print(f"phongview: error: {message}{self._suggestion(message)} (see {self.prog} "
@@ -360,8 +368,7 @@ def _elevation(text: str) -> float:
 def _clip_frames(args: argparse.Namespace) -> int | None:
     """The clip's frame count from --turntable or --duration (None for a plain image)."""
     if args.duration is not None and args.turntable is not None:
-        raise PhongviewError("--turntable N and --duration S both set the frame count: "
-                             "give one")
+        raise UsageError("--turntable N and --duration S both set the frame count: give one")
     if args.duration is not None:  # positive and finite, as _seconds and _fps parsed them
         count = float(args.duration) * float(args.fps)
         if count > MAX_FRAMES:
@@ -386,8 +393,6 @@ def _unwritable(folder: Path) -> str | None:
 def _item_error(item_id: str, error: str) -> str:
     """A failed item's line, naming it once: most errors name the file ("empty.stl holds
     nothing", "cannot read fuze.obj (...)"), whose first mention the item's id replaces."""
-    import re
-
     name = Path(item_id).name
     after = r"(?![\w/\\-]|\.\w)"  # the name ends there: not "c.obj" of "c.obj.png"
     if "." not in name:  # a manifest's own id ("1", "duck_red"): no file name to find
@@ -645,6 +650,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         # and SIGTERM must still end it.
         with _stop_cleanly_on_signals(args.command != "view"):
             return COMMANDS[args.command](args)
+    except UsageError as exc:
+        _print_error(exc)
+        return 2
     except PhongviewError as exc:
         _print_error(exc)
     except KeyboardInterrupt as exc:  # Ctrl+C, or a signal that _stop_cleanly_on_signals took

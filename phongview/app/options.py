@@ -18,6 +18,7 @@ from phongview.scene.data import (
     Framing,
     MeshSource,
     Scene,
+    as_color,
     as_samples,
     up_axis_name,
 )
@@ -63,10 +64,12 @@ def background(text: str) -> tuple[float, float, float] | str:
         return text
     try:
         r, g, b = (float(v) for v in text.split(","))
+        return as_color("--background", (r, g, b))  # the scene's rule: finite, >= 0
+    except SceneError as exc:  # (a ValueError too: first)
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--background: ")) from None
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected R,G,B such as 0,0,0, or transparent, got "
                                          f"{text!r}") from None
-    return r, g, b
 
 
 BACKGROUND_HELP = "linear RGB, 0..1, or 'transparent' (RGBA, coverage in alpha)"
