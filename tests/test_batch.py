@@ -664,6 +664,10 @@ def test_malformed_manifests_and_flags_are_one_line(tmp_path):
             (b'{"path": "a.obj", "id": "x\n', "not valid JSON (Unterminated string"),
             (b'["a.obj"]\n', 'expected a JSON object with a "path"'),
             (b'{"n": 1' + b"0" * 5000 + b"}\n", "not valid JSON (Exceeds the limit"),
+            (json.dumps({"path": sphere, "secne": {}}).encode(),
+             "m.jsonl:1: unknown key 'secne' (did you mean 'scene'?)"),
+            (json.dumps({"path": sphere, "scene": {"mesh": {"path": "b.obj"}}}).encode(),
+             "the item's mesh is its \"path\""),
             ((json.dumps({"path": sphere, "id": "x"}) + "\n" + json.dumps(
                 {"path": sphere, "id": "x/view000.png"})).encode(),
              "the id 'x/view000.png' lies inside the folder of the item 'x'")):

@@ -24,10 +24,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from phongview.errors import PhongviewError, first_line
+from phongview.errors import PhongviewError, SceneError, first_line
 from phongview.io.atomic import write_atomic
 from phongview.io.loading import mesh_files_in
-from phongview.scene.data import MeshSource, Scene
+from phongview.scene.data import MeshSource, Scene, check_keys
 from phongview.scene.file import parse_scene, scene_to_toml
 
 DONE_MARKER = "cameras.json"  # written last: its presence means every output exists
@@ -160,6 +160,13 @@ def _manifest(path: Path) -> Iterator[Item]:
             raise PhongviewError(f'{where}: expected a JSON object with a "path"') from None
         if not isinstance(item.scene, dict):
             raise PhongviewError(f'{where}: "scene" must be an object (scene-file keys)')
+        try:  # a mistyped "secne" had been dropped without a word
+            check_keys("", record, ("path", "id", "scene"))
+        except SceneError as exc:
+            raise PhongviewError(f"{where}: {exc}") from None
+        if isinstance(item.scene.get("mesh"), dict) and "path" in item.scene["mesh"]:
+            raise PhongviewError(f'{where}: the item\'s mesh is its "path"; a [mesh] override '
+                                 "sets normals and crease_angle only")
         if "\0" in str(record["path"]) + str(record.get("id", "")):
             raise PhongviewError(f"{where}: a path or id holds a NUL character")
         if "id" in record:
