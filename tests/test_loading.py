@@ -156,6 +156,10 @@ def test_a_gltfs_missing_images_are_warnings_not_a_black_metal(tmp_path, gl):
     image = gl.render(phongview.Scene(mesh=MeshSource(path), render=SMALL))
     covered = image[..., :3].max(-1) > lit[0, 0, :3].max() + 10  # brighter than background
     assert covered.mean() > 0.1
+    (tmp_path / "base colour.png").write_bytes(b"")  # there, but no image (a fuzz run)
+    assert load_mesh(MeshSource(path)).warnings[0] == (
+        "box.gltf: base colour texture 'base colour.png' unreadable; using the base colour "
+        "factor")
 
 
 def test_trimesh_placeholder_grey_colours_are_no_colours(tmp_path):
@@ -484,6 +488,9 @@ def test_what_a_file_names_and_is_not_there_is_a_warning(tmp_path):
                        ("coloured.obj", "material library 'gone.mtl' not found"),
                        ("a.ply", "texture 'gone uv.png' not found")):
         assert any(said in w for w in _load(tmp_path / name).warnings), name
+    (tmp_path / "gone uv.png").write_bytes(b"")  # there, but empty: trimesh drops it too
+    assert any("texture 'gone uv.png' unreadable" in w for w in _load(tmp_path / "a.ply")
+               .warnings)
     assert _load(tmp_path / "found.obj").warnings == ()
 
 

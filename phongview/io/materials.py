@@ -107,6 +107,22 @@ def missing_texture_note(model: Path, name: str) -> str:
     return f"{model.name}: texture {name!r} could not be loaded; using plain diffuse"
 
 
+def texture_readable(model: Path, name: str) -> bool:
+    """Whether the texture ``name`` beside ``model`` is there, inside its folder, and an
+    image Pillow can open (an empty or truncated file is not): trimesh drops one that is
+    not, without a word."""
+    from PIL import Image
+
+    path = (model.parent / name).resolve()
+    if not path.is_relative_to(model.parent.resolve()) or not path.is_file():
+        return False
+    try:
+        with Image.open(path):  # the header only
+            return True
+    except Exception:
+        return False
+
+
 def ply_texture_notes(path: Path) -> list[str]:
     """A note for each texture a PLY header names (``comment TextureFile NAME``) that is not
     there to read: trimesh then renders without it, saying nothing."""
@@ -122,8 +138,7 @@ def ply_texture_notes(path: Path) -> list[str]:
              for m in re.finditer(rb"^comment[ \t]+TextureFile[ \t]+(.+?)[ \t]*\r?$", head,
                                   re.MULTILINE)]
     return [missing_texture_note(path, name) for name in names
-            if not ((path.parent / name).resolve().is_relative_to(path.parent.resolve())
-                    and (path.parent / name).is_file())]
+            if not texture_readable(path, name)]
 
 
 def read_mtl_overrides(obj_path: Path, notes: list[str] | None = None
@@ -214,8 +229,8 @@ def wrap_modes(doc: dict[str, Any], mtl: dict[str, dict[str, Any]]
 
 def missing_gltf_textures(path: Path, doc: dict[str, Any]) -> dict[str, dict[str, str]]:
     """{material name: {"base" | "metallic": the image file}} for the textures of ``path``
-    (its ``gltf_json``) whose image file is not beside it (trimesh drops them without a
-    word)."""
+    (its ``gltf_json``) whose image file is not beside it, or not an image (trimesh drops
+    them without a word)."""
     if path.suffix.lower() != ".gltf":
         return {}
     textures, images = doc.get("textures", []), doc.get("images", [])
@@ -232,7 +247,7 @@ def missing_gltf_textures(path: Path, doc: dict[str, Any]) -> dict[str, dict[str
             except (KeyError, IndexError, TypeError, AttributeError):
                 continue  # not used, or embedded (a buffer view): nothing to miss
             if isinstance(uri, str) and not uri.startswith("data:") and not any(
-                    (path.parent / name).is_file() for name in (uri, unquote(uri))):
+                    texture_readable(path, name) for name in (uri, unquote(uri))):
                 out.setdefault(name, {})[role] = unquote(uri)
     return out
 
@@ -451,7 +466,8 @@ def _note_missing(path: Path, material: Any, missing: dict[str, dict[str, str]],
     mine = missing.get(str(getattr(material, "name", None) or ""), {})
     for role, image in mine.items():
         what = "base colour" if role == "base" else "metallic-roughness"
-        note = (f"{path.name}: {what} texture {image!r} not found; using "
+        why = "unreadable" if (path.parent / image).is_file() else "not found"
+        note = (f"{path.name}: {what} texture {image!r} {why}; using "
                 + ("the base colour factor" if role == "base" else "metallic 0"))
         if note not in notes:
             notes.append(note)
