@@ -326,6 +326,9 @@ def test_a_still_webp_and_bad_clip_flags(needs_gl, tmp_path):
     assert not (tmp_path / "t.gif").exists()
     with pytest.raises(phongview.PhongviewError, match="turns"):  # and from Python
         phongview.turntable(MESH, frames=2, turns=float("nan"), width=8, height=8)
+    for elevation in (95, float("nan")):  # the CLI's range, not a silent clamp
+        with pytest.raises(phongview.PhongviewError, match="elevation: expected degrees"):
+            phongview.turntable(MESH, frames=2, elevation=elevation, width=8, height=8)
     from phongview.io.video import open_clip
 
     with pytest.raises(phongview.PhongviewError, match="fps"):  # the API's path too

@@ -352,17 +352,17 @@ def _turns(text: str) -> float:
 
 
 def _elevation(text: str) -> float:
-    from phongview.model.motion import MAX_ELEVATION_DEG
+    from phongview.model.motion import check_elevation
 
     try:
         value = float(text)
     except ValueError:
         value = math.nan
-    if not abs(value) <= MAX_ELEVATION_DEG:  # NaN too
-        raise argparse.ArgumentTypeError(f"expected degrees from -{MAX_ELEVATION_DEG:g} to "
-                                         f"{MAX_ELEVATION_DEG:g} (at 90 the camera would look "
-                                         f"along its up axis), got {text!r}")
-    return value
+    try:
+        return check_elevation(value)
+    except PhongviewError as exc:  # the rule's own words, with the value as given
+        said = str(exc).removeprefix("elevation: ").rsplit(", got ", 1)[0]
+        raise argparse.ArgumentTypeError(f"{said}, got {text!r}") from None
 
 
 def _clip_frames(args: argparse.Namespace) -> int | None:

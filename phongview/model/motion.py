@@ -28,6 +28,18 @@ MAX_ELEVATION_DEG = 89.0
 MAX_TURNS = 1e6
 
 
+def check_elevation(degrees: object) -> float:
+    """An elevation asked for, in degrees within +-MAX_ELEVATION_DEG, or one line (one the
+    camera's own direction gives is held to that range instead)."""
+    if isinstance(degrees, bool) or not isinstance(degrees, int | float | np.integer |
+                                                   np.floating) or not abs(
+            float(degrees)) <= MAX_ELEVATION_DEG:  # NaN too
+        raise PhongviewError(f"elevation: expected degrees from -{MAX_ELEVATION_DEG:g} to "
+                             f"{MAX_ELEVATION_DEG:g} (at 90 the camera would look along its up "
+                             f"axis), got {degrees!r}")
+    return float(degrees)
+
+
 def check_turns(turns: object) -> float:
     """``turns`` as a finite number of turns (negative: the other way), or one line."""
     if isinstance(turns, bool) or not isinstance(turns, int | float | np.integer | np.floating) \
@@ -73,11 +85,12 @@ def turntable_cameras(points: np.ndarray, frames: int, *, turns: float = 1.0,
     up_vec = _world_up(up)  # the turn is about the world's up axis
     if direction is None:
         d0, _ = view_axes(view, up)
-        chosen = view_elevation(view, up) if elevation_deg is None else elevation_deg
+        chosen = view_elevation(view, up) if elevation_deg is None else \
+            check_elevation(elevation_deg)
     else:
         d0 = np.asarray(direction, dtype=np.float64) / np.linalg.norm(direction)
         own = math.degrees(math.asin(float(np.clip(np.dot(d0, up_vec), -1.0, 1.0))))
-        chosen = own if elevation_deg is None else elevation_deg
+        chosen = own if elevation_deg is None else check_elevation(elevation_deg)
     elevation = math.radians(float(np.clip(chosen, -MAX_ELEVATION_DEG, MAX_ELEVATION_DEG)))
     directions = [_direction(2.0 * math.pi * turns * k / frames, elevation, d0, up_vec)
                   for k in range(frames)]
