@@ -84,7 +84,7 @@ def test_numbered_frames_of_changing_size_keep_their_size(tmp_path):
     from phongview.io.video import open_clip
 
     frames = [np.full((h, w, 4), 200, np.uint8) for h, w in ((6, 10), (8, 8), (6, 10))]
-    with open_clip(tmp_path / "f" / "%d.png") as clip:
+    with open_clip(tmp_path / "f" / "%d.png", transparent=True) as clip:  # RGBA kept
         for frame in frames:
             clip.add(frame)
     for k, frame in enumerate(frames):
