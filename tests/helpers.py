@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 import phongview
-from phongview.app.batch import Item, Job
+from phongview.app.batch import Job
+from phongview.app.inputs import Item
 from phongview.model.reference import render_reference
 
 FAILURES = Path(__file__).parent / "failures"

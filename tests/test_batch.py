@@ -165,7 +165,7 @@ def test_manifest_ids_stay_inside_the_output_folder(tmp_path):
     """An absolute or ``..`` manifest path gives an id under OUT_DIR (it had made the input
     file itself the item's folder, or a folder beside OUT_DIR); an id of the manifest's own
     that leaves OUT_DIR is one line."""
-    from phongview.app.batch import collect
+    from phongview.app.inputs import collect
     from phongview.errors import PhongviewError
 
     sphere = (MODELS / "sphere.obj").resolve()
@@ -590,7 +590,7 @@ def test_the_pool_cleans_up_after_a_worker_that_dies_mid_write(needs_gl, tmp_pat
     and reports the item failed."""
     from helpers import DyingJob
 
-    from phongview.app.batch import Item
+    from phongview.app.inputs import Item
     from phongview.app.pool import pool_results
 
     job = DyingJob(tmp_path / "out")
@@ -601,7 +601,8 @@ def test_the_pool_cleans_up_after_a_worker_that_dies_mid_write(needs_gl, tmp_pat
 
 
 def test_an_abandoned_item_loses_its_temporary_files_only(tmp_path):
-    from phongview.app.batch import Item, Job
+    from phongview.app.batch import Job
+    from phongview.app.inputs import Item
     from phongview.scene.data import Scene
 
     folder = tmp_path / "out" / "a"
@@ -650,7 +651,7 @@ def test_a_batch_view_set_plays_as_a_clip_at_its_own_size(needs_gl, tmp_path):
 
 def test_malformed_manifests_and_flags_are_one_line(tmp_path):
     """Found by a fuzz run: each had been an internal error, per item or for the batch."""
-    from phongview.app.batch import collect
+    from phongview.app.inputs import collect
     from phongview.errors import PhongviewError
 
     sphere = str((MODELS / "sphere.obj").resolve())

@@ -203,13 +203,13 @@ def _batch_options(p: argparse.ArgumentParser) -> None:
 def cmd_batch(args: argparse.Namespace) -> int:
     from phongview.app.batch import (
         Job,
-        collect,
         item_state,
         parse_aovs,
         previous_records,
         template_scene,
         write_index,
     )
+    from phongview.app.inputs import collect
     from phongview.app.pool import run_pool, threads_per_worker
     from phongview.model.views import orbit_views, parse_views, turned
 

@@ -19,7 +19,8 @@ from collections import Counter, deque
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from phongview.app.batch import Item, Job, run_safely
+from phongview.app.batch import Job, run_safely
+from phongview.app.inputs import Item
 from phongview.app.pool import TRIES
 from phongview.errors import PhongviewError
 
