@@ -101,6 +101,22 @@ def test_mtl_values_past_floating_point_are_not_values():
     assert "diffuse" not in mtl and "shininess" not in mtl and mtl["specular"] == (0.5,) * 3
 
 
+def test_mtl_values_that_say_nothing_or_are_negative_are_notes(tmp_path):
+    """Found by a fuzz run: they had been dropped or clamped without a word, and so had a
+    usemtl name no library defines."""
+    notes: list[str] = []
+    mtl = parse_mtl("newmtl m\nKd -1 -1 -1\nKs nan nan nan\nKa 0.1 0.1\nNs 8\n", notes, "m.mtl")
+    assert mtl["m"] == {"diffuse": (0.0, 0.0, 0.0), "shininess": 8.0}
+    assert notes == ["m.mtl: Kd -1 -1 -1: below 0, read as 0",
+                     "m.mtl: Ks nan nan nan: not a value; the default is used",
+                     "m.mtl: Ka 0.1 0.1: not a value; the default is used"]
+    (tmp_path / "m.mtl").write_text("newmtl m\nKd 1 0 0\n")
+    (tmp_path / "t.obj").write_text("mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl gone\n"
+                                    "f 1 2 3\nusemtl m\nf 1 3 2\n")
+    warnings = load_mesh(MeshSource(tmp_path / "t.obj")).warnings
+    assert warnings == ("t.obj: usemtl 'gone' is in no material library; the default is used",)
+
+
 def test_mtl_tabs_and_ns_zero():
     # MeshLab writes tabs and "Ns 0" with "Ks 1": no exponent set, read as no highlight.
     parsed = parse_mtl("newmtl\tm\t\nKs 1.0 1.0 1.0\nNs 0.000000\n")

@@ -41,8 +41,11 @@ _MTL_KEYS = {"ka": "ambient", "kd": "diffuse", "ks": "specular", "ns": "shinines
 _FLOAT = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
-def parse_mtl(text: str) -> dict[str, dict[str, Any]]:
-    """{material name: {ambient, diffuse, specular, shininess}} as written, comments stripped."""
+def parse_mtl(text: str, notes: list[str] | None = None, name: str = "MTL"
+              ) -> dict[str, dict[str, Any]]:
+    """{material name: {ambient, diffuse, specular, shininess}} as written, comments stripped.
+    A value that is no number (``Kd nan``, ``Kd 1e999``) is left out and a negative one read
+    as 0, each with a note in ``notes`` (``name``: the file's)."""
     out: dict[str, dict[str, Any]] = {}
     current: dict[str, Any] | None = None
     for raw in text.splitlines():
@@ -55,8 +58,13 @@ def parse_mtl(text: str) -> dict[str, dict[str, Any]]:
             current = out.setdefault(rest.strip(), {})
         elif current is not None and head in _MTL_KEYS:
             values = [float(v) for v in _FLOAT.findall(rest)]
-            if not all(math.isfinite(v) for v in values):  # "Kd 1e999": as "Kd nan" is,
-                continue  # a value that says nothing (it had failed as material.diffuse)
+            said = f"{name}: {parts[0]} {rest}"
+            if not values or len(values) == 2 or not all(math.isfinite(v) for v in values):
+                if notes is not None:  # "Kd 1e999", "Kd nan": a value that says nothing
+                    notes.append(f"{said}: not a value; the default is used")
+                continue
+            if min(values) < 0.0 and notes is not None:
+                notes.append(f"{said}: below 0, read as 0")
             if head == "ns" and values:
                 current["shininess"] = max(values[0], 0.0)
             elif len(values) >= 3:
@@ -171,7 +179,7 @@ def read_mtl_libraries(obj_path: Path, names: list[str], notes: list[str] | None
             why = "not found"
         else:
             try:
-                out.update(parse_mtl(mtl.read_text("utf-8", "replace")))
+                out.update(parse_mtl(mtl.read_text("utf-8", "replace"), notes, mtl.name))
             except OSError as exc:
                 why = f"unreadable ({exc.strerror})"
         if why is not None and notes is not None:
@@ -417,7 +425,12 @@ def _texture_file(model: Path, name: str, wrap: str, notes: list[str]) -> Textur
 
 def mtl_look_factory(model: Path, mtl: dict[str, dict[str, Any]], name: str,
                      notes: list[str]) -> LookFactory:
-    """How an OBJ group using material ``name`` looks, given its UVs (or None)."""
+    """How an OBJ group using material ``name`` looks, given its UVs (or None). A name its
+    libraries do not define is a note (the group gets the default material)."""
+    if mtl and name and name not in mtl:
+        note = f"{model.name}: usemtl {name!r} is in no material library; the default is used"
+        if note not in notes:
+            notes.append(note)
     entry = mtl.get(name, {})
     written = mtl_material(mtl, name)
 
