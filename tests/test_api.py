@@ -135,10 +135,14 @@ def test_a_width_or_height_alone_keeps_the_aspect_ratio():
     {"material": {"diffuse": np.array(["a", "b", "c"])}},
     {"camera": {"position": [0, 0, 3], "target": np.zeros((3, 1))}},
     {"lights": [{"type": "directional", "direction": np.ones((3, 1))}]},
+    {"material": {"diffuse": np.array(0.5)}},  # 0-d: a __len__ and no length
+    {"background": ["1", "0", "0"]},  # strings that look like numbers are no numbers
+    {"background": np.zeros(10**6)},  # and the message stays short
 ])
 def test_arrays_of_the_wrong_shape_or_kind_are_one_line(settings):
     """Found by a fuzz run: a (3, 1) array or an array of strings raised numpy's TypeError
     or ValueError from inside the validator."""
     with pytest.raises(phongview.SceneError, match="expected a list of 3 numbers") as info:
         phongview.Scene.from_mesh(MODELS / "sphere.obj", **settings)
-    assert "\n" not in str(info.value)
+    assert "\n" not in str(info.value) and len(str(info.value)) < 200
+    assert "got (1, 0, 0)" not in str(info.value)

@@ -667,6 +667,8 @@ def test_malformed_manifests_and_flags_are_one_line(tmp_path):
             (b'{"n": 1' + b"0" * 5000 + b"}\n", "not valid JSON (Exceeds the limit"),
             (json.dumps({"path": sphere, "secne": {}}).encode(),
              "m.jsonl:1: unknown key 'secne' (did you mean 'scene'?)"),
+            (json.dumps({"pth": sphere}).encode(),
+             "m.jsonl:1: unknown key 'pth' (did you mean 'path'?)"),
             (json.dumps({"path": sphere, "scene": {"mesh": {"path": "b.obj"}}}).encode(),
              "the item's mesh is its \"path\""),
             ((json.dumps({"path": sphere, "id": "x"}) + "\n" + json.dumps(

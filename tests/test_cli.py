@@ -275,3 +275,26 @@ def test_values_that_begin_with_a_dash_and_usage_conflicts(tmp_path, capsys, ren
     code, err = run(["render", "--turntable", "2", "--duration", "1", "-o",
                      str(tmp_path / "x.gif")], capsys)
     assert code == 2 and "give one" in err
+
+
+def test_no_flag_looks_like_a_value_that_begins_with_a_dash():
+    """The parser takes -Z and -1,0,0 as values (``_Parser``'s matcher): only while no flag
+    of any subcommand matches that pattern, or every negative value would read as a flag."""
+    from phongview.app.cli import _subcommands, build_parser
+
+    parser = build_parser()
+    for p in (parser, *_subcommands(parser).values()):
+        for action in p._actions:
+            for flag in action.option_strings:
+                assert not p._negative_number_matcher.match(flag), flag
+
+
+def test_usage_conflicts_name_the_help_and_cameras_out_is_not_the_clip(tmp_path, capsys):
+    code, err = run(["bench", "--pyrender-python", sys.executable], capsys)
+    assert code == 2 and err.strip() == ("phongview: error: --pyrender-python goes with "
+                                         "--batch (see phongview bench --help)")
+    clip = tmp_path / "x.gif"
+    code, err = run(["render", str(MODELS / "featuretype.STL"), "--turntable", "2",
+                     "--cameras-out", str(clip), "-o", str(clip)], capsys)
+    assert code == 2 and "--cameras-out names the clip's own file" in err
+    assert not clip.exists()

@@ -105,11 +105,15 @@ def test_mtl_values_that_say_nothing_or_are_negative_are_notes(tmp_path):
     """Found by a fuzz run: they had been dropped or clamped without a word, and so had a
     usemtl name no library defines."""
     notes: list[str] = []
-    mtl = parse_mtl("newmtl m\nKd -1 -1 -1\nKs nan nan nan\nKa 0.1 0.1\nNs 8\n", notes, "m.mtl")
+    mtl = parse_mtl("newmtl m\nKd -1 -1 -1\nKs nan nan nan\nKa 0.1 0.1\nNs 8\n"
+                    "newmtl n\nKd -1 -1 -1\nNs x\n", notes, "m.mtl")
     assert mtl["m"] == {"diffuse": (0.0, 0.0, 0.0), "shininess": 8.0}
-    assert notes == ["m.mtl: Kd -1 -1 -1: below 0, read as 0",
-                     "m.mtl: Ks nan nan nan: not a value; the default is used",
-                     "m.mtl: Ka 0.1 0.1: not a value; the default is used"]
+    assert notes == ["m.mtl: Kd -1 -1 -1: below 0, read as 0",  # once for both materials
+                     "m.mtl: Ks nan nan nan: not a colour (3 numbers, or 1 for grey); the "
+                     "default is used",
+                     "m.mtl: Ka 0.1 0.1: not a colour (3 numbers, or 1 for grey); the default "
+                     "is used",
+                     "m.mtl: Ns x: not a number; the default is used"]
     (tmp_path / "m.mtl").write_text("newmtl m\nKd 1 0 0\n")
     (tmp_path / "t.obj").write_text("mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl gone\n"
                                     "f 1 2 3\nusemtl m\nf 1 3 2\n")

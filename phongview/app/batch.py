@@ -69,9 +69,8 @@ class Job:
             tmp.unlink(missing_ok=True)
 
 
-#: Outputs besides the image (``--aov``), each a file per view: <view>.<name>.
-#: Each AOV's file beside its view's ``<view>.png``: ``<view><suffix>``.
-
+#: Outputs besides the image (``--aov``), each a file per view beside its view's
+#: ``<view>.png``: ``<view><suffix>``.
 AOV_SUFFIXES = {"depth": ".depth.npy", "normal": ".normal.png", "normal.npy": ".normal.npy",
                 "mask": ".mask.png"}
 AOVS = tuple(AOV_SUFFIXES)

@@ -347,8 +347,9 @@ def _turns(text: str) -> float:
         return check_turns(float(text))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number of turns, got {text!r}") from None
-    except PhongviewError as exc:  # out of range: the rule's own words
-        raise argparse.ArgumentTypeError(str(exc).removeprefix("turns: ")) from None
+    except PhongviewError as exc:  # out of range: the rule's own words, the value as given
+        said = str(exc).removeprefix("turns: ").rsplit(", got ", 1)[0]
+        raise argparse.ArgumentTypeError(f"{said}, got {text!r}") from None
 
 
 def _elevation(text: str) -> float:
@@ -427,6 +428,8 @@ def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
         _no_alpha(output, "numbered frames such as frames/%04d.png")
     if args.cameras_out:
         check_output(Path(args.cameras_out))  # refused before any work; written after it
+        if Path(args.cameras_out).resolve() == output.resolve():
+            raise UsageError("--cameras-out names the clip's own file: give another")
     for flag, given in (("--turns", args.turns != DEFAULT_TURNS),
                         ("--elevation", args.elevation is not None)):
         if args.path and given:
@@ -544,7 +547,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
                               pyrender_python=args.pyrender_python))
         return 0
     if args.pyrender_python:
-        raise PhongviewError("--pyrender-python goes with --batch")
+        raise UsageError("--pyrender-python goes with --batch")
     if args.clips:
         from phongview.bench.clips import report, run_clip_bench
 
@@ -650,8 +653,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         # and SIGTERM must still end it.
         with _stop_cleanly_on_signals(args.command != "view"):
             return COMMANDS[args.command](args)
-    except UsageError as exc:
-        _print_error(exc)
+    except UsageError as exc:  # as argparse's: the help to read
+        _print_error(UsageError(f"{exc} (see phongview {args.command} --help)"))
         return 2
     except PhongviewError as exc:
         _print_error(exc)

@@ -83,6 +83,11 @@ def _manifest(path: Path) -> Iterator[Item]:
             message = "too deeply nested" if isinstance(exc, RecursionError) else \
                 exc.msg if isinstance(exc, json.JSONDecodeError) else first_line(exc)
             raise PhongviewError(f"{where}: not valid JSON ({message})") from None
+        if isinstance(record, dict):  # a mistyped "pth" is named before "path" is missed
+            try:
+                check_keys("", record, ("path", "id", "scene"))
+            except SceneError as exc:
+                raise PhongviewError(f"{where}: {exc}") from None
         try:
             mesh = path.parent / record["path"]
             item = Item(_default_id(str(record["path"])), mesh, record.get("scene", {}))
@@ -90,10 +95,6 @@ def _manifest(path: Path) -> Iterator[Item]:
             raise PhongviewError(f'{where}: expected a JSON object with a "path"') from None
         if not isinstance(item.scene, dict):
             raise PhongviewError(f'{where}: "scene" must be an object (scene-file keys)')
-        try:  # a mistyped "secne" had been dropped without a word
-            check_keys("", record, ("path", "id", "scene"))
-        except SceneError as exc:
-            raise PhongviewError(f"{where}: {exc}") from None
         if isinstance(item.scene.get("mesh"), dict) and "path" in item.scene["mesh"]:
             raise PhongviewError(f'{where}: the item\'s mesh is its "path"; a [mesh] override '
                                  "sets normals and crease_angle only")

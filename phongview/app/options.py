@@ -8,7 +8,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-from phongview.errors import PhongviewError, SceneError
+from phongview.errors import SceneError, UsageError
 from phongview.scene.data import (
     COLOR_SPACES,
     DEFAULT_CREASE_ANGLE,
@@ -112,7 +112,7 @@ def resolve_scene(args: argparse.Namespace) -> Scene:
         crease = scene.mesh.crease_angle if scene.mesh else None
         scene = dataclasses.replace(scene, mesh=MeshSource(Path(args.mesh), normals, crease))
     if scene.mesh is None:
-        raise PhongviewError("no mesh: give a MESH argument or a [mesh] table in the scene")
+        raise UsageError("no mesh: give a MESH argument or a [mesh] table in the scene")
     return _apply_flags(scene, args)
 
 

@@ -41,6 +41,12 @@ _MTL_KEYS = {"ka": "ambient", "kd": "diffuse", "ks": "specular", "ns": "shinines
 _FLOAT = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
+def _note(notes: list[str] | None, note: str) -> None:
+    """``note`` in ``notes`` once (a library with the same slip in 50 materials: one line)."""
+    if notes is not None and note not in notes:
+        notes.append(note)
+
+
 def parse_mtl(text: str, notes: list[str] | None = None, name: str = "MTL"
               ) -> dict[str, dict[str, Any]]:
     """{material name: {ambient, diffuse, specular, shininess}} as written, comments stripped.
@@ -59,12 +65,12 @@ def parse_mtl(text: str, notes: list[str] | None = None, name: str = "MTL"
         elif current is not None and head in _MTL_KEYS:
             values = [float(v) for v in _FLOAT.findall(rest)]
             said = f"{name}: {parts[0]} {rest}"
+            what = "a number" if head == "ns" else "a colour (3 numbers, or 1 for grey)"
             if not values or len(values) == 2 or not all(math.isfinite(v) for v in values):
-                if notes is not None:  # "Kd 1e999", "Kd nan": a value that says nothing
-                    notes.append(f"{said}: not a value; the default is used")
+                _note(notes, f"{said}: not {what}; the default is used")  # "Kd nan", "1e999"
                 continue
-            if min(values) < 0.0 and notes is not None:
-                notes.append(f"{said}: below 0, read as 0")
+            if min(values) < 0.0:
+                _note(notes, f"{said}: below 0, read as 0")
             if head == "ns" and values:
                 current["shininess"] = max(values[0], 0.0)
             elif len(values) >= 3:
@@ -117,8 +123,8 @@ def missing_texture_note(model: Path, name: str) -> str:
 
 def texture_readable(model: Path, name: str) -> bool:
     """Whether the texture ``name`` beside ``model`` is there, inside its folder, and an
-    image Pillow can open (an empty or truncated file is not): trimesh drops one that is
-    not, without a word."""
+    image Pillow can identify (an empty file is not; a truncated one is found when it is
+    decoded): trimesh drops one that is not, without a word."""
     from PIL import Image
 
     path = (model.parent / name).resolve()
@@ -428,9 +434,8 @@ def mtl_look_factory(model: Path, mtl: dict[str, dict[str, Any]], name: str,
     """How an OBJ group using material ``name`` looks, given its UVs (or None). A name its
     libraries do not define is a note (the group gets the default material)."""
     if mtl and name and name not in mtl:
-        note = f"{model.name}: usemtl {name!r} is in no material library; the default is used"
-        if note not in notes:
-            notes.append(note)
+        _note(notes, f"{model.name}: usemtl {name!r} is in no material library; the default "
+                     "is used")
     entry = mtl.get(name, {})
     written = mtl_material(mtl, name)
 
@@ -479,7 +484,9 @@ def _note_missing(path: Path, material: Any, missing: dict[str, dict[str, str]],
     mine = missing.get(str(getattr(material, "name", None) or ""), {})
     for role, image in mine.items():
         what = "base colour" if role == "base" else "metallic-roughness"
-        why = "unreadable" if (path.parent / image).is_file() else "not found"
+        where = (path.parent / image).resolve()
+        why = "outside the model's folder" if not where.is_relative_to(
+            path.parent.resolve()) else "unreadable" if where.is_file() else "not found"
         note = (f"{path.name}: {what} texture {image!r} {why}; using "
                 + ("the base colour factor" if role == "base" else "metallic 0"))
         if note not in notes:

@@ -28,6 +28,12 @@ MAX_ELEVATION_DEG = 89.0
 MAX_TURNS = 1e6
 
 
+def _plain(value: object) -> str:
+    """A value for a message: numpy's scalars as plain numbers (numpy 2 shows
+    ``np.float64(95.0)``)."""
+    return f"{float(value):g}" if isinstance(value, np.number) else repr(value)
+
+
 def check_elevation(degrees: object) -> float:
     """An elevation asked for, in degrees within +-MAX_ELEVATION_DEG, or one line (one the
     camera's own direction gives is held to that range instead)."""
@@ -36,7 +42,7 @@ def check_elevation(degrees: object) -> float:
             float(degrees)) <= MAX_ELEVATION_DEG:  # NaN too
         raise PhongviewError(f"elevation: expected degrees from -{MAX_ELEVATION_DEG:g} to "
                              f"{MAX_ELEVATION_DEG:g} (at 90 the camera would look along its up "
-                             f"axis), got {degrees!r}")
+                             f"axis), got {_plain(degrees)}")
     return float(degrees)
 
 
@@ -45,7 +51,7 @@ def check_turns(turns: object) -> float:
     if isinstance(turns, bool) or not isinstance(turns, int | float | np.integer | np.floating) \
             or not abs(float(turns)) <= MAX_TURNS:  # NaN too
         raise PhongviewError(f"turns: expected a number from -{MAX_TURNS:g} to {MAX_TURNS:g}, "
-                             f"got {turns!r}")
+                             f"got {_plain(turns)}")
     return float(turns)
 
 

@@ -51,14 +51,19 @@ def _shown(value: Any) -> str:
     """``value`` as a message shows it, on one line: numpy's scalars as plain numbers (their
     repr in numpy 2 is ``np.float64(nan)``), an array's rows run together."""
     try:
-        return "(" + ", ".join(f"{float(v):g}" for v in value) + ")"
-    except (TypeError, ValueError):
-        return " ".join(repr(value).split())
+        if len(value) <= 4 and all(isinstance(v, (int, float, np.number)) and not isinstance(
+                v, (bool, np.bool_)) for v in value):  # numbers, not strings that look so
+            return "(" + ", ".join(f"{float(v):g}" for v in value) + ")"
+    except TypeError:  # no len: a scalar
+        pass
+    text = " ".join(repr(value).split())
+    return text if len(text) <= 80 else f"{text[:77]}..."  # a 10**6-element array too
 
 
 def as_vec3(key: str, value: Any, *, non_negative: bool = False) -> Vec3:
     """Validate ``value`` as three finite numbers (non-negative for colours)."""
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 3:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or np.ndim(
+            value) == 0 or len(value) != 3:  # a 0-d array has __len__ and no length
         raise SceneError(f"{key}: expected a list of 3 numbers, got {_shown(value)}")
     out = []
     for v in value:
