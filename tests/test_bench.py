@@ -64,15 +64,16 @@ def test_curve_shape_of_a_linear_series_is_linear():
 
 def test_a_pyrender_side_that_cannot_run_is_refused_before_the_run(tmp_path):
     """``--pyrender-python`` is checked first, in one line; it belongs to ``--batch``."""
-    cases = [(["--pyrender-python", sys.executable], "goes with --batch"),
-             (["--batch", "--pyrender-python", str(tmp_path / "python")], "No such file"),
-             (["--batch", "--pyrender-python", sys.executable], "No module named 'pyrender'")]
+    cases = [(["--pyrender-python", sys.executable], "goes with --batch", 2),  # usage
+             (["--batch", "--pyrender-python", str(tmp_path / "python")], "No such file", 1),
+             (["--batch", "--pyrender-python", sys.executable], "No module named 'pyrender'",
+              1)]
     if importlib.util.find_spec("pyrender") is not None:  # this interpreter would pass
         cases.pop()
-    for args, says in cases:
+    for args, says, code in cases:
         proc = subprocess.run([sys.executable, "-m", "phongview", "bench", *args],
                               capture_output=True, text=True, timeout=60)
-        assert proc.returncode == 1
+        assert proc.returncode == code
         assert proc.stderr.strip().count("\n") == 0 and says in proc.stderr
         assert proc.stdout == ""
 
