@@ -318,7 +318,8 @@ def test_a_still_webp_and_bad_clip_flags(needs_gl, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert getattr(Image.open(tmp_path / "s.webp"), "n_frames", 1) == 1
     for flag, value in (("--fps", "0"), ("--fps", "-2"), ("--fps", "1e9"), ("--fps", "x"),
-                        ("--turns", "nan"), ("--turns", "inf"), ("--turns", "y")):
+                        ("--turns", "nan"), ("--turns", "inf"), ("--turns", "y"),
+                        ("--turns", "-inf"), ("--elevation", "-inf")):  # values, not flags
         proc = cli("render", str(MESH), "--turntable", "4", flag, value, "-o",
                    str(tmp_path / "t.gif"))
         lines = proc.stderr.strip().splitlines()

@@ -50,7 +50,8 @@ class _Parser(argparse.ArgumentParser):
         # Values that begin with "-" and are no flag: an axis (--up -Z) and numbers with
         # commas (--background -1,0,0), as argparse already takes -2 (it had said "expected
         # one argument"). No flag of ours is a dash and one letter of X, Y, Z.
-        self._negative_number_matcher = re.compile(r"^-([XYZxyz]|[\d.][\d.,eE+-]*)$")
+        self._negative_number_matcher = re.compile(
+            r"^-([XYZxyz]|[\d.][\d.,eE+-]*|inf|infinity|nan)$", re.IGNORECASE)  # -inf too
 
     def error(self, message: str) -> None:  # type: ignore[override]
         print(f"phongview: error: {message}{self._suggestion(message)} (see {self.prog} "
