@@ -348,9 +348,8 @@ def _turns(text: str) -> float:
         return check_turns(float(text))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number of turns, got {text!r}") from None
-    except PhongviewError as exc:  # out of range: the rule's own words, the value as given
-        said = str(exc).removeprefix("turns: ").rsplit(", got ", 1)[0]
-        raise argparse.ArgumentTypeError(f"{said}, got {text!r}") from None
+    except PhongviewError as exc:  # out of range
+        raise _as_typed(exc, "turns", text) from None
 
 
 def _elevation(text: str) -> float:
@@ -362,9 +361,15 @@ def _elevation(text: str) -> float:
         value = math.nan
     try:
         return check_elevation(value)
-    except PhongviewError as exc:  # the rule's own words, with the value as given
-        said = str(exc).removeprefix("elevation: ").rsplit(", got ", 1)[0]
-        raise argparse.ArgumentTypeError(f"{said}, got {text!r}") from None
+    except PhongviewError as exc:
+        raise _as_typed(exc, "elevation", text) from None
+
+
+def _as_typed(exc: PhongviewError, key: str, text: str) -> argparse.ArgumentTypeError:
+    """A model rule's ``key: expected..., got value`` as argparse's error, with the value as
+    it was typed."""
+    said = str(exc).removeprefix(f"{key}: ").rsplit(", got ", 1)[0]
+    return argparse.ArgumentTypeError(f"{said}, got {text!r}")
 
 
 def _clip_frames(args: argparse.Namespace) -> int | None:

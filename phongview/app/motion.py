@@ -66,7 +66,7 @@ def read_camera_path(path: Path, frames: int | None = None) -> list[Camera]:
         fields = item.get("phongview", item.get("camera", item)) if isinstance(item, dict) \
             else None
         if not isinstance(fields, dict) or not {"position", "target"} <= fields.keys():
-            raise PhongviewError(f"{path}: camera {i}: expected an object with position "
+            raise PhongviewError(f"{path}: camera[{i}]: expected an object with position "
                                  "and target (and up, fov_y)")
         try:
             cameras.append(camera_from_fields(f"camera[{i}]", fields))

@@ -188,8 +188,8 @@ def read_mtl_libraries(obj_path: Path, names: list[str], notes: list[str] | None
                 out.update(parse_mtl(mtl.read_text("utf-8", "replace"), notes, mtl.name))
             except OSError as exc:
                 why = f"unreadable ({exc.strerror})"
-        if why is not None and notes is not None:
-            notes.append(f"{obj_path.name}: material library {name!r} {why}; using the "
+        if why is not None:
+            _note(notes, f"{obj_path.name}: material library {name!r} {why}; using the "
                          "default material")
     return out
 
@@ -487,10 +487,8 @@ def _note_missing(path: Path, material: Any, missing: dict[str, dict[str, str]],
         where = (path.parent / image).resolve()
         why = "outside the model's folder" if not where.is_relative_to(
             path.parent.resolve()) else "unreadable" if where.is_file() else "not found"
-        note = (f"{path.name}: {what} texture {image!r} {why}; using "
-                + ("the base colour factor" if role == "base" else "metallic 0"))
-        if note not in notes:
-            notes.append(note)
+        _note(notes, f"{path.name}: {what} texture {image!r} {why}; using "
+                     + ("the base colour factor" if role == "base" else "metallic 0"))
     return "metallic" in mine
 
 

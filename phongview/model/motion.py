@@ -13,12 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from phongview.errors import PhongviewError
+from phongview.errors import PhongviewError, SceneError
 from phongview.geometry.mesh import Mesh
 from phongview.geometry.topology import extent
 from phongview.model.framing import DEFAULT_FOV_Y, FILL, UP_AXES, view_axes
 from phongview.model.transforms import rotation_about
-from phongview.scene.data import Camera, Scene
+from phongview.scene.data import Camera, Scene, as_number
 
 #: A turntable's elevation stays this far from the poles (looking along the axis has no
 #: "up" to keep).
@@ -34,25 +34,27 @@ def _plain(value: object) -> str:
     return f"{float(value):g}" if isinstance(value, np.number) else repr(value)
 
 
+def _within(key: str, value: object, bound: float, expected: str) -> float:
+    """``value`` as a finite number within +-``bound`` (the scene's number rule), or one
+    line: ``key: expected..., got value``."""
+    try:
+        return float(as_number(key, value, low=-bound, high=bound))
+    except SceneError:
+        raise PhongviewError(f"{key}: {expected}, got {_plain(value)}") from None
+
+
 def check_elevation(degrees: object) -> float:
     """An elevation asked for, in degrees within +-MAX_ELEVATION_DEG, or one line (one the
     camera's own direction gives is held to that range instead)."""
-    if isinstance(degrees, bool) or not isinstance(degrees, int | float | np.integer |
-                                                   np.floating) or not abs(
-            float(degrees)) <= MAX_ELEVATION_DEG:  # NaN too
-        raise PhongviewError(f"elevation: expected degrees from -{MAX_ELEVATION_DEG:g} to "
-                             f"{MAX_ELEVATION_DEG:g} (at 90 the camera would look along its up "
-                             f"axis), got {_plain(degrees)}")
-    return float(degrees)
+    return _within("elevation", degrees, MAX_ELEVATION_DEG,
+                   f"expected degrees from -{MAX_ELEVATION_DEG:g} to {MAX_ELEVATION_DEG:g} "
+                   "(at 90 the camera would look along its up axis)")
 
 
 def check_turns(turns: object) -> float:
     """``turns`` as a finite number of turns (negative: the other way), or one line."""
-    if isinstance(turns, bool) or not isinstance(turns, int | float | np.integer | np.floating) \
-            or not abs(float(turns)) <= MAX_TURNS:  # NaN too
-        raise PhongviewError(f"turns: expected a number from -{MAX_TURNS:g} to {MAX_TURNS:g}, "
-                             f"got {_plain(turns)}")
-    return float(turns)
+    return _within("turns", turns, MAX_TURNS,
+                   f"expected a number from -{MAX_TURNS:g} to {MAX_TURNS:g}")
 
 
 def _world_up(up: str | None) -> np.ndarray:
