@@ -85,6 +85,8 @@ def main() -> None:
         print(f"pyrender's loop: {theirs:.2f} s; 3x it is {theirs / 3:.2f} s, against "
               f"{parts['read'] + gl:.2f} s for phongview's reading ({parts['read']:.2f} s) and "
               f"GL work ({gl:.2f} s: the wait, the draw calls and the read-backs) alone")
+        print(f"as shares of pyrender's loop: phongview's loop {total / theirs:.2f}, reading "
+              f"and GL work {(parts['read'] + gl) / theirs:.2f}, where 3x allows 0.33 for all")
 
 
 if __name__ == "__main__":
