@@ -471,6 +471,16 @@ def _load(source: MeshSource) -> Mesh:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    from phongview.gl.context import prepare_headless_context, wait_for_preparation
+
+    prepare_headless_context()  # the driver loads while the mesh is read
+    try:
+        return _render(args)
+    finally:
+        wait_for_preparation()
+
+
+def _render(args: argparse.Namespace) -> int:
     from phongview.gl.renderer import SOFTWARE_BATCH, Renderer
     from phongview.io.output import image_format, write_image
     from phongview.io.video import is_clip_only

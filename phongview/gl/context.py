@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from typing import TYPE_CHECKING, Any
 
 from phongview.errors import ContextError, first_line
@@ -13,11 +14,44 @@ _HINT = ("install Mesa's EGL and OpenGL drivers (Debian/Ubuntu: apt-get install 
          "libgl1-mesa-dri) or a GPU driver with EGL")
 
 
+_early: list[threading.Thread] = []  # prepare_headless_context's thread, while it runs
+
+
+def prepare_headless_context(device: int | None = None) -> None:
+    """Begin the slow half of ``create_headless_context(device)`` on a daemon thread: the
+    EGL display's initialisation, where the driver loads (about 30 of llvmpipe's 50 ms).
+    Its ctypes calls release the GIL, so it runs beside the imports and the mesh's reading
+    on the other core; moderngl's own call holds the GIL throughout, so that a thread around
+    it overlapped nothing. Errors are left to ``create_headless_context`` to report."""
+    if _early:
+        return
+    thread = threading.Thread(target=_initialise_quietly, args=(device,), daemon=True)
+    _early.append(thread)
+    thread.start()
+
+
+def _initialise_quietly(device: int | None) -> None:
+    from phongview.gl.devices import choose_device, initialise_display
+
+    try:
+        initialise_display(choose_device(device))
+    except Exception:  # making the context reports what is wrong
+        pass
+
+
+def wait_for_preparation() -> None:
+    """Wait for ``prepare_headless_context``'s thread, if any: before the context is made,
+    and before the process ends (a thread inside the driver at exit can crash it)."""
+    while _early:
+        _early.pop().join()
+
+
 def create_headless_context(device: int | None = None) -> moderngl.Context:
     """A standalone OpenGL 3.3 core context through EGL, on the EGL device ``device`` (see
     ``gl.devices`` for the order of precedence), or ContextError with what to install."""
     from phongview.gl.devices import choose_device
 
+    wait_for_preparation()
     index = choose_device(device)
     where: dict[str, int] = {} if index is None else {"device_index": index}
     try:

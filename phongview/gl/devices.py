@@ -13,6 +13,7 @@ EGL itself ignores ``CUDA_VISIBLE_DEVICES``: without 3, every process lands on d
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import os
 from dataclasses import dataclass
@@ -36,36 +37,53 @@ class Device:
         return f"{self.index} ({kind})"
 
 
-def list_devices() -> list[Device]:
-    """The EGL devices the driver offers (empty where EGL or its device extension is not
-    there)."""
+EGL_PLATFORM_DEVICE_EXT = 0x313F
+_VOID_P = ctypes.c_void_p
+
+
+def _egl() -> tuple[Any, Any] | None:
+    """(libEGL, its eglQueryDevicesEXT), or None where EGL or its device extension is not
+    there. The library name is glcontext's, so both use the one loaded copy."""
     try:
         egl = ctypes.CDLL("libEGL.so.1")
     except OSError:
-        return []
-    egl.eglGetProcAddress.restype = ctypes.c_void_p
+        return None
+    egl.eglGetProcAddress.restype = _VOID_P
     egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+    query = _proc(egl, b"eglQueryDevicesEXT", ctypes.CFUNCTYPE(
+        ctypes.c_uint, ctypes.c_int, ctypes.POINTER(_VOID_P), ctypes.POINTER(ctypes.c_int)))
+    return None if query is None else (egl, query)
 
-    def proc(name: bytes, prototype: Any) -> Any:
-        address = egl.eglGetProcAddress(name)
-        return prototype(address) if address else None
 
-    query = proc(b"eglQueryDevicesEXT", ctypes.CFUNCTYPE(
-        ctypes.c_uint, ctypes.c_int, ctypes.POINTER(ctypes.c_void_p),
-        ctypes.POINTER(ctypes.c_int)))
-    string = proc(b"eglQueryDeviceStringEXT", ctypes.CFUNCTYPE(
-        ctypes.c_char_p, ctypes.c_void_p, ctypes.c_int))
-    attrib = proc(b"eglQueryDeviceAttribEXT", ctypes.CFUNCTYPE(
-        ctypes.c_uint, ctypes.c_void_p, ctypes.c_int, ctypes.POINTER(ctypes.c_ssize_t)))
-    if query is None or string is None:
-        return []
+def _proc(egl: Any, name: bytes, prototype: Any) -> Any:
+    address = egl.eglGetProcAddress(name)
+    return prototype(address) if address else None
+
+
+def _handles(query: Any) -> list[int]:
     count = ctypes.c_int(0)
     if not query(0, None, ctypes.byref(count)) or count.value == 0:
         return []
-    handles = (ctypes.c_void_p * count.value)()
+    handles = (_VOID_P * count.value)()
     query(count.value, handles, ctypes.byref(count))
+    return [h or 0 for h in handles[:count.value]]
+
+
+def list_devices() -> list[Device]:
+    """The EGL devices the driver offers (empty where EGL or its device extension is not
+    there)."""
+    found = _egl()
+    if found is None:
+        return []
+    egl, query = found
+    string = _proc(egl, b"eglQueryDeviceStringEXT", ctypes.CFUNCTYPE(
+        ctypes.c_char_p, _VOID_P, ctypes.c_int))
+    attrib = _proc(egl, b"eglQueryDeviceAttribEXT", ctypes.CFUNCTYPE(
+        ctypes.c_uint, _VOID_P, ctypes.c_int, ctypes.POINTER(ctypes.c_ssize_t)))
+    if string is None:
+        return []
     devices = []
-    for index, handle in enumerate(handles[:count.value]):
+    for index, handle in enumerate(_handles(query)):
         extensions = (string(handle, EGL_EXTENSIONS) or b"").decode()
         drm = string(handle, EGL_DRM_DEVICE_FILE_EXT) if "drm" in extensions else None
         cuda = None
@@ -75,6 +93,29 @@ def list_devices() -> list[Device]:
                 cuda = int(value.value)
         devices.append(Device(index, extensions, drm.decode() if drm else None, cuda))
     return devices
+
+
+def initialise_display(index: int | None) -> None:
+    """eglInitialize the display of EGL device ``index`` (None: glcontext's default, 0; and
+    GLCONTEXT_DEVICE_INDEX first, as glcontext reads it), as glcontext will. This is where
+    the driver loads, about 30 of the 50 ms llvmpipe's context takes; glcontext's own
+    eglInitialize of the same display is then a check. Does nothing where that display is
+    not there: making the context reports it."""
+    from_env = os.environ.get("GLCONTEXT_DEVICE_INDEX", "")
+    index = int(from_env) if from_env.isdigit() else (index or 0)
+    with contextlib.suppress(OSError):  # glcontext opens it first: loaded once, for both
+        ctypes.CDLL("libGL.so.1")
+    found = _egl()
+    if found is None:
+        return
+    egl, query = found
+    handles = _handles(query)
+    display = _proc(egl, b"eglGetPlatformDisplayEXT", ctypes.CFUNCTYPE(
+        _VOID_P, ctypes.c_uint, _VOID_P, _VOID_P))
+    if display is None or not 0 <= index < len(handles):
+        return
+    egl.eglInitialize.argtypes = [_VOID_P, _VOID_P, _VOID_P]
+    egl.eglInitialize(display(EGL_PLATFORM_DEVICE_EXT, handles[index], None), None, None)
 
 
 def choose_device(device: int | None = None) -> int | None:
