@@ -119,7 +119,7 @@ def test_a_bad_item_does_not_stop_the_batch(needs_gl, tmp_path):
 
 
 def test_a_failed_items_line_names_it_once():
-    from phongview.app.cli import _item_error
+    from phongview.app.batch_command import item_error as _item_error
 
     assert _item_error("sub/empty.stl", "empty.stl holds nothing") == "sub/empty.stl holds nothing"
     assert _item_error("a/fuze.obj", "cannot read fuze.obj (.obj file): bad face") == \

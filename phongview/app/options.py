@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from phongview.errors import SceneError, UsageError
+from phongview.errors import PhongviewError, SceneError, UsageError
+from phongview.io.video import check_fps, fps_expected
 from phongview.scene.data import (
     COLOR_SPACES,
     DEFAULT_CREASE_ANGLE,
@@ -136,3 +139,67 @@ def _apply_flags(scene: Scene, args: argparse.Namespace) -> Scene:
         framing = Framing(view=args.view or scene.framing.view, up=args.up or scene.framing.up)
         scene = dataclasses.replace(scene, framing=framing, camera=None)
     return scene
+
+
+DEFAULT_FPS, DEFAULT_TURNS = 30.0, 1.0  # a clip's, as --fps and --turns give them
+
+
+def whole(what: str, most: int | None = None) -> Callable[[str], int]:
+    """An argparse type: a whole number of ``what``, 1 or more (and at most ``most``)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = 0
+        if value < 1 or (most is not None and value > most):
+            bound = "1 or more" if most is None else f"1 to {most:,}"
+            raise argparse.ArgumentTypeError(f"expected a number of {what} ({bound}), "
+                                              f"got {text!r}")
+        return value
+
+    return parse
+
+frame_count = whole("frames")
+
+def fps(text: str) -> float:
+    try:
+        return check_fps(float(text))
+    except (ValueError, PhongviewError):
+        raise argparse.ArgumentTypeError(f"{fps_expected()}, got {text!r}") from None
+
+def seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 0 < value < math.inf:
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return value
+
+def turns(text: str) -> float:
+    from phongview.model.motion import check_turns
+
+    try:
+        return check_turns(float(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of turns, got {text!r}") from None
+    except PhongviewError as exc:  # out of range
+        raise _as_typed(exc, "turns", text) from None
+
+def elevation(text: str) -> float:
+    from phongview.model.motion import check_elevation
+
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    try:
+        return check_elevation(value)
+    except PhongviewError as exc:
+        raise _as_typed(exc, "elevation", text) from None
+
+def _as_typed(exc: PhongviewError, key: str, text: str) -> argparse.ArgumentTypeError:
+    """A model rule's ``key: expected..., got value`` as argparse's error, with the value as
+    it was typed."""
+    said = str(exc).removeprefix(f"{key}: ").rsplit(", got ", 1)[0]
+    return argparse.ArgumentTypeError(f"{said}, got {text!r}")

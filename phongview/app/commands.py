@@ -1,0 +1,189 @@
+"""The ``render``, ``view`` and ``bench`` commands (``batch``: ``batch_command``)."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from phongview.app.messages import SUCCESS
+from phongview.app.options import DEFAULT_FPS, DEFAULT_TURNS, resolve_scene
+from phongview.errors import PhongviewError, UsageError
+from phongview.io.video import MAX_FRAMES, check_frames
+
+if TYPE_CHECKING:
+    from phongview.geometry.mesh import Mesh
+    from phongview.scene.data import MeshSource
+
+log = logging.getLogger("phongview")
+
+#: The viewer's libraries, by the module name that fails to import.
+VIEWER_PACKAGES = {"glfw": "glfw", "imgui_bundle": "imgui-bundle"}
+
+def _clip_frames(args: argparse.Namespace) -> int | None:
+    """The clip's frame count from --turntable or --duration (None for a plain image)."""
+    if args.duration is not None and args.turntable is not None:
+        raise UsageError("--turntable N and --duration S both set the frame count: give one")
+    if args.duration is not None:  # positive and finite, as seconds and fps parsed them
+        count = float(args.duration) * float(args.fps)
+        if count > MAX_FRAMES:
+            raise PhongviewError(f"--duration {args.duration:g} s at {args.fps:g} fps is "
+                                 f"{count:,.0f} frames; a clip has at most {MAX_FRAMES:,}")
+        return max(1, round(count))
+    return None if args.turntable is None else check_frames(int(args.turntable))
+
+def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
+    """``render --turntable`` / ``--duration`` / ``--path``: a clip on one Renderer."""
+    from phongview.app.motion import camera_path_size, read_camera_path, write_cameras
+    from phongview.gl.clips import turntable_for, write_clip
+    from phongview.gl.renderer import Renderer
+    from phongview.io.output import image_format
+    from phongview.io.video import open_clip
+
+    scene = resolve_scene(args)
+    if args.path and args.size is None and (size := camera_path_size(Path(args.path))):
+        scene = scene.with_settings(width=size[0], height=size[1])  # as the views were made
+        log.info("playing %s at its views' size, %dx%d", args.path, *size)
+    assert scene.mesh is not None
+    output = Path(args.output) if args.output else Path.cwd() / f"{_stem(scene.mesh.path)}.gif"
+    open_clip(output, args.fps).abort()  # an unknown kind of clip is refused before any work
+    numbered = "%" in output.name  # only numbered frames of an alpha format keep it
+    if scene.render.transparent and not (numbered and image_format(
+            Path(str(output) % 0))[1]):
+        _no_alpha(output, "numbered frames such as frames/%04d.png")
+    if args.cameras_out:
+        check_output(Path(args.cameras_out))  # refused before any work; written after it
+        if Path(args.cameras_out).resolve() == output.resolve():
+            raise UsageError("--cameras-out names the clip's own file: give another")
+    for flag, given in (("--turns", args.turns != DEFAULT_TURNS),
+                        ("--elevation", args.elevation is not None)):
+        if args.path and given:
+            log.warning("%s is for turntables: a camera path's cameras are used as given", flag)
+    mesh = load(scene.mesh)
+    if args.path:
+        cameras = read_camera_path(Path(args.path), frames)
+    else:
+        assert frames is not None
+        cameras = turntable_for(scene, mesh, frames, args.turns, args.elevation)
+    start = time.perf_counter()
+    with Renderer() as renderer:
+        write_clip(renderer, scene, mesh, cameras, output, args.fps, args.dither)
+    if args.cameras_out:  # only for a clip that was written: nothing left behind by a failure
+        write_cameras(Path(args.cameras_out), cameras)
+    log.info("drew and encoded %d frames in %.2f s", len(cameras), time.perf_counter() - start)
+    log.log(SUCCESS, "wrote %s (%d frame%s)", output, len(cameras),
+            "" if len(cameras) == 1 else "s")
+    return 0
+
+def load(source: MeshSource) -> Mesh:
+    """The scene's mesh, its load time said with -v and its warnings printed."""
+    from phongview.io.loading import load_mesh
+
+    start = time.perf_counter()
+    mesh = load_mesh(source)
+    log.info("loaded %s: %s triangle%s in %.2f s", source.path, f"{mesh.triangle_count:,}",
+             "" if mesh.triangle_count == 1 else "s", time.perf_counter() - start)
+    for note in mesh.warnings:
+        log.warning("%s", note)
+    return mesh
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from phongview.gl.context import prepare_headless_context, wait_for_preparation
+
+    prepare_headless_context()  # the driver loads while the mesh is read
+    try:
+        return _render(args)
+    finally:
+        wait_for_preparation()
+
+def _render(args: argparse.Namespace) -> int:
+    from phongview.gl.renderer import SOFTWARE_BATCH, Renderer
+    from phongview.io.output import image_format, write_image
+    from phongview.io.video import is_clip_only
+
+    frames = _clip_frames(args)
+    if frames is not None or args.path or (args.output and is_clip_only(args.output)):
+        return cmd_clip(args, frames or (None if args.path else 72))
+    for flag, given in (("--cameras-out", args.cameras_out), ("--dither", args.dither),
+                        ("--elevation", args.elevation is not None),
+                        ("--turns", args.turns != DEFAULT_TURNS),
+                        ("--fps", args.fps != DEFAULT_FPS)):
+        if given:
+            log.warning("%s is for clips (--turntable, --duration, --path): not used for an "
+                        "image", flag)
+    scene = resolve_scene(args)
+    assert scene.mesh is not None
+    output = Path(args.output) if args.output else Path.cwd() / f"{_stem(scene.mesh.path)}.png"
+    check_output(output)
+    _, keeps_alpha = image_format(output)  # an unknown extension is refused before any work
+    if scene.render.transparent and not keeps_alpha:
+        _no_alpha(output)
+    mesh = load(scene.mesh)  # first: a bad file is reported as such, GL or not
+    start = time.perf_counter()
+    with Renderer() as renderer:
+        made = time.perf_counter()
+        if log.isEnabledFor(logging.INFO):  # ctx.info queries the GL: only when asked
+            log.info("OpenGL context in %.2f s (%s)", made - start,
+                     renderer.ctx.info.get("GL_RENDERER", "?"))
+        if renderer.software:  # one frame: bound llvmpipe's binned memory (SOFTWARE_BATCH)
+            renderer.batch_triangles = SOFTWARE_BATCH
+        image = renderer.render(scene, mesh)
+        drawn = time.perf_counter()
+        log.info("drew %dx%d in %.2f s (programs and uploads included)", scene.render.width,
+                 scene.render.height, drawn - made)
+    write_image(output, image, scene.render.color_space, scene.render.transparent)
+    log.info("encoded and wrote in %.2f s", time.perf_counter() - drawn)
+    log.log(SUCCESS, "wrote %s", output)
+    return 0
+
+def _no_alpha(output: Path, instead: str = ".png or .webp") -> None:
+    log.warning("%s keeps no transparency: the transparent background is written black "
+                "(write %s)", output.name, instead)
+
+def check_output(path: Path) -> None:
+    """Refuse, before any work, an output that cannot be written."""
+    if path.is_dir():
+        raise PhongviewError(f"output is a directory: {path}")
+    if not path.parent.is_dir():
+        raise PhongviewError(f"output directory does not exist: {path.parent}")
+
+def _stem(path: Path) -> str:
+    name = Path(path).name
+    return name.split(".")[0] or name
+
+def cmd_view(args: argparse.Namespace) -> int:
+    try:
+        from phongview.app.viewer import run_viewer
+    except ModuleNotFoundError as exc:
+        root = (exc.name or "").partition(".")[0]
+        if root not in VIEWER_PACKAGES:
+            raise
+        raise PhongviewError(f"the viewer needs the {VIEWER_PACKAGES[root]} package, which is "
+                             f"not installed: pip install {VIEWER_PACKAGES[root]}") from None
+    return run_viewer(args)
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from phongview.bench.run import run_bench
+
+    if args.batch:
+        from phongview.bench.batchbench import check_pyrender_python, run_batch_bench
+
+        if args.pyrender_python:
+            check_pyrender_python(args.pyrender_python)
+        print(run_batch_bench(renders=200 if args.quick else 2000, runs=1 if args.quick else 3,
+                              pyrender_python=args.pyrender_python))
+        return 0
+    if args.pyrender_python:
+        raise UsageError("--pyrender-python goes with --batch")
+    if args.clips:
+        from phongview.bench.clips import report, run_clip_bench
+
+        print(report(run_clip_bench(runs=1 if args.quick else 3)))
+        return 0
+    for destination in (args.json, args.plot):  # refused now, not after two minutes' run
+        if destination:
+            check_output(Path(destination))
+    only = tuple(args.only) if args.only else ("goal", "accuracy", "scaling", "skips")
+    return run_bench(quick=args.quick, json_path=args.json, plot_path=args.plot, only=only)

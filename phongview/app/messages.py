@@ -1,0 +1,43 @@
+"""The CLI's messages: one line each on stderr, ``phongview: error: ...`` for errors."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+log = logging.getLogger("phongview")
+
+EXIT_ERROR = 1
+
+
+#: A success line (the path written) is shown by default and hidden by --quiet: between
+#: INFO (--verbose only) and WARNING.
+SUCCESS = logging.INFO + 5
+
+class _StderrLines(logging.Handler):
+    """Messages as one line each, ``phongview: warning: ...`` (or just the text for successes
+    and progress), on the current stderr."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        text = record.getMessage()
+        if record.levelno >= logging.WARNING:
+            text = f"{record.levelname.lower()}: {text}"
+        print(f"phongview: {text}", file=sys.stderr)
+
+def setup_logging(args: argparse.Namespace) -> None:
+    logger = logging.getLogger("phongview")
+    if not any(isinstance(h, _StderrLines) for h in logger.handlers):
+        logger.addHandler(_StderrLines())
+        logger.propagate = False
+    quiet, verbose = getattr(args, "quiet", False), getattr(args, "verbose", False)
+    logger.setLevel(logging.ERROR if quiet else logging.INFO if verbose else SUCCESS)
+
+def print_error(exc: Exception) -> None:
+    """``phongview: error: ...`` on one line, even where a file name holds a newline."""
+    print(f"phongview: error: {' '.join(str(exc).splitlines())}", file=sys.stderr)
+
+def shortened(text: str, most: int = 120) -> str:
+    """``text`` on one line of at most ``most`` characters (a 300-character name, a newline)."""
+    text = " ".join(text.split())
+    return text if len(text) <= most else f"{text[:most // 2]}...{text[-most // 2 + 3:]}"
