@@ -761,3 +761,20 @@ def test_an_items_own_up_axis_and_the_templates_field_of_view_make_its_views(nee
                  str(narrow), "--views", "front")
     assert proc.returncode == 0 and "its fov_y (30) is kept" in proc.stderr
     assert cameras(tmp_path / "c" / "featuretype.STL")[0]["fov_y"] == 30.0
+
+
+def test_an_items_own_camera_is_said_to_keep_only_its_field_of_view(needs_gl, tmp_path):
+    """Found by a fuzz run: a manifest item's own [camera] changed its views' fov_y without
+    the warning a template's camera gets. One line names the items."""
+    manifest = tmp_path / "items.jsonl"
+    manifest.write_text("".join(json.dumps(
+        {"path": str(MODELS / "featuretype.STL"), "id": name,
+         "scene": {"camera": {"position": [1, 1, 1], "target": [0, 0, 0], "fov_y": fov}}}) + "\n"
+        for name, fov in (("narrow", 30), ("wide", 60))))
+    proc = batch(str(manifest), "-o", str(tmp_path / "o"), "--views", "front")
+    warned = [line for line in proc.stderr.splitlines() if "camera position and target" in line]
+    assert proc.returncode == 0 and len(warned) == 1, proc.stderr
+    assert "2 items (narrow, wide)" in warned[0] and "their fov_y is kept" in warned[0]
+    fovs = [json.loads((tmp_path / "o" / name / "cameras.json").read_text())[0]["phongview"]
+            ["fov_y"] for name in ("narrow", "wide")]
+    assert fovs == [30.0, 60.0]

@@ -151,6 +151,17 @@ BAD_INPUTS = {
     "missing scene": (lambda t: ["render", "--scene", str(t / "none.toml")], "not found"),
     "a device": (lambda t: ["render", os.devnull], "is not a regular file"),
     "an unsigned up axis of no name": (lambda t: ["render", "--up", "W"], "argument --up"),
+    # Python's float("1_0") is 10: a number on the command line has no digit groups
+    "an underscore in a colour": (lambda t: ["render", "--background", "1_0,0,0"],
+                                  "argument --background"),
+    "an underscore in a size": (lambda t: ["render", "--size", "8_0x60"], "argument --size"),
+    "an underscore in a count": (lambda t: ["render", "--turntable", "1_0"],
+                                 "argument --turntable"),
+    "an underscore in a rate": (lambda t: ["render", "--turntable", "4", "--fps", "3_0"],
+                                "argument --fps"),
+    "an underscore in a batch seed": (lambda t: ["batch", str(MODELS / "sphere.obj"), "-o",
+                                                 str(t / "b"), "--seed", "1_0"],
+                                      "argument --seed"),
 }
 
 

@@ -9,10 +9,22 @@ import re
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from phongview.app.messages import EXIT_ERROR, SUCCESS, print_error
-from phongview.app.options import BACKGROUND_HELP, background, elevation, seconds, whole
+from phongview.app.options import (
+    BACKGROUND_HELP,
+    background,
+    elevation,
+    integer,
+    number,
+    seconds,
+    whole,
+)
 from phongview.errors import PhongviewError
+
+if TYPE_CHECKING:
+    from phongview.app.inputs import Item
 from phongview.model.views import MAX_VIEWS
 
 log = logging.getLogger("phongview")
@@ -38,7 +50,7 @@ def add_batch_options(p: argparse.ArgumentParser) -> None:
                    help="instead: a ring of N views")
     p.add_argument("--elevation", type=elevation, default=20.0, metavar="DEG",
                    help="the ring's elevation (20; -89 to 89)")
-    p.add_argument("--seed", type=int, default=0, help="for --views random:N (0)")
+    p.add_argument("--seed", type=integer, default=0, help="for --views random:N (0)")
     p.add_argument("--workers", type=whole("workers"), default=os.cpu_count() or 1,
                    help="worker processes (default: one per core)")
     p.add_argument("--max-items-per-worker", type=whole("items"), default=200, metavar="M",
@@ -52,11 +64,12 @@ def add_batch_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
                    help="run on Ray actors instead (extra [ray]): a local instance, or a "
                         "cluster's ADDRESS (auto: the one `ray start` made)")
-    p.add_argument("--gpus-per-actor", type=float, default=0.0, metavar="G",
+    p.add_argument("--gpus-per-actor", type=number, default=0.0, metavar="G",
                    help="with --ray: GPUs each actor asks for (fractions share a GPU)")
-    p.add_argument("--device", type=int, metavar="K",
+    p.add_argument("--device", type=integer, metavar="K",
                    help="the EGL device to render on (default: the CUDA_VISIBLE_DEVICES one, "
                         "else 0); GLCONTEXT_DEVICE_INDEX overrides it")
+
 
 def cmd_batch(args: argparse.Namespace) -> int:
     from phongview.app.batch import (
@@ -81,6 +94,7 @@ def cmd_batch(args: argparse.Namespace) -> int:
         if template.camera is not None:
             log.warning("the batch's views replace the scene's camera position and target; "
                         "its fov_y (%g) is kept", template.camera.fov_y)
+        _say_item_cameras(items)
         up = template.framing.up
         views = turned(orbit_views(args.orbit, args.elevation), up) if args.orbit else \
             parse_views(args.views, args.seed, up)
@@ -161,6 +175,18 @@ def cmd_batch(args: argparse.Namespace) -> int:
             images / wall if wall > 0 else 0.0, wall)
     return 0 if failed == 0 else EXIT_ERROR
 
+
+def _say_item_cameras(items: list[Item]) -> None:
+    """As for the template's camera: a manifest item's own ``[camera]`` keeps its fov_y, and
+    the views replace its position and target. One line for all such items."""
+    named = [item.id for item in items if "camera" in item.scene]
+    if named:
+        shown = ", ".join(named[:3]) + (", ..." if len(named) > 3 else "")
+        log.warning("the batch's views replace the camera position and target of %s (%s); "
+                    "%s fov_y is kept", "1 item" if len(named) == 1 else f"{len(named)} items",
+                    shown, "its" if len(named) == 1 else "their")
+
+
 def _unwritable(folder: Path) -> str | None:
     """Why nothing can be written in ``folder`` (a read-only mount, no permission), found by
     writing: a batch says it once, before any item, not once an item."""
@@ -171,6 +197,7 @@ def _unwritable(folder: Path) -> str | None:
             return None
     except OSError as exc:
         return str(exc.strerror or exc)
+
 
 def item_error(item_id: str, error: str) -> str:
     """A failed item's line, naming it once: most errors name the file ("empty.stl holds

@@ -34,6 +34,7 @@ from phongview.io.video import MAX_FPS
 
 DESCRIPTION = "Phong-lit triangle meshes: render them headless, or look at them in a window."
 
+
 class _Parser(argparse.ArgumentParser):
     """argparse with our one-line error format (no usage block: that is ``--help``), and the
     nearest subcommand or flag suggested for a mistyped one (argparse does this from Python
@@ -74,6 +75,7 @@ class _Parser(argparse.ArgumentParser):
     #: The subcommands' parsers by name (``build_parser`` gives each of them the set).
     siblings: dict[str, argparse.ArgumentParser] = {}  # noqa: RUF012 - replaced per parser
 
+
 class _Version(argparse.Action):
     """``--version``: the installed package's version (read only when asked: importing
     importlib.metadata costs a one-shot render about 15 ms)."""
@@ -87,6 +89,7 @@ class _Version(argparse.Action):
             text = "(not installed)"
         print(f"phongview {text}")
         parser.exit()
+
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="phongview", description=DESCRIPTION)
@@ -145,14 +148,17 @@ def build_parser() -> argparse.ArgumentParser:
             subparser.siblings = _subcommands(parser)
     return parser
 
+
 def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
     """The subcommands' parsers by name."""
     return {name: p for a in parser._actions if isinstance(a, argparse._SubParsersAction)
             for name, p in a.choices.items()}
 
+
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "render": cmd_render, "view": cmd_view, "bench": cmd_bench, "batch": cmd_batch,
 }
+
 
 class Stopped(KeyboardInterrupt):
     """SIGTERM or SIGHUP, raised where Ctrl+C would be, so that the same clean-up runs: no
@@ -162,6 +168,7 @@ class Stopped(KeyboardInterrupt):
     def __init__(self, signum: int) -> None:
         super().__init__(signum)
         self.signum = signum
+
 
 @contextlib.contextmanager
 def _stop_cleanly_on_signals(on: bool = True) -> Iterator[None]:
@@ -182,6 +189,7 @@ def _stop_cleanly_on_signals(on: bool = True) -> Iterator[None]:
     finally:
         for number, handler in previous.items():
             signal.signal(number, handler)
+
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()

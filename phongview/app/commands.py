@@ -22,6 +22,7 @@ log = logging.getLogger("phongview")
 #: The viewer's libraries, by the module name that fails to import.
 VIEWER_PACKAGES = {"glfw": "glfw", "imgui_bundle": "imgui-bundle"}
 
+
 def _clip_frames(args: argparse.Namespace) -> int | None:
     """The clip's frame count from --turntable or --duration (None for a plain image)."""
     if args.duration is not None and args.turntable is not None:
@@ -33,6 +34,7 @@ def _clip_frames(args: argparse.Namespace) -> int | None:
                                  f"{count:,.0f} frames; a clip has at most {MAX_FRAMES:,}")
         return max(1, round(count))
     return None if args.turntable is None else check_frames(int(args.turntable))
+
 
 def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
     """``render --turntable`` / ``--duration`` / ``--path``: a clip on one Renderer."""
@@ -77,6 +79,7 @@ def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
             "" if len(cameras) == 1 else "s")
     return 0
 
+
 def load(source: MeshSource) -> Mesh:
     """The scene's mesh, its load time said with -v and its warnings printed."""
     from phongview.io.loading import load_mesh
@@ -89,6 +92,7 @@ def load(source: MeshSource) -> Mesh:
         log.warning("%s", note)
     return mesh
 
+
 def cmd_render(args: argparse.Namespace) -> int:
     from phongview.gl.context import prepare_headless_context, wait_for_preparation
 
@@ -97,6 +101,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         return _render(args)
     finally:
         wait_for_preparation()
+
 
 def _render(args: argparse.Namespace) -> int:
     from phongview.gl.renderer import SOFTWARE_BATCH, Renderer
@@ -138,9 +143,11 @@ def _render(args: argparse.Namespace) -> int:
     log.log(SUCCESS, "wrote %s", output)
     return 0
 
+
 def _no_alpha(output: Path, instead: str = ".png or .webp") -> None:
     log.warning("%s keeps no transparency: the transparent background is written black "
                 "(write %s)", output.name, instead)
+
 
 def check_output(path: Path) -> None:
     """Refuse, before any work, an output that cannot be written."""
@@ -149,9 +156,11 @@ def check_output(path: Path) -> None:
     if not path.parent.is_dir():
         raise PhongviewError(f"output directory does not exist: {path.parent}")
 
+
 def _stem(path: Path) -> str:
     name = Path(path).name
     return name.split(".")[0] or name
+
 
 def cmd_view(args: argparse.Namespace) -> int:
     try:
@@ -163,6 +172,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         raise PhongviewError(f"the viewer needs the {VIEWER_PACKAGES[root]} package, which is "
                              f"not installed: pip install {VIEWER_PACKAGES[root]}") from None
     return run_viewer(args)
+
 
 def cmd_bench(args: argparse.Namespace) -> int:
     from phongview.bench.run import run_bench

@@ -15,6 +15,7 @@ EXIT_ERROR = 1
 #: INFO (--verbose only) and WARNING.
 SUCCESS = logging.INFO + 5
 
+
 class _StderrLines(logging.Handler):
     """Messages as one line each, ``phongview: warning: ...`` (or just the text for successes
     and progress), on the current stderr."""
@@ -25,6 +26,7 @@ class _StderrLines(logging.Handler):
             text = f"{record.levelname.lower()}: {text}"
         print(f"phongview: {text}", file=sys.stderr)
 
+
 def setup_logging(args: argparse.Namespace) -> None:
     logger = logging.getLogger("phongview")
     if not any(isinstance(h, _StderrLines) for h in logger.handlers):
@@ -33,9 +35,11 @@ def setup_logging(args: argparse.Namespace) -> None:
     quiet, verbose = getattr(args, "quiet", False), getattr(args, "verbose", False)
     logger.setLevel(logging.ERROR if quiet else logging.INFO if verbose else SUCCESS)
 
+
 def print_error(exc: Exception) -> None:
     """``phongview: error: ...`` on one line, even where a file name holds a newline."""
     print(f"phongview: error: {' '.join(str(exc).splitlines())}", file=sys.stderr)
+
 
 def shortened(text: str, most: int = 120) -> str:
     """``text`` on one line of at most ``most`` characters (a 300-character name, a newline)."""

@@ -28,9 +28,24 @@ from phongview.scene.data import (
 from phongview.scene.file import default_scene, load_scene
 
 
+def number(text: str) -> float:
+    """A number as typed on a command line: Python's ``float`` without its digit-grouping
+    underscores, which made ``--background 1_0,0,0`` a background of 10."""
+    if "_" in text:
+        raise ValueError(f"not a number: {text!r}")
+    return float(text)
+
+
+def integer(text: str) -> int:
+    """A whole number as typed on a command line (no underscores, as ``number``)."""
+    if "_" in text:
+        raise ValueError(f"not a whole number: {text!r}")
+    return int(text)
+
+
 def _size(text: str) -> tuple[int, int]:
     try:
-        w, h = (int(v) for v in text.lower().split("x"))
+        w, h = (integer(v) for v in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"expected WIDTHxHEIGHT such as 800x600, got {text!r}") from None
@@ -42,7 +57,7 @@ def _size(text: str) -> tuple[int, int]:
 def _samples(text: str) -> int:
     """``--msaa``: the scene's own rule and message (``as_samples``)."""
     try:
-        value: object = int(text)
+        value: object = integer(text)
     except ValueError:
         value = text
     try:
@@ -53,7 +68,7 @@ def _samples(text: str) -> int:
 
 def _degrees(text: str) -> float:
     try:
-        value = float(text)
+        value = number(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected degrees (0..180), got {text!r}") from None
     if not 0.0 <= value <= 180.0:
@@ -66,7 +81,7 @@ def background(text: str) -> tuple[float, float, float] | str:
     if text == "transparent":
         return text
     try:
-        r, g, b = (float(v) for v in text.split(","))
+        r, g, b = (number(v) for v in text.split(","))
         return as_color("--background", (r, g, b))  # the scene's rule: finite, >= 0
     except SceneError as exc:  # (a ValueError too: first)
         raise argparse.ArgumentTypeError(str(exc).removeprefix("--background: ")) from None
@@ -148,7 +163,7 @@ def whole(what: str, most: int | None = None) -> Callable[[str], int]:
     """An argparse type: a whole number of ``what``, 1 or more (and at most ``most``)."""
     def parse(text: str) -> int:
         try:
-            value = int(text)
+            value = integer(text)
         except ValueError:
             value = 0
         if value < 1 or (most is not None and value > most):
@@ -159,44 +174,50 @@ def whole(what: str, most: int | None = None) -> Callable[[str], int]:
 
     return parse
 
+
 frame_count = whole("frames")
+
 
 def fps(text: str) -> float:
     try:
-        return check_fps(float(text))
+        return check_fps(number(text))
     except (ValueError, PhongviewError):
         raise argparse.ArgumentTypeError(f"{fps_expected()}, got {text!r}") from None
 
+
 def seconds(text: str) -> float:
     try:
-        value = float(text)
+        value = number(text)
     except ValueError:
         value = math.nan
     if not 0 < value < math.inf:
         raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
     return value
 
+
 def turns(text: str) -> float:
     from phongview.model.motion import check_turns
 
     try:
-        return check_turns(float(text))
+        return check_turns(number(text))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number of turns, got {text!r}") from None
     except PhongviewError as exc:  # out of range
         raise _as_typed(exc, "turns", text) from None
 
+
 def elevation(text: str) -> float:
     from phongview.model.motion import check_elevation
 
     try:
-        value = float(text)
+        value = number(text)
     except ValueError:
         value = math.nan
     try:
         return check_elevation(value)
     except PhongviewError as exc:
         raise _as_typed(exc, "elevation", text) from None
+
 
 def _as_typed(exc: PhongviewError, key: str, text: str) -> argparse.ArgumentTypeError:
     """A model rule's ``key: expected..., got value`` as argparse's error, with the value as
