@@ -94,9 +94,14 @@ def load(source: MeshSource) -> Mesh:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    from PIL import Image  # noqa: F401 - see below
+
     from phongview.gl.context import prepare_headless_context, wait_for_preparation
 
-    prepare_headless_context()  # the driver loads while the mesh is read
+    # The driver loads while the mesh is read. Its dlopen holds the loader's lock: an import
+    # of a C extension beside it waits (Pillow's took 35 ms instead of 10), so the texture's
+    # reader is imported first.
+    prepare_headless_context()
     try:
         return _render(args)
     finally:
