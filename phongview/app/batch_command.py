@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import os
 import re
 import sys
@@ -64,7 +65,7 @@ def add_batch_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
                    help="run on Ray actors instead (extra [ray]): a local instance, or a "
                         "cluster's ADDRESS (auto: the one `ray start` made)")
-    p.add_argument("--gpus-per-actor", type=number, default=0.0, metavar="G",
+    p.add_argument("--gpus-per-actor", type=_gpus, default=0.0, metavar="G",
                    help="with --ray: GPUs each actor asks for (fractions share a GPU)")
     p.add_argument("--device", type=integer, metavar="K",
                    help="the EGL device to render on (default: the CUDA_VISIBLE_DEVICES one, "
@@ -174,6 +175,18 @@ def cmd_batch(args: argparse.Namespace) -> int:
             "%.1f s", ok, "" if ok == 1 else "s", failed, len(items) - len(todo),
             images / wall if wall > 0 else 0.0, wall)
     return 0 if failed == 0 else EXIT_ERROR
+
+
+def _gpus(text: str) -> float:
+    """``--gpus-per-actor``: what Ray takes, a finite count of GPUs, 0 or more."""
+    try:
+        value = number(text)
+    except ValueError:
+        value = math.nan
+    if not 0.0 <= value < math.inf:
+        raise argparse.ArgumentTypeError(f"expected a number of GPUs (0 or more; fractions "
+                                         f"share one), got {text!r}")
+    return value
 
 
 def _say_item_cameras(items: list[Item]) -> None:

@@ -31,14 +31,14 @@ from phongview.scene.file import default_scene, load_scene
 def number(text: str) -> float:
     """A number as typed on a command line: Python's ``float`` without its digit-grouping
     underscores, which made ``--background 1_0,0,0`` a background of 10."""
-    if "_" in text:
+    if "_" in text or not text.isascii():  # float() also reads other scripts' digits
         raise ValueError(f"not a number: {text!r}")
     return float(text)
 
 
 def integer(text: str) -> int:
     """A whole number as typed on a command line (no underscores, as ``number``)."""
-    if "_" in text:
+    if "_" in text or not text.isascii():
         raise ValueError(f"not a whole number: {text!r}")
     return int(text)
 

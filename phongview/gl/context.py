@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import atexit
+import math
 import threading
+import time
 from typing import TYPE_CHECKING, Any
 
 from phongview.errors import ContextError, first_line
@@ -14,7 +17,9 @@ _HINT = ("install Mesa's EGL and OpenGL drivers (Debian/Ubuntu: apt-get install 
          "libgl1-mesa-dri) or a GPU driver with EGL")
 
 
-_early: list[threading.Thread] = []  # prepare_headless_context's thread, while it runs
+_preparing: list[threading.Event] = []  # set when prepare_headless_context's thread is done
+#: how long an interrupt (Ctrl+C, SIGTERM) waits for the driver to finish loading
+INTERRUPT_WAIT_S = 10.0
 
 
 def prepare_headless_context(device: int | None = None) -> None:
@@ -23,27 +28,44 @@ def prepare_headless_context(device: int | None = None) -> None:
     Its ctypes calls release the GIL, so it runs beside the imports and the mesh's reading
     on the other core; moderngl's own call holds the GIL throughout, so that a thread around
     it overlapped nothing. Errors are left to ``create_headless_context`` to report."""
-    if _early:
+    if _preparing:
         return
-    thread = threading.Thread(target=_initialise_quietly, args=(device,), daemon=True)
-    _early.append(thread)
-    thread.start()
+    done = threading.Event()
+    _preparing.append(done)
+    atexit.register(wait_for_preparation)  # whoever started it: the process waits at exit
+    threading.Thread(target=_initialise_quietly, args=(device, done), daemon=True).start()
 
 
-def _initialise_quietly(device: int | None) -> None:
+def _initialise_quietly(device: int | None, done: threading.Event) -> None:
     from phongview.gl.devices import choose_device, initialise_display
 
     try:
         initialise_display(choose_device(device))
     except Exception:  # making the context reports what is wrong
         pass
+    finally:
+        done.set()
 
 
 def wait_for_preparation() -> None:
     """Wait for ``prepare_headless_context``'s thread, if any: before the context is made,
-    and before the process ends (a thread inside the driver at exit can crash it)."""
-    while _early:
-        _early.pop().join()
+    and before the process ends. A process that ends while the driver loads can abort or
+    hang in the dynamic loader, so an interrupt (Ctrl+C, SIGTERM) while waiting is raised
+    once the driver has loaded (or after INTERRUPT_WAIT_S, should it never finish)."""
+    interrupted: BaseException | None = None
+    deadline = math.inf
+    while _preparing:
+        try:
+            if _preparing[0].wait(None if deadline == math.inf
+                                  else max(0.0, deadline - time.monotonic())):
+                _preparing.pop(0)
+            else:  # a driver that does not finish: the interrupt goes on
+                _preparing.clear()
+        except KeyboardInterrupt as exc:
+            interrupted = interrupted or exc
+            deadline = min(deadline, time.monotonic() + INTERRUPT_WAIT_S)
+    if interrupted is not None:
+        raise interrupted
 
 
 def create_headless_context(device: int | None = None) -> moderngl.Context:

@@ -97,12 +97,20 @@ def list_devices() -> list[Device]:
 
 def initialise_display(index: int | None) -> None:
     """eglInitialize the display of EGL device ``index`` (None: glcontext's default, 0; and
-    GLCONTEXT_DEVICE_INDEX first, as glcontext reads it), as glcontext will. This is where
+    GLCONTEXT_DEVICE_INDEX first, as glcontext reads it), as glcontext will (nothing where
+    GLCONTEXT_LINUX_LIBGL or _LIBEGL name other libraries). This is where
     the driver loads, about 30 of the 50 ms llvmpipe's context takes; glcontext's own
     eglInitialize of the same display is then a check. Does nothing where that display is
     not there: making the context reports it."""
-    from_env = os.environ.get("GLCONTEXT_DEVICE_INDEX", "")
-    index = int(from_env) if from_env.isdigit() else (index or 0)
+    if os.environ.get("GLCONTEXT_LINUX_LIBGL") or os.environ.get("GLCONTEXT_LINUX_LIBEGL"):
+        return  # glcontext opens other libraries: this one's display would go unused
+    from_env = os.environ.get("GLCONTEXT_DEVICE_INDEX")
+    if from_env:  # as glcontext reads it; a value it refuses is reported when it does
+        try:
+            index = int(from_env)
+        except ValueError:
+            return
+    index = index or 0
     with contextlib.suppress(OSError):  # glcontext opens it first: loaded once, for both
         ctypes.CDLL("libGL.so.1")
     found = _egl()

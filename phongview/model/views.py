@@ -56,11 +56,14 @@ def parse_views(spec: str, seed: int = 0, up: str = "+Y") -> list[View]:
     """``front,side,top,iso`` (names from ``VIEWS``), ``N`` (``fibonacci_views``) or
     ``random:N`` (``random_views``), turned from +Y to ``up``; one line for anything else."""
     text = spec.strip()
+    count = text.removeprefix("random:")
     try:
+        if not (count.isascii() and count.isdigit()):  # int() takes "1_0" and other scripts
+            count = ""
         if text.isdigit():
-            views = fibonacci_views(_positive(int(text)))
+            views = fibonacci_views(_positive(int(count)))
         elif text.startswith("random:"):
-            views = random_views(_positive(int(text.removeprefix("random:"))), seed)
+            views = random_views(_positive(int(count)), seed)
         else:
             names = [name.strip() for name in text.split(",")]
             views = [(name, _unit(np.asarray(VIEWS[name][0]))) for name in names]
