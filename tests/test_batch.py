@@ -770,11 +770,13 @@ def test_an_items_own_camera_is_said_to_keep_only_its_field_of_view(needs_gl, tm
     manifest.write_text("".join(json.dumps(
         {"path": str(MODELS / "featuretype.STL"), "id": name,
          "scene": {"camera": {"position": [1, 1, 1], "target": [0, 0, 0], "fov_y": fov}}}) + "\n"
-        for name, fov in (("narrow", 30), ("wide", 60))))
+        for name, fov in (("narrow", 30), ("wide", 60))) + json.dumps(
+        {"path": str(MODELS / "featuretype.STL"), "id": "fov only",  # nothing to warn of
+         "scene": {"camera": {"fov_y": 50}}}) + "\n")
     proc = batch(str(manifest), "-o", str(tmp_path / "o"), "--views", "front")
     warned = [line for line in proc.stderr.splitlines() if "camera position and target" in line]
     assert proc.returncode == 0 and len(warned) == 1, proc.stderr
     assert "2 items (narrow, wide)" in warned[0] and "their fov_y is kept" in warned[0]
     fovs = [json.loads((tmp_path / "o" / name / "cameras.json").read_text())[0]["phongview"]
-            ["fov_y"] for name in ("narrow", "wide")]
-    assert fovs == [30.0, 60.0]
+            ["fov_y"] for name in ("narrow", "wide", "fov only")]
+    assert fovs == [30.0, 60.0, 50.0]

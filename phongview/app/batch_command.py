@@ -192,7 +192,8 @@ def _gpus(text: str) -> float:
 def _say_item_cameras(items: list[Item]) -> None:
     """As for the template's camera: a manifest item's own ``[camera]`` keeps its fov_y, and
     the views replace its position and target. One line for all such items."""
-    named = [item.id for item in items if "camera" in item.scene]
+    named = [item.id for item in items
+             if set(item.scene.get("camera") or ()) - {"fov_y"}]  # more than the fov_y
     if named:
         shown = ", ".join(named[:3]) + (", ..." if len(named) > 3 else "")
         log.warning("the batch's views replace the camera position and target of %s (%s); "
