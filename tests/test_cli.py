@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -317,3 +318,29 @@ def test_usage_conflicts_name_the_help_and_cameras_out_is_not_the_clip(tmp_path,
                      "--cameras-out", str(clip), "-o", str(clip)], capsys)
     assert code == 2 and "--cameras-out names the clip's own file" in err
     assert not clip.exists()
+
+
+@pytest.mark.parametrize("save, said", [("out.png", "--save writes a scene file (.toml)"),
+                                        ("no/a.toml", "output directory does not exist")])
+def test_the_viewers_save_path_is_checked_before_the_window(tmp_path, capsys, save, said):
+    """Found by a new-user trial: ``view --save out.png`` wrote TOML into a .png, and a
+    missing folder was said only at Ctrl+S, after the work."""
+    code, err = run(["view", "--save", str(tmp_path / save)], capsys)
+    assert code == 2 if save.endswith(".png") else code == 1
+    assert err.strip().splitlines() == [err.strip()] and said in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_default_names_keep_the_mesh_name_to_its_last_dot(tmp_path, capsys, monkeypatch,
+                                                          renderer):
+    """part.v1.stl's image is part.v1.png: cut at the first dot, part.v2.ply's replaced it.
+    A compressed mesh loses both extensions."""
+    from phongview.io.surfaces import mesh_stem
+
+    assert [mesh_stem(n) for n in ("part.v1.stl", "rock.obj.bz2", "a.tar.gz", ".hidden")] == [
+        "part.v1", "rock", "a", ".hidden"]
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(MODELS / "featuretype.STL", tmp_path / "part.v1.stl")
+    code, err = run(["render", "part.v1.stl", "--size", "24x18"], capsys)
+    assert code == 0, err
+    assert (tmp_path / "part.v1.png").is_file() and not (tmp_path / "part.png").exists()

@@ -376,3 +376,94 @@ def test_record_writes_a_turntable_a_frame_a_turn(display, scene_file, tmp_path,
         assert len(frames) == 72 and frames[0].size == (render.width, render.height)
     finally:
         viewer.close()
+
+
+def test_a_dropped_mesh_starts_its_own_scene_and_saves_beside_it(display, scene_file,
+                                                                tmp_path, monkeypatch):
+    """Found by a new-user trial: a mesh dropped on a session begun with a scene file kept
+    that scene's lights and material, and Ctrl+S then wrote the duck over the scene file.
+    Now it is shown as ``phongview view MESH`` shows it, and saved as <mesh>.toml here;
+    over unsaved changes a drop asks first."""
+    here = tmp_path / "here"
+    here.mkdir()
+    monkeypatch.chdir(here)
+    mine, before = scene_file, scene_file.read_text()
+    stl = tmp_path / "part.v1.stl"
+    shutil.copy(Path(__file__).parent / "models" / "featuretype.STL", stl)
+    viewer = _viewer(display, monkeypatch, mine, size=(320, 240))
+    try:
+        viewer.camera = viewer._orbit().rotate(40.0, 10.0).camera()  # an unsaved change
+        viewer._on_drop(viewer.window, [str(stl)])
+        assert "unsaved" in viewer.state.message and viewer.scene.mesh.path.name == "cow.obj"
+        viewer._on_drop(viewer.window, [str(stl)])  # again: opened without saving
+        alone = phongview.Scene.from_mesh(stl)
+        assert viewer.scene.mesh.path == stl
+        assert viewer.scene.lights == alone.lights and viewer.scene.material == alone.material
+        viewer.draw()
+        viewer.save()
+        assert mine.read_text() == before  # the scene file the session began with: untouched
+        saved = here / "part.v1.toml"  # the name to its last dot: part.v2.ply has its own
+        assert saved.is_file() and phongview.load_scene(saved).mesh.path == stl
+    finally:
+        viewer.close()
+
+
+def test_esc_closes_an_open_list_and_not_the_viewer(display, scene_file, tmp_path,
+                                                    monkeypatch):
+    """Found by a new-user trial: Esc with the shading list (or a colour picker) open quit
+    the viewer; it closes the popup, as it ends a number field's edit. (The list is below
+    the fold of this small window: the panel opens a popup of its own here.)"""
+    import glfw
+    from imgui_bundle import imgui
+
+    from phongview.app import viewer as module
+
+    popup = {"open": True}
+
+    def panel_with_a_list(*args):
+        edited = module_panel(*args)
+        if popup["open"]:
+            imgui.open_popup("a list")
+        if imgui.begin_popup("a list"):
+            imgui.text("phong")
+            if not popup["open"]:
+                imgui.close_current_popup()
+            imgui.end_popup()
+        return edited
+
+    module_panel = module.draw_panel
+    monkeypatch.setattr(module, "draw_panel", panel_with_a_list)
+    viewer = _viewer(display, monkeypatch, scene_file, tmp_path / "out.toml")
+    try:
+        def esc() -> bool:
+            viewer._on_key(viewer.window, glfw.KEY_ESCAPE, 0, glfw.PRESS, 0)
+            return bool(glfw.window_should_close(viewer.window))
+
+        assert imgui.is_popup_open("", imgui.PopupFlags_.any_popup_id)
+        assert not esc(), "Esc on an open list quit"
+        popup["open"] = False
+        viewer.draw()
+        viewer.draw()
+        assert esc(), "with the list closed, Esc quits"
+    finally:
+        viewer.close()
+
+
+@pytest.mark.parametrize("signum, said", [(2, "interrupted"), (15, "stopped by SIGTERM")])
+def test_ctrl_c_and_sigterm_end_an_idle_viewer(needs_gl, display, tmp_path, signum, said):
+    """Found by a new-user trial: Ctrl+C on an idle viewer did nothing until the mouse
+    moved, then printed a ctypes traceback and kept running."""
+    stl = Path(__file__).parent / "models" / "featuretype.STL"
+    viewer = subprocess.Popen([sys.executable, "-m", "phongview", "view", str(stl), "--size",
+                               "320x240"], env={**os.environ, "DISPLAY": display},
+                              stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    try:
+        settled_frame(display, viewer_window(display, viewer))  # drawn, and now idle
+        viewer.send_signal(signum)
+        err = viewer.communicate(timeout=20)[1]
+    finally:
+        if viewer.poll() is None:
+            viewer.kill()
+            viewer.wait()
+    assert viewer.returncode == 128 + signum, err
+    assert err.strip().splitlines() == [f"phongview: error: {said}"]

@@ -18,7 +18,7 @@ from typing import Any
 
 from phongview.app.batch_command import add_batch_options, cmd_batch
 from phongview.app.commands import cmd_bench, cmd_render, cmd_view
-from phongview.app.messages import EXIT_ERROR, print_error, setup_logging, shortened
+from phongview.app.messages import EXIT_ERROR, Stopped, print_error, setup_logging, shortened
 from phongview.app.options import (
     DEFAULT_FPS,
     DEFAULT_TURNS,
@@ -158,16 +158,6 @@ def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.Argument
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "render": cmd_render, "view": cmd_view, "bench": cmd_bench, "batch": cmd_batch,
 }
-
-
-class Stopped(KeyboardInterrupt):
-    """SIGTERM or SIGHUP, raised where Ctrl+C would be, so that the same clean-up runs: no
-    partial clip, frame or image is left (``timeout``, ``kill`` and CI cancellation send
-    SIGTERM)."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
 
 
 @contextlib.contextmanager

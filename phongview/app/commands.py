@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 from phongview.app.messages import SUCCESS
 from phongview.app.options import DEFAULT_FPS, DEFAULT_TURNS, resolve_scene
 from phongview.errors import PhongviewError, UsageError
+from phongview.io.surfaces import mesh_stem
 from phongview.io.video import MAX_FRAMES, check_frames
 
 if TYPE_CHECKING:
@@ -49,7 +50,7 @@ def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
         scene = scene.with_settings(width=size[0], height=size[1])  # as the views were made
         log.info("playing %s at its views' size, %dx%d", args.path, *size)
     assert scene.mesh is not None
-    output = Path(args.output) if args.output else Path.cwd() / f"{_stem(scene.mesh.path)}.gif"
+    output = Path(args.output) if args.output else Path.cwd() / f"{mesh_stem(scene.mesh.path)}.gif"
     open_clip(output, args.fps).abort()  # an unknown kind of clip is refused before any work
     numbered = "%" in output.name  # only numbered frames of an alpha format keep it
     if scene.render.transparent and not (numbered and image_format(
@@ -125,7 +126,7 @@ def _render(args: argparse.Namespace) -> int:
                         "image", flag)
     scene = resolve_scene(args)
     assert scene.mesh is not None
-    output = Path(args.output) if args.output else Path.cwd() / f"{_stem(scene.mesh.path)}.png"
+    output = Path(args.output) if args.output else Path.cwd() / f"{mesh_stem(scene.mesh.path)}.png"
     check_output(output)
     _, keeps_alpha = image_format(output)  # an unknown extension is refused before any work
     if scene.render.transparent and not keeps_alpha:
@@ -162,12 +163,11 @@ def check_output(path: Path) -> None:
         raise PhongviewError(f"output directory does not exist: {path.parent}")
 
 
-def _stem(path: Path) -> str:
-    name = Path(path).name
-    return name.split(".")[0] or name
-
-
 def cmd_view(args: argparse.Namespace) -> int:
+    if args.save:  # refused now, not when Ctrl+S is pressed after the work
+        if Path(args.save).suffix.lower() != ".toml":
+            raise UsageError(f"--save writes a scene file (.toml), got {args.save!r}")
+        check_output(Path(args.save))
     try:
         from phongview.app.viewer import run_viewer
     except ModuleNotFoundError as exc:

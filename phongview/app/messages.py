@@ -45,3 +45,13 @@ def shortened(text: str, most: int = 120) -> str:
     """``text`` on one line of at most ``most`` characters (a 300-character name, a newline)."""
     text = " ".join(text.split())
     return text if len(text) <= most else f"{text[:most // 2]}...{text[-most // 2 + 3:]}"
+
+
+class Stopped(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised where Ctrl+C would be, so that the same clean-up runs: no
+    partial clip, frame or image is left (``timeout``, ``kill`` and CI cancellation send
+    SIGTERM)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum

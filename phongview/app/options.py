@@ -134,6 +134,12 @@ def resolve_scene(args: argparse.Namespace) -> Scene:
     return _apply_flags(scene, args)
 
 
+def scene_for_mesh(path: Path, args: argparse.Namespace) -> Scene:
+    """The scene ``phongview view PATH`` starts with, with the session's other flags: a
+    mesh dropped on the viewer is shown as if it had been opened."""
+    return resolve_scene(argparse.Namespace(**{**vars(args), "mesh": str(path), "scene": None}))
+
+
 def _apply_flags(scene: Scene, args: argparse.Namespace) -> Scene:
     render: dict[str, Any] = {}
     if args.size:

@@ -170,6 +170,7 @@ def _render(scene: Scene, state: PanelState) -> Scene:
     if changed:
         changes["color_space"] = COLOR_SPACES[space]
     changed, shading = imgui.combo("shading", SHADING_MODES.index(r.shading), list(SHADING_MODES))
+    _remember(state, "shading")
     if changed:
         changes["shading"] = SHADING_MODES[shading]
     changed, two_sided = imgui.checkbox("two-sided", r.two_sided)

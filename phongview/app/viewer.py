@@ -1,18 +1,20 @@
 """``phongview view``: a glfw window that draws the scene with the core renderer and edits it
 with Dear ImGui sliders. Writes no shading or camera maths of its own.
 
-The loop is driven by events: an idle window blocks in ``glfw.wait_events`` and draws nothing;
+The loop is driven by events: an idle window blocks in glfw's wait and draws nothing;
 input draws a few frames (ImGui settles hover and active states over a frame or two).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import ctypes
 import dataclasses
 import os
+import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +23,8 @@ import imgui_bundle  # noqa: F401  -- first: it points pyGLFW at its bundled GLF
 import numpy as np
 from imgui_bundle import imgui
 
-from phongview.app.options import resolve_scene
+from phongview.app.messages import Stopped
+from phongview.app.options import resolve_scene, scene_for_mesh
 from phongview.app.orbit import Orbit
 from phongview.app.panel import PANEL_WIDTH, PanelState, draw_panel
 from phongview.errors import PhongviewError
@@ -31,12 +34,14 @@ from phongview.gl.context import attach_to_current_context
 from phongview.gl.renderer import Renderer
 from phongview.io.loading import load_mesh
 from phongview.io.output import save_scene, write_image
+from phongview.io.surfaces import mesh_stem
 from phongview.model.framing import frame_points, nearest_axis, view_axes
 from phongview.model.motion import turntable_cameras
 from phongview.scene.data import UP_AXIS_NAMES, Camera, Scene
 from phongview.scene.file import load_scene
 
 FRAMES_AFTER_INPUT = 3
+SIGNAL_CHECK_S = 0.25  # how often an idle window wakes to see whether a signal came
 QUIT_CONFIRM_S = 5.0  # a second Esc within this many seconds quits with unsaved changes
 RECORD_FRAMES = 72  # a turntable from the viewer: 72 frames, 2.4 s at 30 fps
 NO_DISPLAY = ("no display to open a window on: use 'phongview render' to write images "
@@ -47,8 +52,13 @@ class Viewer:
     """One window, one scene. Keys and mouse gestures go through tables, not if-chains."""
 
     def __init__(self, scene: Scene, scene_path: Path | None, save_path: Path | None,
-                 show_panel: bool = True, size: tuple[int, int] = (1024, 768)) -> None:
+                 show_panel: bool = True, size: tuple[int, int] = (1024, 768),
+                 scene_for: Callable[[Path], Scene] = Scene.from_mesh) -> None:
         self.scene, self.scene_path, self.save_path = scene, scene_path, save_path
+        #: the scene a dropped mesh starts with: what ``phongview view MESH`` would show
+        self.scene_for = scene_for
+        self.drop_asked: tuple[Path, float] | None = None  # a drop over unsaved changes
+        self.interrupted: int | None = None  # the signal that asked to stop, if any
         self.show_panel = show_panel
         self.state = PanelState()
         self.pending = FRAMES_AFTER_INPUT
@@ -111,22 +121,31 @@ class Viewer:
         return dataclasses.replace(self.scene, camera=self.camera, render=render)
 
     def open_file(self, path: Path) -> None:
-        """Load a dropped file: a scene file replaces the scene, anything else the mesh."""
+        """Load a dropped file: a scene file replaces the scene; a mesh starts the scene
+        ``phongview view MESH`` would (its own material, the camera rig), and Ctrl+S then
+        writes <mesh>.toml, not over the scene file the session began with. Over unsaved
+        changes, only a second drop of the same file within QUIT_CONFIRM_S opens it."""
+        now = time.monotonic()
+        if self.unsaved() and not (self.drop_asked is not None and self.drop_asked[0] == path
+                                   and now - self.drop_asked[1] <= QUIT_CONFIRM_S):
+            self.drop_asked = (path, now)
+            self.state.message = (f"unsaved changes: drop {path.name} again to open it "
+                                  "without saving, Ctrl+S to save")
+            return
+        self.drop_asked = None
         try:
             if path.suffix.lower() == ".toml":
                 scene = load_scene(path)
                 if scene.mesh is None:
                     raise PhongviewError(f"{path.name} has no [mesh] table: nothing to show")
-                self.scene_path = path
+                scene_path: Path | None = path
             else:
-                assert self.scene.mesh is not None
-                scene = dataclasses.replace(self.scene, camera=None,
-                                            mesh=dataclasses.replace(self.scene.mesh, path=path))
+                scene, scene_path = self.scene_for(path), None
             self.mesh = self._load(scene)
         except PhongviewError as exc:  # shown in the window; the session goes on
             self.state.message = f"error: {exc}"
             return
-        self.scene = scene
+        self.scene, self.scene_path = scene, scene_path
         self.home = self.camera = self._initial_camera()
         self.up_axis = nearest_axis(self.camera.up)
         self.saved = self.frame_scene()
@@ -138,7 +157,7 @@ class Viewer:
         """Ctrl+S: to --save, else the loaded scene file, else <mesh>.toml in the current
         folder (as F12's screenshots; the model's folder may be someone else's, or read-only).
         The mesh path in it is relative to the scene file."""
-        stem = _beside_mesh(self.scene, "").name
+        stem = _stem(self.scene)
         path = (self.save_path or self.scene_path or Path.cwd() / f"{stem}.toml").resolve()
         try:
             scene = self.frame_scene()
@@ -164,7 +183,7 @@ class Viewer:
         glfw.set_window_should_close(self.window, True)
 
     def screenshot(self) -> None:
-        stem = _beside_mesh(self.scene, "").name
+        stem = _stem(self.scene)
         path = Path.cwd() / f"{stem}-screenshot.png"
         try:
             scene = self.frame_scene()
@@ -195,7 +214,7 @@ class Viewer:
         cameras = turntable_cameras(self.mesh.view_points, RECORD_FRAMES, up=self.up_axis,
                                     aspect=scene.render.width / scene.render.height,
                                     fov_y_deg=self.camera.fov_y, direction=direction)
-        output = (Path.cwd() / f"{_beside_mesh(self.scene, '').name}-turntable.gif").resolve()
+        output = (Path.cwd() / f"{_stem(self.scene)}-turntable.gif").resolve()
         try:
             self.recording = ClipJob(scene, self.mesh, cameras, output)
         except PhongviewError as exc:
@@ -254,8 +273,9 @@ class Viewer:
         tab = key == glfw.KEY_TAB  # Tab always toggles, even with a widget focused
         if action != glfw.PRESS or (self._panel_has("want_capture_keyboard") and not tab):
             return
-        if self.show_panel and imgui.is_any_item_active():
-            return  # an edit in progress: its keys (Esc ends the edit) are the panel's
+        if self.show_panel and (imgui.is_any_item_active() or imgui.is_popup_open(
+                "", imgui.PopupFlags_.any_popup_id | imgui.PopupFlags_.any_popup_level)):
+            return  # an edit or a popup (a list, a colour picker): Esc closes it, not us
         action_for = self._keys().get((key, bool(mods & glfw.MOD_CONTROL)))
         if action_for is not None:
             action_for()
@@ -329,11 +349,17 @@ class Viewer:
         self.scene = edited
 
     def run(self) -> int:
+        with _signals_noted(self):
+            return self._loop()
+
+    def _loop(self) -> int:
         while not glfw.window_should_close(self.window):
             if self.pending > 0 or self.recording is not None:
                 glfw.poll_events()
-            else:
-                glfw.wait_events()  # idle: block until input, draw nothing
+            else:  # idle: block until input (or a signal's next check), draw nothing
+                glfw.wait_events_timeout(SIGNAL_CHECK_S)
+            if self.interrupted is not None:
+                break
             if self.recording is not None:  # one frame of the clip a turn: still responsive
                 self._record_step()
                 self.pending = max(self.pending, 1)
@@ -345,6 +371,8 @@ class Viewer:
                 self.record()
         if self.recording is not None:
             self.recording.abort()  # quit mid-clip: nothing half-written
+        if self.interrupted is not None:  # as the CLI reports Ctrl+C and SIGTERM
+            raise Stopped(self.interrupted)
         return 0
 
     def close(self) -> None:
@@ -356,15 +384,35 @@ class Viewer:
         glfw.terminate()
 
 
+@contextlib.contextmanager
+def _signals_noted(viewer: Viewer) -> Iterator[None]:
+    """Ctrl+C, SIGTERM and SIGHUP noted for the loop to end on. Python runs a handler only
+    between bytecodes: in glfw's wait it ran at the next input, inside a ctypes callback
+    that swallowed its KeyboardInterrupt, so Ctrl+C left an idle viewer running."""
+    def note(signum: int, frame: object) -> None:
+        viewer.interrupted = signum
+        glfw.post_empty_event()
+
+    previous = {}
+    for name in ("SIGINT", "SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            number = getattr(signal, name)
+            previous[number] = signal.signal(number, note)
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
 def _title(scene: Scene) -> str:
     name = Path(scene.mesh.path).name if scene.mesh else "no mesh"
     return f"phongview - {name}"
 
 
-def _beside_mesh(scene: Scene, suffix: str) -> Path:
+def _stem(scene: Scene) -> str:
     assert scene.mesh is not None
-    mesh = Path(scene.mesh.path)
-    return mesh.with_name(mesh.name.split(".")[0] + suffix)
+    return mesh_stem(scene.mesh.path)
 
 
 def _create_window(title: str, size: tuple[int, int] = (1024, 768)) -> Any:
@@ -392,7 +440,8 @@ def run_viewer(args: argparse.Namespace) -> int:
     size = args.size or (1024, 768)  # window size; the framebuffer may be larger (HiDPI)
     viewer = Viewer(scene, Path(args.scene) if args.scene else None,
                     Path(args.save) if args.save else None,
-                    show_panel=not args.hide_panel, size=size)
+                    show_panel=not args.hide_panel, size=size,
+                    scene_for=lambda path: scene_for_mesh(path, args))
     try:
         return viewer.run()
     finally:

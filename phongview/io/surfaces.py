@@ -3,6 +3,7 @@ shares (validation, node transform in float64, normals, attribute remapping)."""
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -62,6 +63,17 @@ def check_memory(vertices: int, faces: int, name: str) -> None:
                         "memory is free")
 
 
+def mesh_stem(path: str | os.PathLike[str]) -> str:
+    """A mesh file's name without its extension, for the names of what is made from it:
+    part.v1.stl is part.v1 (not part: part.v2.ply's outputs would replace its own), and a
+    compressed file loses both (rock.obj.bz2, scene.tar.gz)."""
+    name = Path(path).name
+    stem, suffix = os.path.splitext(name)
+    if suffix.lower() in (".gz", ".bz2", ".xz"):
+        stem = os.path.splitext(stem)[0]
+    return stem or name
+
+
 def finish_mesh(surfaces: list[Surface], path: Path, notes: list[str], what: str) -> Mesh:
     """The mesh of ``surfaces``, or the one-line error for a file that draws nothing."""
     if not surfaces:
@@ -69,7 +81,7 @@ def finish_mesh(surfaces: list[Surface], path: Path, notes: list[str], what: str
             raise MeshError(f"{path.name}: no triangle has finite vertices (NaN or infinite "
                             "coordinates)")
         raise MeshError(f"{path.name} holds {what}: nothing to render")
-    name = path.stem.split(".")[0] or path.name
+    name = mesh_stem(path)
     mesh = Mesh(tuple(surfaces), name=name, warnings=tuple(notes))
     flat = _check_extent(mesh, path)
     if flat:
