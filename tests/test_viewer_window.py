@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import os
 import select
 import shutil
@@ -467,3 +468,30 @@ def test_ctrl_c_and_sigterm_end_an_idle_viewer(needs_gl, display, tmp_path, sign
             viewer.wait()
     assert viewer.returncode == 128 + signum, err
     assert err.strip().splitlines() == [f"phongview: error: {said}"]
+
+
+def test_the_terminal_hears_what_the_panel_says(display, tmp_path, monkeypatch, capsys):
+    """Found by a new-user trial: with --hide-panel nothing was said anywhere, not a save's
+    error nor its path, nor a mesh's warnings. They go to stderr too, each once."""
+    from phongview.app.messages import setup_logging
+
+    setup_logging(argparse.Namespace(quiet=False, verbose=False))
+    bad = tmp_path / "nan.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nf 1 2 3\nf 1 2 4\n")
+    monkeypatch.setenv("DISPLAY", display)
+    monkeypatch.chdir(tmp_path)
+    from phongview.app.viewer import Viewer
+
+    viewer = Viewer(phongview.Scene.from_mesh(bad), None, tmp_path / "no" / "a.toml",
+                    show_panel=False, size=(160, 120))
+    try:
+        viewer.draw()
+        viewer.save()  # into a folder that is not there
+        viewer.save()
+        viewer.screenshot()
+    finally:
+        viewer.close()
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines[0].startswith("phongview: warning: ") and "skipped 1 face" in lines[0]
+    assert sum("phongview: error: " in line and "no" in line for line in lines) == 1, lines
+    assert lines[-1] == f"phongview: screenshot {tmp_path / 'nan-screenshot.png'}"

@@ -11,6 +11,7 @@ import argparse
 import contextlib
 import ctypes
 import dataclasses
+import logging
 import os
 import signal
 import time
@@ -23,7 +24,7 @@ import imgui_bundle  # noqa: F401  -- first: it points pyGLFW at its bundled GLF
 import numpy as np
 from imgui_bundle import imgui
 
-from phongview.app.messages import Stopped
+from phongview.app.messages import SUCCESS, Stopped
 from phongview.app.options import resolve_scene, scene_for_mesh
 from phongview.app.orbit import Orbit
 from phongview.app.panel import PANEL_WIDTH, PanelState, draw_panel
@@ -39,6 +40,8 @@ from phongview.model.framing import frame_points, nearest_axis, view_axes
 from phongview.model.motion import turntable_cameras
 from phongview.scene.data import UP_AXIS_NAMES, Camera, Scene
 from phongview.scene.file import load_scene
+
+log = logging.getLogger("phongview")
 
 FRAMES_AFTER_INPUT = 3
 SIGNAL_CHECK_S = 0.25  # how often an idle window wakes to see whether a signal came
@@ -81,6 +84,21 @@ class Viewer:
         imgui.backends.glfw_init_for_opengl(window_address, True)  # chains to ours
         imgui.backends.opengl3_init("#version 330")
 
+    def _say(self, text: str) -> None:
+        """A message for the panel, and for the terminal (where --hide-panel shows nothing):
+        errors and prompts, and with the default loudness what was written; each once."""
+        if text == self.state.message:
+            return  # a draw that fails says so every frame: the terminal hears it once
+        self.state.message = text
+        if text.startswith("error: "):
+            log.error("%s", text.removeprefix("error: "))
+        elif text.startswith("unsaved changes"):
+            log.warning("%s", text)
+        elif text.startswith(("saved ", "screenshot ", "wrote ")):
+            log.log(SUCCESS, "%s", text)
+        else:
+            log.info("%s", text)
+
     # -- scene and camera ------------------------------------------------------------------
     def _load(self, scene: Scene, mesh: Mesh | None = None) -> Mesh:
         assert scene.mesh is not None
@@ -88,6 +106,8 @@ class Viewer:
         self.state.triangles = mesh.triangle_count
         self.state.file_material = mesh.surfaces[0].material
         self.state.warnings = mesh.warnings
+        for note in mesh.warnings:  # as phongview render prints them
+            log.warning("%s", note)
         return mesh
 
     def _aspect(self) -> float:
@@ -129,8 +149,8 @@ class Viewer:
         if self.unsaved() and not (self.drop_asked is not None and self.drop_asked[0] == path
                                    and now - self.drop_asked[1] <= QUIT_CONFIRM_S):
             self.drop_asked = (path, now)
-            self.state.message = (f"unsaved changes: drop {path.name} again to open it "
-                                  "without saving, Ctrl+S to save")
+            self._say(f"unsaved changes: drop {path.name} again to open it without saving, "
+                      "Ctrl+S to save")
             return
         self.drop_asked = None
         try:
@@ -143,14 +163,14 @@ class Viewer:
                 scene, scene_path = self.scene_for(path), None
             self.mesh = self._load(scene)
         except PhongviewError as exc:  # shown in the window; the session goes on
-            self.state.message = f"error: {exc}"
+            self._say(f"error: {exc}")
             return
         self.scene, self.scene_path = scene, scene_path
         self.home = self.camera = self._initial_camera()
         self.up_axis = nearest_axis(self.camera.up)
         self.saved = self.frame_scene()
         glfw.set_window_title(self.window, _title(scene))
-        self.state.message = f"loaded {path.name}"
+        self._say(f"loaded {path.name}")
 
     # -- actions (the key map) -------------------------------------------------------------
     def save(self) -> None:
@@ -163,9 +183,9 @@ class Viewer:
             scene = self.frame_scene()
             save_scene(scene, path)
             self.saved = scene
-            self.state.message = f"saved {path}"
+            self._say(f"saved {path}")
         except PhongviewError as exc:
-            self.state.message = f"error: {exc}"
+            self._say(f"error: {exc}")
 
     def unsaved(self) -> bool:
         return self.frame_scene() != self.saved
@@ -176,8 +196,8 @@ class Viewer:
         now = time.monotonic()
         if self.unsaved() and now - self.quit_asked > QUIT_CONFIRM_S:
             self.quit_asked = now
-            self.state.message = ("unsaved changes: press Esc again to quit without saving, "
-                                  "Ctrl+S to save")
+            self._say("unsaved changes: press Esc again to quit without saving, Ctrl+S to "
+                      "save")
             glfw.set_window_should_close(self.window, False)
             return
         glfw.set_window_should_close(self.window, True)
@@ -189,14 +209,14 @@ class Viewer:
             scene = self.frame_scene()
             write_image(path, self.renderer.render(scene, self.mesh), scene.render.color_space,
                         scene.render.transparent)
-            self.state.message = f"screenshot {path}"
+            self._say(f"screenshot {path}")
         except PhongviewError as exc:
-            self.state.message = f"error: {exc}"
+            self._say(f"error: {exc}")
 
     def cycle_up(self) -> None:
         up = UP_AXIS_NAMES[(UP_AXIS_NAMES.index(self.up_axis) + 2) % len(UP_AXIS_NAMES)]
         self.camera, self.up_axis = self._orbit().with_up(up).camera(), up
-        self.state.message = f"up axis {up}"
+        self._say(f"up axis {up}")
 
     def frame_model(self) -> None:
         """F: the same direction, moved so the model fills the free part of the window."""
@@ -218,7 +238,7 @@ class Viewer:
         try:
             self.recording = ClipJob(scene, self.mesh, cameras, output)
         except PhongviewError as exc:
-            self.state.message = f"error: {exc}"
+            self._say(f"error: {exc}")
 
     def _record_step(self) -> None:
         job = self.recording
@@ -226,11 +246,12 @@ class Viewer:
         try:
             finished = job.step(self.renderer)
         except PhongviewError as exc:
-            self.recording, self.state.message = None, f"error: {exc}"
+            self.recording = None
+            self._say(f"error: {exc}")
             return
         total = len(job.cameras)
-        self.state.message = (f"wrote {job.output}" if finished
-                              else f"recording {job.done}/{total} to {job.output.name}")
+        self._say(f"wrote {job.output}" if finished
+                  else f"recording {job.done}/{total} to {job.output.name}")
         if finished:
             self.recording = None
 
@@ -319,7 +340,7 @@ class Viewer:
             self.renderer.draw(scene, self.mesh, target)
             ctx.copy_framebuffer(ctx.screen, target.output)
         except PhongviewError as exc:
-            self.state.message = f"error: {exc}"
+            self._say(f"error: {exc}")
         ctx.screen.use()
         self._draw_panel(scene.render.height)
         glfw.swap_buffers(self.window)
@@ -344,7 +365,7 @@ class Viewer:
             try:
                 self.mesh = self._load(edited)
             except PhongviewError as exc:
-                self.state.message = f"error: {exc}"
+                self._say(f"error: {exc}")
                 return
         self.scene = edited
 
