@@ -495,3 +495,19 @@ def test_the_terminal_hears_what_the_panel_says(display, tmp_path, monkeypatch, 
     assert lines[0].startswith("phongview: warning: ") and "skipped 1 face" in lines[0]
     assert sum("phongview: error: " in line and "no" in line for line in lines) == 1, lines
     assert lines[-1] == f"phongview: screenshot {tmp_path / 'nan-screenshot.png'}"
+
+
+def test_a_mesh_of_several_materials_says_that_edits_apply_to_all(display, monkeypatch):
+    """Found by a new-user trial: multinode.glb's red and blue parts showed the red material
+    only, and an edit turned the blue cone too, without a word."""
+    monkeypatch.setenv("DISPLAY", display)
+    from phongview.app.viewer import Viewer
+
+    glb = Path(__file__).parent / "models" / "multinode.glb"
+    viewer = Viewer(phongview.Scene.from_mesh(glb), None, None, size=(320, 240))
+    try:
+        assert viewer.state.file_materials == 2
+        viewer.draw()
+        assert viewer.renderer.ctx.error == "GL_NO_ERROR"
+    finally:
+        viewer.close()

@@ -42,6 +42,7 @@ class PanelState:
     triangles: int = 0
     message: str = ""
     file_material: Material = field(default_factory=lambda: DEFAULT_MATERIAL)
+    file_materials: int = 1  # distinct materials in the mesh: the panel shows the first
     crease_edit: float | None = None  # the crease angle while its slider is dragged
     warnings: tuple[str, ...] = ()    # the loaded mesh's (skipped faces, missing textures)
     record_requested: bool = False    # the "record turntable" button was pressed
@@ -77,6 +78,9 @@ def _material(scene: Scene, state: PanelState) -> Scene:
     if not imgui.collapsing_header("Material", imgui.TreeNodeFlags_.default_open):
         return scene
     shown = scene.material.over(state.file_material)
+    if state.file_materials > 1:  # the scene's material is one override over all of them
+        imgui.text_wrapped(f"the file has {state.file_materials} materials: shown is the "
+                           "first; an edited value applies to every surface")
     changes: dict[str, Any] = {}
     for name, label in (("ambient", "k_a ambient"), ("diffuse", "k_d diffuse"),
                         ("specular", "k_s specular")):

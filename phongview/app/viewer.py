@@ -105,6 +105,7 @@ class Viewer:
         mesh = mesh or self.renderer.meshes.get(scene.mesh)
         self.state.triangles = mesh.triangle_count
         self.state.file_material = mesh.surfaces[0].material
+        self.state.file_materials = len({surface.material for surface in mesh.surfaces})
         self.state.warnings = mesh.warnings
         for note in mesh.warnings:  # as phongview render prints them
             log.warning("%s", note)
