@@ -11,14 +11,20 @@ import os
 import re
 import signal
 import sys
-import threading
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from phongview.app.batch_command import add_batch_options, cmd_batch
 from phongview.app.commands import cmd_bench, cmd_render, cmd_view
-from phongview.app.messages import EXIT_ERROR, Stopped, print_error, setup_logging, shortened
+from phongview.app.messages import (
+    EXIT_ERROR,
+    Stopped,
+    print_error,
+    setup_logging,
+    shortened,
+    signals_handled,
+)
 from phongview.app.options import (
     DEFAULT_FPS,
     DEFAULT_TURNS,
@@ -160,25 +166,14 @@ COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
 }
 
 
-@contextlib.contextmanager
-def _stop_cleanly_on_signals(on: bool = True) -> Iterator[None]:
+def _stop_cleanly_on_signals(on: bool = True) -> contextlib.AbstractContextManager[None]:
     """With ``on``, SIGTERM and SIGHUP raise ``Stopped`` while the command runs (the
     handlers the caller had are put back after it: ``main`` may be called in a longer-lived
     process)."""
     def stop(signum: int, frame: object) -> None:
         raise Stopped(signum)
 
-    previous: dict[int, Any] = {}
-    if on and threading.current_thread() is threading.main_thread():  # signals go to it
-        for name in ("SIGTERM", "SIGHUP"):
-            if hasattr(signal, name):
-                number = getattr(signal, name)
-                previous[number] = signal.signal(number, stop)
-    try:
-        yield
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
+    return signals_handled(stop, ("SIGTERM", "SIGHUP") if on else ())
 
 
 def main(argv: Sequence[str] | None = None) -> int:

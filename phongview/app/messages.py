@@ -3,8 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
+import signal
 import sys
+import threading
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any
 
 log = logging.getLogger("phongview")
 
@@ -55,3 +60,21 @@ class Stopped(KeyboardInterrupt):
     def __init__(self, signum: int) -> None:
         super().__init__(signum)
         self.signum = signum
+
+
+@contextlib.contextmanager
+def signals_handled(handler: Callable[[int, Any], None], names: Iterable[str]) -> Iterator[None]:
+    """``handler`` for the signals ``names`` (those this platform has) while the block runs,
+    the caller's handlers put back after it. Signals go to the main thread only: elsewhere
+    nothing is installed."""
+    previous: dict[int, Any] = {}
+    if threading.current_thread() is threading.main_thread():
+        for name in names:
+            if hasattr(signal, name):
+                number = getattr(signal, name)
+                previous[number] = signal.signal(number, handler)
+    try:
+        yield
+    finally:
+        for number, old in previous.items():
+            signal.signal(number, old)

@@ -13,9 +13,8 @@ import ctypes
 import dataclasses
 import logging
 import os
-import signal
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +23,7 @@ import imgui_bundle  # noqa: F401  -- first: it points pyGLFW at its bundled GLF
 import numpy as np
 from imgui_bundle import imgui
 
-from phongview.app.messages import SUCCESS, Stopped
+from phongview.app.messages import SUCCESS, Stopped, signals_handled
 from phongview.app.options import resolve_scene, scene_for_mesh
 from phongview.app.orbit import Orbit
 from phongview.app.panel import PANEL_WIDTH, PanelState, draw_panel
@@ -406,8 +405,7 @@ class Viewer:
         glfw.terminate()
 
 
-@contextlib.contextmanager
-def _signals_noted(viewer: Viewer) -> Iterator[None]:
+def _signals_noted(viewer: Viewer) -> contextlib.AbstractContextManager[None]:
     """Ctrl+C, SIGTERM and SIGHUP noted for the loop to end on. Python runs a handler only
     between bytecodes: in glfw's wait it ran at the next input, inside a ctypes callback
     that swallowed its KeyboardInterrupt, so Ctrl+C left an idle viewer running."""
@@ -415,16 +413,7 @@ def _signals_noted(viewer: Viewer) -> Iterator[None]:
         viewer.interrupted = signum
         glfw.post_empty_event()
 
-    previous = {}
-    for name in ("SIGINT", "SIGTERM", "SIGHUP"):
-        if hasattr(signal, name):
-            number = getattr(signal, name)
-            previous[number] = signal.signal(number, note)
-    try:
-        yield
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
+    return signals_handled(note, ("SIGINT", "SIGTERM", "SIGHUP"))
 
 
 def _title(scene: Scene) -> str:
