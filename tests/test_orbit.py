@@ -51,6 +51,18 @@ def test_pan_and_zoom_scale_with_the_model(size):
     assert orbit.zoom(1000).distance > 0  # never through the target
 
 
+@pytest.mark.parametrize("size", [1e-3, 1.0, 1e4])
+def test_zoom_stays_within_a_range_of_the_models_size(size):
+    """Found by a new-user trial: 600 wheel steps out put the camera at 4e26 and the model
+    out of sight, 1500 in left it 1e-16 from the target; back took hundreds of steps."""
+    orbit = Orbit(target=(0.0, 0.0, 0.0), distance=3.0 * size, fov_y=45.0)
+    out, near = orbit.zoom(-600, size), orbit.zoom(1500, size)
+    assert math.isclose(out.distance, 1e3 * size) and math.isclose(near.distance, 1e-3 * size)
+    assert orbit.zoom(1, size).distance == orbit.zoom(1).distance  # within it: as before
+    far = Orbit(target=(0.0, 0.0, 0.0), distance=1e4 * size)  # a camera set farther out
+    assert far.zoom(-1, size).distance == far.distance and far.zoom(1, size).distance < far.distance
+
+
 def test_fit_keeps_the_direction_and_frames_the_bounds():
     orbit = Orbit(target=(9.0, 9.0, 9.0), distance=100.0, yaw=0.7, pitch=0.3)
     bounds = np.array([[-1.0, -2.0, -1.0], [1.0, 2.0, 1.0]])

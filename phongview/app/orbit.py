@@ -19,6 +19,7 @@ from phongview.scene.data import Camera
 
 MAX_PITCH = math.radians(89.0)
 ORBIT_RADIANS_PER_PIXEL = 0.01
+ZOOM_RANGE = (1e-3, 1e3)  # the nearest and farthest zoom, in model extents
 ZOOM_PER_STEP = 0.85
 
 
@@ -82,9 +83,16 @@ class Orbit:
         target = np.asarray(self.target) + (-dx * right + dy * up) * per_pixel
         return replace(self, target=tuple(target))
 
-    def zoom(self, steps: float) -> Orbit:
-        """Wheel steps: positive moves toward the target (never through it)."""
-        return replace(self, distance=max(self.distance * ZOOM_PER_STEP ** steps, 1e-30))
+    def zoom(self, steps: float, size: float | None = None) -> Orbit:
+        """Wheel steps: positive moves toward the target (never through it). With ``size``
+        (the model's extent), the distance stays within ZOOM_RANGE of it: 600 steps out had
+        put the camera at 4e26, 1500 in 1e-16 from the target, and coming back took
+        hundreds of steps."""
+        distance = max(self.distance * ZOOM_PER_STEP ** steps, 1e-30)
+        if size is not None and size > 0:
+            near, far = size * ZOOM_RANGE[0], size * ZOOM_RANGE[1]
+            distance = min(max(distance, min(near, self.distance)), max(far, self.distance))
+        return replace(self, distance=distance)
 
     def fit(self, points: np.ndarray, aspect: float,
             region: tuple[float, float] = (-1.0, 1.0)) -> Orbit:

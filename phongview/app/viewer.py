@@ -327,7 +327,8 @@ class Viewer:
     def _on_scroll(self, window: Any, dx: float, dy: float) -> None:
         self._wake()
         if not self._panel_has("want_capture_mouse"):
-            self.camera = self._orbit().zoom(dy).camera()
+            lo, hi = self.mesh.view_bounds
+            self.camera = self._orbit().zoom(dy, float(np.linalg.norm(hi - lo))).camera()
 
     # -- drawing ---------------------------------------------------------------------------
     def draw(self) -> None:
