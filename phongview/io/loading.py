@@ -28,7 +28,7 @@ from phongview.io.objects import (
 )
 from phongview.io.surfaces import build_surface, finish_mesh
 from phongview.scene.data import MeshSource
-from phongview.scene.file import MESH_SUFFIXES
+from phongview.scene.file import COMPRESSED, MESH_SUFFIXES
 
 log = logging.getLogger("phongview")
 
@@ -171,7 +171,6 @@ def _raised_in_a_library(exc: BaseException) -> bool:
 
 #: Extensions searched for in folders. Archives (.zip, .tar.gz) only when named: they may
 #: hold anything; a compressed mesh (rock.obj.bz2) says what it holds, and is found.
-COMPRESSED = frozenset({".gz", ".bz2"})
 FOLDER_SUFFIXES = MESH_SUFFIXES - COMPRESSED - {".zip"}
 
 

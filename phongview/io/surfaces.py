@@ -24,6 +24,7 @@ from phongview.geometry.normals import (
 from phongview.geometry.topology import extent, gather, position_groups, unique_positions
 from phongview.io.materials import Look
 from phongview.scene.data import DEFAULT_CREASE_ANGLE, MeshSource
+from phongview.scene.file import COMPRESSED
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,7 +70,7 @@ def mesh_stem(path: str | os.PathLike[str]) -> str:
     compressed file loses both (rock.obj.bz2, scene.tar.gz)."""
     name = Path(path).name
     stem, suffix = os.path.splitext(name)
-    if suffix.lower() in (".gz", ".bz2", ".xz"):
+    if suffix.lower() in COMPRESSED:
         stem = os.path.splitext(stem)[0]
     return stem or name
 

@@ -43,6 +43,8 @@ _REQUIRED = {"mesh": ("path",)}
 #: Extensions of mesh files (what a scene file is not), for a clear message on a mix-up.
 MESH_SUFFIXES = frozenset({".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae", ".zae",
                            ".3mf", ".3dxml", ".xaml", ".bz2", ".gz", ".zip"})
+#: Compressed single files (rock.obj.bz2), and archives' outer layer (scene.tar.gz).
+COMPRESSED = frozenset({".gz", ".bz2"})
 
 
 def _table(name: str, value: Any) -> dict[str, Any]:
