@@ -56,14 +56,13 @@ def parse_views(spec: str, seed: int = 0, up: str = "+Y") -> list[View]:
     """``front,side,top,iso`` (names from ``VIEWS``), ``N`` (``fibonacci_views``) or
     ``random:N`` (``random_views``), turned from +Y to ``up``; one line for anything else."""
     text = spec.strip()
-    count = text.removeprefix("random:")
+    count = text.removeprefix("random:")  # N, or random:N
     try:
-        if not (count.isascii() and count.isdigit()):  # int() takes "1_0" and other scripts
-            count = ""
-        if text.isdigit():
-            views = fibonacci_views(_positive(int(count)))
-        elif text.startswith("random:"):
-            views = random_views(_positive(int(count)), seed)
+        if count.isdigit():
+            if not count.isascii():  # int() reads other scripts' digits (and "1_0")
+                raise ValueError(count)
+            n = _positive(int(count))
+            views = fibonacci_views(n) if count == text else random_views(n, seed)
         else:
             names = [name.strip() for name in text.split(",")]
             views = [(name, _unit(np.asarray(VIEWS[name][0]))) for name in names]
