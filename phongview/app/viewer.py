@@ -59,7 +59,9 @@ class Viewer:
         self.scene, self.scene_path, self.save_path = scene, scene_path, save_path
         #: the scene a dropped mesh starts with: what ``phongview view MESH`` would show
         self.scene_for = scene_for
-        self.drop_asked: tuple[Path, float] | None = None  # a drop over unsaved changes
+        #: what last asked to be confirmed over unsaved changes (quitting, a dropped file),
+        #: and when: the same again within QUIT_CONFIRM_S goes ahead
+        self.asked: tuple[object, float] | None = None
         self.interrupted: int | None = None  # the signal that asked to stop, if any
         self.show_panel = show_panel
         self.state = PanelState()
@@ -74,7 +76,6 @@ class Viewer:
         self.home = self.camera = self._initial_camera()
         self.up_axis = nearest_axis(self.camera.up)  # the orbit's turntable axis
         self.saved = self.frame_scene()  # what a save or load last matched: for "unsaved"
-        self.quit_asked = 0.0  # when Esc last asked to quit with unsaved changes
         self.recording: ClipJob | None = None  # a turntable being written, a frame a turn
         self._install_callbacks()
         imgui.create_context()
@@ -83,20 +84,14 @@ class Viewer:
         imgui.backends.glfw_init_for_opengl(window_address, True)  # chains to ours
         imgui.backends.opengl3_init("#version 330")
 
-    def _say(self, text: str) -> None:
-        """A message for the panel, and for the terminal (where --hide-panel shows nothing):
-        errors and prompts, and with the default loudness what was written; each once."""
-        if text == self.state.message:
-            return  # a draw that fails says so every frame: the terminal hears it once
-        self.state.message = text
-        if text.startswith("error: "):
-            log.error("%s", text.removeprefix("error: "))
-        elif text.startswith("unsaved changes"):
-            log.warning("%s", text)
-        elif text.startswith(("saved ", "screenshot ", "wrote ")):
-            log.log(SUCCESS, "%s", text)
-        else:
-            log.info("%s", text)
+    def _say(self, text: str, level: int = logging.INFO) -> None:
+        """A message for the panel (an error's begins ``error:``), and for the terminal at
+        ``level``, where --hide-panel shows nothing; each once: a draw that fails says so
+        every frame."""
+        shown = f"error: {text}" if level >= logging.ERROR else text
+        if shown != self.state.message:
+            self.state.message = shown
+            log.log(level, "%s", text)
 
     # -- scene and camera ------------------------------------------------------------------
     def _load(self, scene: Scene, mesh: Mesh | None = None) -> Mesh:
@@ -145,14 +140,9 @@ class Viewer:
         ``phongview view MESH`` would (its own material, the camera rig), and Ctrl+S then
         writes <mesh>.toml, not over the scene file the session began with. Over unsaved
         changes, only a second drop of the same file within QUIT_CONFIRM_S opens it."""
-        now = time.monotonic()
-        if self.unsaved() and not (self.drop_asked is not None and self.drop_asked[0] == path
-                                   and now - self.drop_asked[1] <= QUIT_CONFIRM_S):
-            self.drop_asked = (path, now)
-            self._say(f"unsaved changes: drop {path.name} again to open it without saving, "
-                      "Ctrl+S to save")
+        if not self._confirmed(path, f"unsaved changes: drop {path.name} again to open it "
+                               "without saving, Ctrl+S to save"):
             return
-        self.drop_asked = None
         try:
             if path.suffix.lower() == ".toml":
                 scene = load_scene(path)
@@ -163,7 +153,7 @@ class Viewer:
                 scene, scene_path = self.scene_for(path), None
             self.mesh = self._load(scene)
         except PhongviewError as exc:  # shown in the window; the session goes on
-            self._say(f"error: {exc}")
+            self._say(str(exc), logging.ERROR)
             return
         self.scene, self.scene_path = scene, scene_path
         self.home = self.camera = self._initial_camera()
@@ -183,9 +173,9 @@ class Viewer:
             scene = self.frame_scene()
             save_scene(scene, path)
             self.saved = scene
-            self._say(f"saved {path}")
+            self._say(f"saved {path}", SUCCESS)
         except PhongviewError as exc:
-            self._say(f"error: {exc}")
+            self._say(str(exc), logging.ERROR)
 
     def unsaved(self) -> bool:
         return self.frame_scene() != self.saved
@@ -193,14 +183,21 @@ class Viewer:
     def request_quit(self) -> None:
         """Esc (or the window's close button): quit, but with unsaved changes only when asked
         twice within QUIT_CONFIRM_S; the first time the panel says so."""
+        quits = self._confirmed("quit", "unsaved changes: press Esc again to quit without "
+                                "saving, Ctrl+S to save")
+        glfw.set_window_should_close(self.window, quits)
+
+    def _confirmed(self, what: object, prompt: str) -> bool:
+        """Whether ``what`` goes ahead: at once without unsaved changes, else only when it
+        is asked for again within QUIT_CONFIRM_S (the first time, the panel says ``prompt``)."""
         now = time.monotonic()
-        if self.unsaved() and now - self.quit_asked > QUIT_CONFIRM_S:
-            self.quit_asked = now
-            self._say("unsaved changes: press Esc again to quit without saving, Ctrl+S to "
-                      "save")
-            glfw.set_window_should_close(self.window, False)
-            return
-        glfw.set_window_should_close(self.window, True)
+        if not self.unsaved() or (self.asked is not None and self.asked[0] == what
+                                  and now - self.asked[1] <= QUIT_CONFIRM_S):
+            self.asked = None
+            return True
+        self.asked = (what, now)
+        self._say(prompt, logging.WARNING)
+        return False
 
     def screenshot(self) -> None:
         stem = _stem(self.scene)
@@ -209,9 +206,9 @@ class Viewer:
             scene = self.frame_scene()
             write_image(path, self.renderer.render(scene, self.mesh), scene.render.color_space,
                         scene.render.transparent)
-            self._say(f"screenshot {path}")
+            self._say(f"screenshot {path}", SUCCESS)
         except PhongviewError as exc:
-            self._say(f"error: {exc}")
+            self._say(str(exc), logging.ERROR)
 
     def cycle_up(self) -> None:
         up = UP_AXIS_NAMES[(UP_AXIS_NAMES.index(self.up_axis) + 2) % len(UP_AXIS_NAMES)]
@@ -238,7 +235,7 @@ class Viewer:
         try:
             self.recording = ClipJob(scene, self.mesh, cameras, output)
         except PhongviewError as exc:
-            self._say(f"error: {exc}")
+            self._say(str(exc), logging.ERROR)
 
     def _record_step(self) -> None:
         job = self.recording
@@ -247,13 +244,13 @@ class Viewer:
             finished = job.step(self.renderer)
         except PhongviewError as exc:
             self.recording = None
-            self._say(f"error: {exc}")
+            self._say(str(exc), logging.ERROR)
             return
-        total = len(job.cameras)
-        self._say(f"wrote {job.output}" if finished
-                  else f"recording {job.done}/{total} to {job.output.name}")
         if finished:
             self.recording = None
+            self._say(f"wrote {job.output}", SUCCESS)
+        else:
+            self._say(f"recording {job.done}/{len(job.cameras)} to {job.output.name}")
 
     def _keys(self) -> dict[tuple[int, bool], Callable[[], None]]:
         return {
@@ -341,7 +338,7 @@ class Viewer:
             self.renderer.draw(scene, self.mesh, target)
             ctx.copy_framebuffer(ctx.screen, target.output)
         except PhongviewError as exc:
-            self._say(f"error: {exc}")
+            self._say(str(exc), logging.ERROR)
         ctx.screen.use()
         self._draw_panel(scene.render.height)
         glfw.swap_buffers(self.window)
@@ -366,7 +363,7 @@ class Viewer:
             try:
                 self.mesh = self._load(edited)
             except PhongviewError as exc:
-                self._say(f"error: {exc}")
+                self._say(str(exc), logging.ERROR)
                 return
         self.scene = edited
 
