@@ -1,5 +1,3 @@
-import sys
+from phongview.app.cli import run
 
-from phongview.app.cli import main
-
-sys.exit(main())
+run()

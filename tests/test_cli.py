@@ -344,3 +344,44 @@ def test_default_names_keep_the_mesh_name_to_its_last_dot(tmp_path, capsys, monk
     code, err = run(["render", "part.v1.stl", "--size", "24x18"], capsys)
     assert code == 0, err
     assert (tmp_path / "part.v1.png").is_file() and not (tmp_path / "part.png").exists()
+
+
+def _command(args: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``phongview ARGS`` through the console script's entry (``run``), in a process whose
+    own exit handler says whether Python's teardown ran; it writes to stdout unflushed."""
+    code = ("import atexit, sys; atexit.register(print, 'teardown ran'); "
+            "print('before', end=''); "
+            f"sys.argv = ['phongview', *{args!r}]; "
+            "from phongview.app.cli import run; run()")
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd)
+
+
+def test_render_ends_the_process_at_once_with_its_output_whole(needs_gl, tmp_path):
+    """After render, ``run`` skips Python's teardown (30-55 ms of a one-shot render), and
+    what was said and written is all there: the streams flushed, the image complete."""
+    out = tmp_path / "cow.png"
+    proc = _command(["render", "-v", "--size", "64x48", "-o", str(out)], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == "before"  # flushed, and no teardown
+    assert proc.stderr.strip().splitlines()[-1] == f"phongview: wrote {out}"
+    in_process = tmp_path / "again.png"
+    assert main(["render", "-q", "--size", "64x48", "-o", str(in_process)]) == 0
+    assert np.array_equal(np.asarray(Image.open(out)), np.asarray(Image.open(in_process)))
+
+
+def test_a_failed_render_ends_at_once_with_its_one_line(tmp_path):
+    proc = _command(["render", str(tmp_path / "missing.obj")], tmp_path)
+    assert proc.returncode == 1
+    assert proc.stdout == "before"
+    assert proc.stderr.strip().splitlines() == [
+        f"phongview: error: mesh file not found: {tmp_path / 'missing.obj'}"]
+
+
+@pytest.mark.parametrize("args,code", [(["--version"], 0), ([], 2),
+                                       (["batch", "nothing-here.obj", "-o", "out"], 2)])
+def test_other_commands_end_through_the_teardown(tmp_path, args, code):
+    """Only render ends at once: batch may have started Ray, the viewer holds a window,
+    and argparse's own exits are Python's."""
+    proc = _command(args, tmp_path)
+    assert proc.returncode == code, proc.stderr
+    assert proc.stdout.startswith("before") and proc.stdout.rstrip().endswith("teardown ran")

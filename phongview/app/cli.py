@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import logging
 import os
 import re
 import signal
 import sys
 import warnings
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from phongview.app.batch_command import add_batch_options, cmd_batch
 from phongview.app.commands import cmd_bench, cmd_render, cmd_view
@@ -176,7 +177,37 @@ def _stop_cleanly_on_signals(on: bool = True) -> contextlib.AbstractContextManag
     return signals_handled(stop, ("SIGTERM", "SIGHUP") if on else ())
 
 
+#: The commands after which ``run`` ends the process at once: their outputs are written
+#: (atomically) and closed and their threads joined, and they hold nothing outside the
+#: process for a teardown to release (batch may have started Ray; the viewer has a window).
+ENDS_AT_ONCE = frozenset({"render"})
+
+
+def run() -> NoReturn:
+    """The ``phongview`` command (the console script, ``python -m phongview``): ``main``,
+    then the exit. After ``render`` the process ends at once, its standard streams flushed:
+    Python's teardown of some 330 modules and the GL driver's destructors took 30-55 ms here,
+    more than a tenth of a one-shot render of the default scene. A caller of ``main`` keeps
+    its process as it is."""
+    args = _parse(None)
+    code = 2 if args is None else _dispatch(args)
+    if args is not None and args.command in ENDS_AT_ONCE:
+        logging.shutdown()
+        for stream in (sys.stdout, sys.stderr):
+            with contextlib.suppress(OSError, ValueError):  # a closed pipe: nothing to lose
+                stream.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    args = _parse(argv)
+    return 2 if args is None else _dispatch(args)
+
+
+def _parse(argv: Sequence[str] | None) -> argparse.Namespace | None:
+    """The arguments, or None (the help printed) when no subcommand is given; a usage error
+    exits 2."""
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
     if extra:  # reported by the subcommand's parser (its help, its flags suggested), unless
@@ -188,7 +219,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         command.error(f"unrecognized arguments: {' '.join(extra)}")
     if args.command is None:  # no subcommand: what there is to do, as a usage error
         parser.print_help(sys.stderr)
-        return 2
+        return None
+    return args
+
+
+def _dispatch(args: argparse.Namespace) -> int:
     setup_logging(args)
     if not os.environ.get("PHONGVIEW_DEBUG"):  # numpy's overflow notes on bad input: two
         warnings.simplefilter("ignore", RuntimeWarning)  # lines of code, not our one line
@@ -226,4 +261,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    run()
