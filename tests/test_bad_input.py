@@ -111,7 +111,11 @@ def test_output_is_written_atomically(tmp_path, capsys, monkeypatch, renderer):
     from PIL import Image
 
     def broken_save(self, fp, *args, **kwargs):
-        fp.write(b"partial")
+        if isinstance(fp, (str, os.PathLike)):
+            with open(fp, "wb") as f:
+                f.write(b"partial")
+        else:
+            fp.write(b"partial")
         raise OSError("disk full")
 
     monkeypatch.setattr(Image.Image, "save", broken_save)

@@ -365,7 +365,7 @@ def test_render_ends_the_process_at_once_with_its_output_whole(needs_gl, tmp_pat
     assert proc.stdout == "before"  # flushed, and no teardown
     assert proc.stderr.strip().splitlines()[-1] == f"phongview: wrote {out}"
     in_process = tmp_path / "again.png"
-    assert main(["render", "-q", "--size", "64x48", "-o", str(in_process)]) == 0
+    assert main(["render", "--size", "64x48", "-o", str(in_process)]) == 0
     assert np.array_equal(np.asarray(Image.open(out)), np.asarray(Image.open(in_process)))
 
 

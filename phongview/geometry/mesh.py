@@ -51,6 +51,9 @@ class Texture:
 
 @dataclass(frozen=True, eq=False)
 class Surface:
+    """Triangles of one material: the vertices' positions, normals (and UVs, colours),
+    the index triples, and the texture, if any."""
+
     positions: np.ndarray
     normals: np.ndarray
     indices: np.ndarray
@@ -86,6 +89,8 @@ class Surface:
 
 @dataclass(frozen=True, eq=False)
 class Mesh:
+    """A loaded model: its surfaces, its name, and what loading it had to say."""
+
     surfaces: tuple[Surface, ...]
     name: str = "mesh"
     warnings: tuple[str, ...] = field(default=())

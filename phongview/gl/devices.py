@@ -26,6 +26,8 @@ EGL_CUDA_DEVICE_NV = 0x323A
 
 @dataclass(frozen=True)
 class Device:
+    """An EGL device: its index, extensions, DRM file and CUDA ordinal."""
+
     index: int
     extensions: str
     drm_file: str | None

@@ -101,6 +101,8 @@ def _textures(ctx: moderngl.Context, surfaces: Sequence[Surface]) -> list[modern
 
 @dataclass(eq=False)
 class GpuSurface:
+    """One surface's GL buffers, and a vertex array for each program that drew it."""
+
     buffers: dict[str, moderngl.Buffer]
     index_buffer: moderngl.Buffer
     texture: moderngl.Texture | None  # owned by the GpuMesh: surfaces may share one
@@ -131,6 +133,8 @@ class GpuSurface:
 
 @dataclass(eq=False)
 class GpuMesh:
+    """A mesh on the GL: its surfaces, in the render space ``centre`` and ``radius`` give."""
+
     surfaces: list[GpuSurface]
     centre: np.ndarray
     radius: float

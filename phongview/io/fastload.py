@@ -20,6 +20,8 @@ from phongview.io.surfaces import RawGeometry
 
 @dataclass
 class FastRead:
+    """What a fast reader made of a file: its geometries and notes."""
+
     geometries: list[RawGeometry]
     notes: list[str] = field(default_factory=list)
 
@@ -122,6 +124,8 @@ _OBJ_IGNORED = {"o", "g", "s"}
 
 @dataclass
 class _ObjText:
+    """An OBJ's lines by kind, before any number is parsed."""
+
     v: list[str] = field(default_factory=list)
     vt: list[str] = field(default_factory=list)
     vn: list[str] = field(default_factory=list)

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from phongview.errors import PhongviewError
-from phongview.io.atomic import write_atomic, write_atomic_with
+from phongview.io.atomic import write_atomic, write_atomic_to
 from phongview.scene.data import Scene
 from phongview.scene.file import scene_to_toml
 
@@ -48,18 +48,20 @@ def write_image(path: Path, rgba: np.ndarray, color_space: str = "srgb",
     output, gAMA 1.0 for linear."""
     from PIL import Image
 
-    fmt, alpha = image_format(path)
+    fmt, alpha = image_format(path)  # an unknown extension: one line
     array = channels_to_write(np.asarray(rgba), keep_alpha=transparent and alpha)
     image = Image.fromarray(array, "L" if array.ndim == 2 else "RGBA" if array.shape[2] == 4
                             else "RGB")
-    options: dict[str, object] = {}
+    options: dict[str, Any] = {}
     if fmt == "PNG":
         options = {"compress_level": PNG_COMPRESS_LEVEL, "pnginfo": _png_colour(color_space)}
     elif fmt == "JPEG":
         options["quality"] = LOSSY_QUALITY
     elif fmt == "WEBP":
         options["lossless"] = True
-    write_atomic_with(path, lambda f: image.save(f, format=fmt, **options))
+    # Saved by name, the format read from the temporary name's suffix (``path``'s): Pillow
+    # then imports only that format's plugin.
+    write_atomic_to(path, lambda tmp: image.save(tmp, **options))
 
 
 def channels_to_write(image: np.ndarray, keep_alpha: bool) -> np.ndarray:

@@ -31,6 +31,8 @@ def active_lights(lights: tuple[Light, ...], material: Material) -> tuple[Light,
 
 @dataclass(frozen=True, slots=True)
 class Variant:
+    """What one specialisation of the Phong program computes: its #defines."""
+
     directional_lights: int = 1
     point_lights: int = 0
     ambient: bool = True

@@ -177,6 +177,8 @@ DEFAULT_MATERIAL = Material(ambient=(0.1, 0.1, 0.1), diffuse=(0.7, 0.7, 0.7),
 
 @dataclass(frozen=True, slots=True)
 class AmbientLight:
+    """The ambient light i_a, which every surface reflects by its k_a."""
+
     color: Color = (0.2, 0.2, 0.2)  # i_a
 
     def __post_init__(self) -> None:
@@ -332,6 +334,8 @@ class Camera:
 
 @dataclass(frozen=True, slots=True)
 class RenderSettings:
+    """How the image is made: its size, samples, background, encoding and shading."""
+
     width: int = 800
     height: int = 600
     msaa: int = 4                           # samples; 0 or 1 = off
