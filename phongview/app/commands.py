@@ -95,13 +95,14 @@ def load(source: MeshSource) -> Mesh:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from PIL import Image  # noqa: F401 - see below
+    from PIL import Image, PngImagePlugin  # noqa: F401 - see below
 
     from phongview.gl.context import prepare_headless_context, wait_for_preparation
 
     # The driver loads while the mesh is read. Its dlopen holds the loader's lock: an import
-    # of a C extension beside it waits (Pillow's took 35 ms instead of 10), so the texture's
-    # reader is imported first.
+    # of a C extension beside it waits (Pillow's took 35 ms instead of 10, and its PNG
+    # plugin's, through fractions' _decimal, 16 instead of 1), so the readers of the texture
+    # and of the image (PNG, the most common of both) are imported first.
     prepare_headless_context()
     try:
         return _render(args)
