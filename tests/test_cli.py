@@ -385,3 +385,45 @@ def test_other_commands_end_through_the_teardown(tmp_path, args, code):
     proc = _command(args, tmp_path)
     assert proc.returncode == code, proc.stderr
     assert proc.stdout.startswith("before") and proc.stdout.rstrip().endswith("teardown ran")
+
+
+def test_both_entries_go_through_run(needs_gl, tmp_path):
+    """``python -m phongview`` and the console script both end render at once."""
+    from importlib.metadata import entry_points
+
+    (script,) = entry_points(group="console_scripts", name="phongview")
+    assert script.value == "phongview.app.cli:run"
+    code = ("import atexit, runpy, sys; atexit.register(print, 'teardown ran'); "
+            f"sys.argv = ['phongview', 'render', '-q', '--size', '32x24', '-o', 'm.png']; "
+            "runpy.run_module('phongview', run_name='__main__')")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=tmp_path)
+    assert proc.returncode == 0 and proc.stdout == "", proc.stdout + proc.stderr
+    assert Image.open(tmp_path / "m.png").size == (32, 24)
+
+
+def test_a_profiled_render_keeps_the_teardown_that_writes_the_profile(needs_gl, tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "cProfile", "-o", "prof.out", "-m",
+                           "phongview", "render", "-q", "--size", "32x24", "-o", "p.png"],
+                          capture_output=True, text=True, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "prof.out").stat().st_size > 0
+
+
+@pytest.mark.parametrize("shell", [
+    "{cmd} >&-", "{cmd} 2>&- >&-",  # closed when Python starts: sys.stdout, sys.stderr None
+    "{cmd} -v 2>&1 | head -c 1 >/dev/null; exit ${{PIPESTATUS[0]}}",  # a reader that leaves
+])
+def test_closed_standard_streams_stop_nothing(needs_gl, tmp_path, shell):
+    """The image is the work; what is said about it goes where it can (a closed stderr had
+    ended the render at its first message, and a closed one at startup made exit 1)."""
+    cmd = f"{sys.executable} -m phongview render --size 32x24 -o out.png"
+    proc = subprocess.run(["bash", "-c", shell.format(cmd=cmd)], cwd=tmp_path)
+    assert proc.returncode == 0
+    assert Image.open(tmp_path / "out.png").size == (32, 24)
+
+
+def test_an_output_name_of_the_longest_length_is_written(needs_gl, tmp_path):
+    name = "a" * 251 + ".png"  # 255 bytes: the temporary's name is cut to fit too
+    assert main(["render", "--size", "32x24", "-o", str(tmp_path / name)]) == 0
+    assert os.listdir(tmp_path) == [name]

@@ -25,7 +25,7 @@ import numpy as np
 
 from phongview.app.inputs import INDEX_NAME, Item
 from phongview.errors import PhongviewError, first_line
-from phongview.io.atomic import write_atomic
+from phongview.io.atomic import TEMPORARY_SUFFIX, write_atomic
 from phongview.scene.data import MeshSource, Scene
 from phongview.scene.file import parse_scene, scene_to_toml
 
@@ -65,7 +65,7 @@ class Job:
         """A worker ended while it rendered ``item`` (killed, crashed, or a SIGTERM to the
         process group): remove the temporary files its atomic writes left. Its finished
         files stay; without the done marker the item is rendered again."""
-        for tmp in (self.out_dir / item.id).glob(".*.tmp"):
+        for tmp in (self.out_dir / item.id).glob(f".*{TEMPORARY_SUFFIX}"):
             tmp.unlink(missing_ok=True)
 
 

@@ -187,15 +187,18 @@ def run() -> NoReturn:
     """The ``phongview`` command (the console script, ``python -m phongview``): ``main``,
     then the exit. After ``render`` the process ends at once, its standard streams flushed:
     Python's teardown of some 330 modules and the GL driver's destructors took 30-55 ms here,
-    more than a tenth of a one-shot render of the default scene. A caller of ``main`` keeps
-    its process as it is."""
+    more than a tenth of a one-shot render of the default scene. Not under a profiler or a
+    tracer (cProfile, coverage), which write their results in that teardown. A caller of
+    ``main`` keeps its process as it is."""
     args = _parse(None)
     code = 2 if args is None else _dispatch(args)
-    if args is not None and args.command in ENDS_AT_ONCE:
+    observed = sys.getprofile() is not None or sys.gettrace() is not None
+    if args is not None and args.command in ENDS_AT_ONCE and not observed:
         logging.shutdown()
         for stream in (sys.stdout, sys.stderr):
-            with contextlib.suppress(OSError, ValueError):  # a closed pipe: nothing to lose
-                stream.flush()
+            if stream is not None:  # None: closed when Python started (>&-)
+                with contextlib.suppress(OSError, ValueError):  # a reader gone: nothing lost
+                    stream.flush()
         os._exit(code)
     sys.exit(code)
 

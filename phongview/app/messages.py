@@ -29,7 +29,17 @@ class _StderrLines(logging.Handler):
         text = record.getMessage()
         if record.levelno >= logging.WARNING:
             text = f"{record.levelname.lower()}: {text}"
-        print(f"phongview: {text}", file=sys.stderr)
+        say(f"phongview: {text}")
+
+
+def say(line: str) -> None:
+    """``line`` on stderr, or nowhere where stderr is closed (``2>&-``, or a pipe whose
+    reader has gone, as with ``| head -1``): a message must not stop the work it is about
+    (the render had ended at its first line, with no image)."""
+    if sys.stderr is None:
+        return
+    with contextlib.suppress(OSError):
+        print(line, file=sys.stderr)
 
 
 def setup_logging(args: argparse.Namespace) -> None:
@@ -43,7 +53,7 @@ def setup_logging(args: argparse.Namespace) -> None:
 
 def print_error(exc: Exception) -> None:
     """``phongview: error: ...`` on one line, even where a file name holds a newline."""
-    print(f"phongview: error: {' '.join(str(exc).splitlines())}", file=sys.stderr)
+    say(f"phongview: error: {' '.join(str(exc).splitlines())}")
 
 
 def shortened(text: str, most: int = 120) -> str:

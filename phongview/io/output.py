@@ -3,6 +3,7 @@ complete file or none, see ``phongview.io.atomic``)."""
 
 from __future__ import annotations
 
+import io
 import os
 import struct
 from pathlib import Path
@@ -11,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from phongview.errors import PhongviewError
-from phongview.io.atomic import write_atomic, write_atomic_to
+from phongview.io.atomic import write_atomic
 from phongview.scene.data import Scene
 from phongview.scene.file import scene_to_toml
 
@@ -59,9 +60,21 @@ def write_image(path: Path, rgba: np.ndarray, color_space: str = "srgb",
         options["quality"] = LOSSY_QUALITY
     elif fmt == "WEBP":
         options["lossless"] = True
-    # Saved by name, the format read from the temporary name's suffix (``path``'s): Pillow
-    # then imports only that format's plugin.
-    write_atomic_to(path, lambda tmp: image.save(tmp, **options))
+    write_atomic(path, _encoded(image, path, options))
+
+
+def _encoded(image: Any, path: Path, options: dict[str, Any]) -> bytes:
+    """The file's bytes, encoded in memory: then a full disk is an error of the write (Pillow,
+    writing to a descriptor itself, left a cut JPEG and said nothing). The buffer carries
+    ``path``'s name, from whose suffix Pillow takes the format and imports that format's
+    plugin alone: given a format, it first imports its five common ones (10 ms here)."""
+    buffer = io.BytesIO()
+    buffer.name = path.name
+    try:
+        image.save(buffer, **options)
+    except OSError as exc:  # Pillow's encoders report their failures as OSError
+        raise PhongviewError(f"cannot write {path}: {exc}") from None
+    return buffer.getvalue()
 
 
 def channels_to_write(image: np.ndarray, keep_alpha: bool) -> np.ndarray:
