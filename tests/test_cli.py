@@ -394,7 +394,7 @@ def test_both_entries_go_through_run(needs_gl, tmp_path):
     (script,) = entry_points(group="console_scripts", name="phongview")
     assert script.value == "phongview.app.cli:run"
     code = ("import atexit, runpy, sys; atexit.register(print, 'teardown ran'); "
-            f"sys.argv = ['phongview', 'render', '-q', '--size', '32x24', '-o', 'm.png']; "
+            "sys.argv = ['phongview', 'render', '-q', '--size', '32x24', '-o', 'm.png']; "
             "runpy.run_module('phongview', run_name='__main__')")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           cwd=tmp_path)
