@@ -136,3 +136,26 @@ def test_the_minimal_phong_bound_draws_the_phong_frames_pixels(needs_gl):
                 bound = renderer.render_floor(scene, mesh, True, "minimal_phong")
                 assert np.abs(phong - bound).max() <= 1
                 assert (phong[..., :3] > 0).any(axis=-1).mean() > 0.3  # a lit sphere, not black
+
+
+def test_the_lambert_bound_draws_phongviews_ambient_and_diffuse(needs_gl):
+    """The cheapest lit bound computes what phongview does without specular, in linear."""
+    import dataclasses
+
+    import numpy as np
+
+    from phongview.bench.renderer import BenchRenderer
+    from phongview.bench.run import MATERIAL, bench_scene
+    from phongview.geometry import shapes
+
+    material = dataclasses.replace(MATERIAL, specular=(0.0, 0.0, 0.0))
+    mesh = shapes.icosphere(3, material=material)
+    with BenchRenderer() as renderer:
+        for msaa in (0, 4):
+            scene = bench_scene(96, 64, msaa, material=material)
+            linear = dataclasses.replace(scene, render=dataclasses.replace(
+                scene.render, color_space="linear"))
+            phong = renderer.render(linear, mesh).astype(np.int16)
+            bound = renderer.render_floor(scene, mesh, True, "lambert")
+            assert np.abs(phong - bound).max() <= 1
+            assert (phong[..., :3] > 0).any(axis=-1).mean() > 0.3  # a lit sphere, not black

@@ -24,12 +24,17 @@ class BenchRenderer(Renderer):
 
     PROGRAMS = {**Renderer.PROGRAMS, "flat_color": ("flat_color.vert", "flat_color.frag"),
                 "varyings": ("bench_minimal.vert", "bench_varyings.frag"),
+                "lambert": ("bench_minimal.vert", "bench_lambert.frag"),
                 "minimal_phong": ("bench_minimal.vert", "bench_minimal_phong.frag")}
     #: the lower bounds ``render_floor`` draws beside the flat colour, with the culled floor
     #: program: (its label in the bench's mode column, what it is)
     LOWER_BOUNDS = {"varyings": ("varyings", "the floor with the Phong frame's two varyings read"),
+                    "lambert": ("lambert", "ambient and diffuse only, linear (one "
+                                           "directional light)"),
                     "minimal_phong": ("min_phong", "a minimal Phong program (one directional "
                                                    "light, sRGB)")}
+    #: the lower bounds that light: they take the light and material terms as uniforms
+    LIT_BOUNDS = ("lambert", "minimal_phong")
 
     def __init__(self, ctx: moderngl.Context | None = None) -> None:
         super().__init__(ctx)
@@ -71,7 +76,7 @@ class BenchRenderer(Renderer):
             clip_from_render, eye, camera = self._frame(scene, mesh, uploaded)
             values = {"u_clip_from_world": clip_from_render.T.astype(np.float32).tobytes(),
                       "u_color": (0.8, 0.5, 0.2), "u_eye": tuple(eye)}
-            if program_name == "minimal_phong":  # only its frame pays for its light terms
+            if program_name in self.LIT_BOUNDS:  # only their frames pay for light terms
                 values.update(_minimal_phong_terms(with_world_lights(scene, camera), mesh))
             write_uniforms(program, values)
             fbo = target.draw_framebuffer
