@@ -48,7 +48,8 @@ def test_quick_bench_writes_finite_records(needs_gl, tmp_path):
     assert {r["note"].rsplit(", ", 1)[1] for r in goal} == {"phongview's icosphere",
                                                             "trimesh's icosphere"}
     bounds = [r for r in records if r["case"] == "bound"]
-    assert len(bounds) == 8 and all(r["ratio_to_floor"] > 0 for r in bounds)
+    assert len(bounds) == 12 and all(r["ratio_to_floor"] > 0 for r in bounds)  # 3 each
+    assert {r["mode"] for r in bounds} == {"varyings", "lambert", "min_phong"}
     assert all(r["ratio_to_floor"] is None for r in records if r["case"] == "floor")
 
 
