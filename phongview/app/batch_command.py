@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from phongview.app.messages import EXIT_ERROR, SUCCESS, print_error
+from phongview.app.messages import EXIT_ERROR, SUCCESS, print_error, say
 from phongview.app.options import (
     BACKGROUND_HELP,
     background,
@@ -109,17 +109,16 @@ def cmd_batch(args: argparse.Namespace) -> int:
         return 2
     out_dir = Path(args.output)
     if out_dir.exists() and not out_dir.is_dir():
-        print(f"phongview: error: the output is a file, not a folder: {out_dir}",
-              file=sys.stderr)
+        say(f"phongview: error: the output is a file, not a folder: {out_dir}")
         return 2
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:  # a file on the way (a/b where a is a file), no permission, /proc
-        print(f"phongview: error: cannot make the output folder {out_dir}: "
-              f"{exc.strerror or exc}", file=sys.stderr)
+        say(f"phongview: error: cannot make the output folder {out_dir}: "
+            f"{exc.strerror or exc}")
         return 2
     if (unwritable := _unwritable(out_dir)) is not None:
-        print(f"phongview: error: cannot write to {out_dir}: {unwritable}", file=sys.stderr)
+        say(f"phongview: error: cannot write to {out_dir}: {unwritable}")
         return 2
     job = Job(template, [(name, list(map(float, d))) for name, d in views], out_dir,
               args.overwrite, aovs, args.device)

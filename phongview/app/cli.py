@@ -22,6 +22,7 @@ from phongview.app.messages import (
     EXIT_ERROR,
     Stopped,
     print_error,
+    say,
     setup_logging,
     shortened,
     signals_handled,
@@ -56,8 +57,8 @@ class _Parser(argparse.ArgumentParser):
             r"^-([XYZxyz]|[\d.][\d.,eE+-]*|inf|infinity|nan)$", re.IGNORECASE)  # -inf too
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        print(f"phongview: error: {message}{self._suggestion(message)} (see {self.prog} "
-              "--help)", file=sys.stderr)
+        say(f"phongview: error: {message}{self._suggestion(message)} (see {self.prog} "
+            "--help)")
         sys.exit(2)
 
     def _suggestion(self, message: str) -> str:
@@ -244,22 +245,21 @@ def _dispatch(args: argparse.Namespace) -> int:
         signum = getattr(exc, "signum", signal.SIGINT)
         said = "interrupted" if signum == signal.SIGINT else \
             f"stopped by {signal.Signals(signum).name}"
-        print(f"phongview: error: {said}", file=sys.stderr)
+        say(f"phongview: error: {said}")
         return 128 + signum  # as a shell reports a signal
     except MemoryError:
-        print("phongview: error: out of memory", file=sys.stderr)
+        say("phongview: error: out of memory")
     except OSError as exc:  # the system refused a path: too long a name, no permission...
         if os.environ.get("PHONGVIEW_DEBUG"):
             raise
         where = f": {shortened(str(exc.filename))}" if exc.filename else ""
-        print(f"phongview: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        say(f"phongview: error: {exc.strerror or exc}{where}")
     except Exception as exc:  # a bug of ours: still one line, with a way to see more
         if os.environ.get("PHONGVIEW_DEBUG"):
             raise
         text = str(exc).strip().splitlines()
-        print(f"phongview: error: internal error ({type(exc).__name__}: "
-              f"{text[0] if text else ''}); set PHONGVIEW_DEBUG=1 for the traceback",
-              file=sys.stderr)
+        say(f"phongview: error: internal error ({type(exc).__name__}: "
+            f"{text[0] if text else ''}); set PHONGVIEW_DEBUG=1 for the traceback")
     return EXIT_ERROR
 
 
