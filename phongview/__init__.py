@@ -8,7 +8,7 @@
 
 from __future__ import annotations
 
-from phongview.app.api import register_notebook_display, render
+from phongview.api.render import register_notebook_display, render
 from phongview.errors import ContextError, MeshError, PhongviewError, SceneError
 from phongview.gl.renderer import Renderer
 from phongview.io.output import save_scene
@@ -40,15 +40,15 @@ def __getattr__(name: str) -> object:
     # The clip machinery (threads, encoders) loads only when asked for: a one-shot render
     # does not pay for it.
     if name == "turntable":
-        from phongview.app.motion import turntable
+        from phongview.api.motion import turntable
 
         return turntable
     if name == "show":
-        from phongview.app.notebook import show
+        from phongview.ui.notebook import show
 
         return show
     if name == "render_many":
-        from phongview.app.many import render_many
+        from phongview.batch.many import render_many
 
         return render_many
     raise AttributeError(f"module 'phongview' has no attribute {name!r}")

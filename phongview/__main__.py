@@ -1,3 +1,3 @@
-from phongview.app.cli import run
+from phongview.cli.main import run
 
 run()

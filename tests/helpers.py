@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 
 import phongview
-from phongview.app.batch import Job
-from phongview.app.inputs import Item
+from phongview.batch.inputs import Item
+from phongview.batch.job import Job
 from phongview.model.reference import render_reference
 
 FAILURES = Path(__file__).parent / "failures"
@@ -100,6 +100,13 @@ def check_against_reference(gl, scene: phongview.Scene, mesh, name: str, full: b
     return image, ref
 
 
+class NoRenderer:
+    """A stub job's renderer: nothing to draw with, nothing to release."""
+
+    def release(self) -> None:
+        pass
+
+
 @dataclasses.dataclass(frozen=True)
 class DyingJob:
     """A batch job whose worker writes half a file the way write_atomic does, then dies:
@@ -107,6 +114,9 @@ class DyingJob:
 
     out_dir: Path
     device: int | None = None
+
+    def create_renderer(self) -> object:
+        return NoRenderer()
 
     def run(self, renderer: object, item: Item) -> dict[str, object]:
         import os

@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import phongview
-from phongview.app.cli import main
+from phongview.cli.main import main
 from phongview.errors import MeshError, PhongviewError, SceneError
 from phongview.io.loading import load_mesh
 from phongview.scene import MeshSource

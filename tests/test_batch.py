@@ -119,7 +119,7 @@ def test_a_bad_item_does_not_stop_the_batch(needs_gl, tmp_path):
 
 
 def test_a_failed_items_line_names_it_once():
-    from phongview.app.batch_command import item_error as _item_error
+    from phongview.batch.run import item_error as _item_error
 
     assert _item_error("sub/empty.stl", "empty.stl holds nothing") == "sub/empty.stl holds nothing"
     assert _item_error("a/fuze.obj", "cannot read fuze.obj (.obj file): bad face") == \
@@ -165,7 +165,7 @@ def test_manifest_ids_stay_inside_the_output_folder(tmp_path):
     """An absolute or ``..`` manifest path gives an id under OUT_DIR (it had made the input
     file itself the item's folder, or a folder beside OUT_DIR); an id of the manifest's own
     that leaves OUT_DIR is one line."""
-    from phongview.app.inputs import collect
+    from phongview.batch.inputs import collect
     from phongview.errors import PhongviewError
 
     sphere = (MODELS / "sphere.obj").resolve()
@@ -452,8 +452,8 @@ def test_a_slow_consumer_does_not_time_items_out(needs_gl):
     """The time the caller spends between results is not the workers': items that finished
     meanwhile are not late, and no worker is replaced (each item counted from its
     hand-out, every waiting result read before anything is judged late)."""
-    from phongview.app.many import ArraysJob
-    from phongview.app.pool import pool_results
+    from phongview.batch.many import ArraysJob
+    from phongview.batch.pool import pool_results
 
     items = [MODELS / "sphere.obj", MODELS / "featuretype.STL", MODELS / "sphere.obj",
              MODELS / "featuretype.STL"]
@@ -590,8 +590,8 @@ def test_the_pool_cleans_up_after_a_worker_that_dies_mid_write(needs_gl, tmp_pat
     and reports the item failed."""
     from helpers import DyingJob
 
-    from phongview.app.inputs import Item
-    from phongview.app.pool import pool_results
+    from phongview.batch.inputs import Item
+    from phongview.batch.pool import pool_results
 
     job = DyingJob(tmp_path / "out")
     results = list(pool_results(job, [Item("a", MODELS / "sphere.obj")], 1, 1, 10, None))
@@ -601,8 +601,8 @@ def test_the_pool_cleans_up_after_a_worker_that_dies_mid_write(needs_gl, tmp_pat
 
 
 def test_an_abandoned_item_loses_its_temporary_files_only(tmp_path):
-    from phongview.app.batch import Job
-    from phongview.app.inputs import Item
+    from phongview.batch.inputs import Item
+    from phongview.batch.job import Job
     from phongview.scene.data import Scene
 
     folder = tmp_path / "out" / "a"
@@ -651,7 +651,7 @@ def test_a_batch_view_set_plays_as_a_clip_at_its_own_size(needs_gl, tmp_path):
 
 def test_malformed_manifests_and_flags_are_one_line(tmp_path):
     """Found by a fuzz run: each had been an internal error, per item or for the batch."""
-    from phongview.app.inputs import collect
+    from phongview.batch.inputs import collect
     from phongview.errors import PhongviewError
 
     sphere = str((MODELS / "sphere.obj").resolve())
@@ -704,7 +704,7 @@ def test_a_folder_that_cannot_be_written_is_one_line_before_any_item(tmp_path, c
     import errno
     import tempfile
 
-    from phongview.app.cli import main
+    from phongview.cli.main import main
 
     def read_only(*args: object, **kwargs: object) -> None:
         raise OSError(errno.EROFS, "Read-only file system")
@@ -722,7 +722,7 @@ def test_a_folder_that_cannot_be_written_is_one_line_before_any_item(tmp_path, c
 def test_a_rerun_removes_the_views_an_interrupted_run_left(needs_gl, tmp_path):
     """An interrupted run lists its views before its first file (the pending list); the
     next run of the item removes them, so no stale view stays beside the new ones."""
-    from phongview.app.batch import PENDING_FILE
+    from phongview.batch.job import PENDING_FILE
 
     folder = tmp_path / "out" / "featuretype.STL"
     folder.mkdir(parents=True)

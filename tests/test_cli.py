@@ -14,7 +14,7 @@ from helpers import BOUND_LSB, max_error
 from PIL import Image
 
 from phongview import load_scene
-from phongview.app.cli import main
+from phongview.cli.main import main
 from phongview.geometry import shapes
 from phongview.model.reference import render_reference
 
@@ -203,7 +203,7 @@ def test_console_script_and_module_entry(needs_gl, tmp_path):
 
 def test_default_scene_render_skips_trimesh_and_scipy(needs_gl, tmp_path):
     """The lean one-shot path: the bundled OBJ takes the fast reader, no trimesh import."""
-    code = ("import sys; from phongview.app.cli import main; "
+    code = ("import sys; from phongview.cli.main import main; "
             f"rc = main(['render', '--size', '32x24', '-o', {str(tmp_path / 'c.png')!r}]); "
             "bad = [m for m in ('trimesh', 'scipy', 'glfw', 'imgui_bundle') if m in sys.modules]; "
             "print(bad); sys.exit(rc or (1 if bad else 0))")
@@ -211,7 +211,7 @@ def test_default_scene_render_skips_trimesh_and_scipy(needs_gl, tmp_path):
 
 
 def test_render_imports_no_window_toolkit(needs_gl, tmp_path):
-    code = ("import sys; from phongview.app.cli import main; "
+    code = ("import sys; from phongview.cli.main import main; "
             f"rc = main(['render', {str(MODELS / 'featuretype.STL')!r}, '--size', '32x24', "
             f"'-o', {str(tmp_path / 'a.png')!r}]); "
             "bad = [m for m in ('glfw', 'imgui_bundle') if m in sys.modules]; "
@@ -223,8 +223,8 @@ def test_render_imports_no_window_toolkit(needs_gl, tmp_path):
 def test_missing_viewer_library_is_one_line(capsys, monkeypatch, module, package):
     """glfw and imgui-bundle are default dependencies; an install without one still gets a
     line naming the package, not an internal error."""
-    for name in [m for m in sys.modules if m == "phongview.app.viewer"
-                 or m.startswith(("phongview.app.panel", f"{module}."))]:
+    for name in [m for m in sys.modules if m == "phongview.ui.viewer"
+                 or m.startswith(("phongview.ui.panel", f"{module}."))]:
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, module, None)  # import raises ModuleNotFoundError
     code, err = run(["view"], capsys)
@@ -264,12 +264,13 @@ def test_a_background_colour_is_opaque_over_a_transparent_scene_in_render_and_ba
         tmp_path, capsys, renderer):
     """One meaning of --background for render and batch (a review found batch kept the
     scene file's transparency under a colour)."""
-    from phongview.app.batch import template_scene
+    from phongview.batch.run import template_scene
+    from phongview.scene.options import SceneOptions
 
     cow = (Path(__file__).resolve().parents[1] / "assets" / "cow.obj").as_posix()
     scene = tmp_path / "clear.toml"
     scene.write_text(f'[mesh]\npath = "{cow}"\n[render]\ntransparent = true\n')
-    batch_scene = template_scene(str(scene), None, None, None, (1.0, 0.0, 0.0), None)
+    batch_scene = template_scene(SceneOptions(scene=str(scene), background=(1.0, 0.0, 0.0)))
     assert not batch_scene.render.transparent and batch_scene.render.background == (1, 0, 0)
     out = tmp_path / "r.png"
     code, err = run(["render", "--scene", str(scene), "-o", str(out), "--size", "40x30",
@@ -300,7 +301,7 @@ def test_values_that_begin_with_a_dash_and_usage_conflicts(tmp_path, capsys, ren
 def test_no_flag_looks_like_a_value_that_begins_with_a_dash():
     """The parser takes -Z and -1,0,0 as values (``_Parser``'s matcher): only while no flag
     of any subcommand matches that pattern, or every negative value would read as a flag."""
-    from phongview.app.cli import _subcommands, build_parser
+    from phongview.cli.main import _subcommands, build_parser
 
     parser = build_parser()
     for p in (parser, *_subcommands(parser).values()):
@@ -352,7 +353,7 @@ def _command(args: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
     code = ("import atexit, sys; atexit.register(print, 'teardown ran'); "
             "print('before', end=''); "
             f"sys.argv = ['phongview', *{args!r}]; "
-            "from phongview.app.cli import run; run()")
+            "from phongview.cli.main import run; run()")
     return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=cwd)
 
 
@@ -392,7 +393,7 @@ def test_both_entries_go_through_run(needs_gl, tmp_path):
     from importlib.metadata import entry_points
 
     (script,) = entry_points(group="console_scripts", name="phongview")
-    assert script.value == "phongview.app.cli:run"
+    assert script.value == "phongview.cli.main:run"
     code = ("import atexit, runpy, sys; atexit.register(print, 'teardown ran'); "
             "sys.argv = ['phongview', 'render', '-q', '--size', '32x24', '-o', 'm.png']; "
             "runpy.run_module('phongview', run_name='__main__')")

@@ -120,8 +120,8 @@ def test_auto_normals_keep_a_cube_stl_hard(gl, tmp_path):
 
 
 def test_crease_angle_flag_and_smooth_override(tmp_path, capsys):
-    from phongview.app.cli import build_parser
-    from phongview.app.options import resolve_scene
+    from phongview.cli.flags import resolve_scene
+    from phongview.cli.main import build_parser
 
     args = build_parser().parse_args(["render", str(tmp_path / "m.stl"), "--crease-angle", "60"])
     assert resolve_scene(args).mesh.crease_angle == 60.0
@@ -290,8 +290,8 @@ def test_some_zero_area_faces_render_the_rest_and_warn(needs_gl, tmp_path):
 
 def test_view_and_up_flags_apply_to_the_default_scene():
     """--view and --up are not silently ignored where the scene has a camera: they frame it."""
-    from phongview.app.cli import build_parser
-    from phongview.app.options import resolve_scene
+    from phongview.cli.flags import resolve_scene
+    from phongview.cli.main import build_parser
 
     plain = resolve_scene(build_parser().parse_args(["render"]))
     assert plain.camera is not None  # the cow's own camera

@@ -342,7 +342,7 @@ def test_a_still_webp_and_bad_clip_flags(needs_gl, tmp_path):
 
 
 def test_mp4_without_pyav_is_one_line(tmp_path, monkeypatch, capsys):
-    from phongview.app.cli import main
+    from phongview.cli.main import main
 
     monkeypatch.setitem(sys.modules, "av", None)
     assert main(["render", str(MESH), "--turntable", "4", "-o", str(tmp_path / "s.mp4")]) == 1
@@ -497,7 +497,7 @@ def test_a_scenes_own_camera_starts_the_turntable():
 ])
 def test_a_camera_path_is_checked_before_any_frame(tmp_path, records, said):
     """A path of objects that are not cameras is one line, not a clip of default cameras."""
-    from phongview.app.motion import read_camera_path
+    from phongview.api.motion import read_camera_path
 
     path = tmp_path / "cams.json"
     path.write_text(json.dumps(records))
@@ -535,8 +535,8 @@ def test_a_camera_paths_count_and_values_are_checked_and_cameras_out_follows_the
     minutes; a camera's bad value did not name its camera; --cameras-out was written before
     the clip, and stayed when the clip failed."""
     import phongview.io.video as video
-    from phongview.app.cli import main
-    from phongview.app.motion import read_camera_path
+    from phongview.api.motion import read_camera_path
+    from phongview.cli.main import main
 
     camera = {"position": [0, 0, 3], "target": [0, 0, 0]}
     path = tmp_path / "cams.json"

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import phongview
-from phongview.app.notebook import _hex
+from phongview.ui.notebook import _hex
 
 pytest.importorskip("jupyter_rfb", reason="the notebook extra is not installed")
 ROOT = Path(__file__).resolve().parent.parent
@@ -29,7 +29,7 @@ def test_the_first_frame_is_the_cli_image(view, gl):
 
 
 def test_an_orbit_drag_moves_the_camera_as_the_viewer_does(view):
-    from phongview.app.orbit import Orbit, nearest_axis
+    from phongview.model.orbit import Orbit, nearest_axis
 
     before = view.scene.camera
     expected = Orbit.from_camera(before, nearest_axis(before.up)).rotate(30, 10).camera()

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import phongview
-from phongview.app.orbit import MAX_PITCH, Orbit
 from phongview.model.framing import FILL, box_corners
+from phongview.model.orbit import MAX_PITCH, Orbit
 from phongview.model.transforms import clip_from_world
 
 

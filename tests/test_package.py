@@ -51,7 +51,7 @@ def test_no_opengl_is_one_clear_line(monkeypatch, capsys):
         phongview.Renderer()
     message = str(info.value)
     assert "\n" not in message and "EGL" in message and "apt-get install" in message
-    from phongview.app.cli import main
+    from phongview.cli.main import main
 
     assert main(["render", "--size", "8x8", "-o", os.devnull + ".png"]) != 0
     err = capsys.readouterr().err.strip().splitlines()
@@ -79,7 +79,7 @@ def test_missing_mesh_is_reported_as_such_without_opengl(monkeypatch, capsys, tm
         raise Exception("eglGetDisplay failed")
 
     monkeypatch.setattr(moderngl, "create_standalone_context", fail)
-    from phongview.app.cli import main
+    from phongview.cli.main import main
 
     assert main(["render", str(tmp_path / "missing.stl"), "-o", str(tmp_path / "o.png")]) != 0
     err = capsys.readouterr().err.strip().splitlines()

@@ -13,8 +13,8 @@ import phongview
 from phongview.geometry import shapes
 from phongview.model.reference import render_reference
 
-panel = pytest.importorskip("phongview.app.panel", reason="imgui-bundle is not installed")
-from imgui_bundle import imgui  # noqa: E402  (after phongview.app.panel, which fixes the import order)
+panel = pytest.importorskip("phongview.ui.panel", reason="imgui-bundle is not installed")
+from imgui_bundle import imgui  # noqa: E402  (after phongview.ui.panel, which fixes the import order)
 
 W, H = 480, 600
 

@@ -156,6 +156,6 @@ def test_an_up_axis_may_be_written_without_its_sign_or_in_lower_case():
     for bad in ("w", "++z", ""):
         with pytest.raises(phongview.SceneError, match="framing.up"):
             Framing(up=bad)
-    from phongview.app.cli import build_parser
+    from phongview.cli.main import build_parser
 
     assert build_parser().parse_args(["render", "--up", "z"]).up == "+Z"  # the flag too

@@ -214,7 +214,7 @@ def test_dropped_files_load_or_show_their_error(display, scene_file, tmp_path, m
     """A dropped scene or mesh replaces the current one; a bad file shows its error in the
     panel and the session goes on (in-process, on the Xvfb display)."""
     monkeypatch.setenv("DISPLAY", display)
-    from phongview.app.viewer import Viewer
+    from phongview.ui.viewer import Viewer
 
     viewer = Viewer(phongview.load_scene(scene_file), scene_file, None, size=SIZE)
     try:
@@ -260,7 +260,7 @@ def test_first_frame_equals_render(needs_gl, display, tmp_path, view):
 
 def _viewer(display, monkeypatch, scene_path, save=None, size=(640, 480)):
     monkeypatch.setenv("DISPLAY", display)
-    from phongview.app.viewer import Viewer
+    from phongview.ui.viewer import Viewer
 
     viewer = Viewer(phongview.load_scene(scene_path), scene_path, save, size=size)
     for _ in range(3):
@@ -310,7 +310,7 @@ def test_ctrl_s_without_save_writes_here_and_says_where(display, tmp_path, monke
     mesh_only = tmp_path / "mesh.toml"
     mesh_only.write_text(f'[mesh]\npath = "{stl.as_posix()}"\n')
     monkeypatch.setenv("DISPLAY", display)
-    from phongview.app.viewer import Viewer
+    from phongview.ui.viewer import Viewer
 
     viewer = Viewer(phongview.load_scene(mesh_only), None, None, size=(320, 240))
     try:
@@ -345,7 +345,7 @@ def test_mesh_warnings_show_in_the_panel(display, tmp_path, monkeypatch, scene_f
 def test_a_renderer_made_first_does_not_kill_a_window(needs_gl, display, scene_file):
     """An EGL context left current made the window's glXMakeCurrent fail with BadAccess,
     which Xlib answers by ending the process (a notebook's Renderer, then a viewer)."""
-    code = ("import sys, phongview\nfrom phongview.app.viewer import Viewer\n"
+    code = ("import sys, phongview\nfrom phongview.ui.viewer import Viewer\n"
             "r = phongview.Renderer()\n"
             "v = Viewer(phongview.load_scene(sys.argv[1]), None, None, size=(160, 120))\n"
             "v.draw(); v.close(); r.release(); print('ok')\n")
@@ -417,7 +417,7 @@ def test_esc_closes_an_open_list_and_not_the_viewer(display, scene_file, tmp_pat
     import glfw
     from imgui_bundle import imgui
 
-    from phongview.app import viewer as module
+    from phongview.ui import viewer as module
 
     popup = {"open": True}
 
@@ -473,14 +473,14 @@ def test_ctrl_c_and_sigterm_end_an_idle_viewer(needs_gl, display, tmp_path, sign
 def test_the_terminal_hears_what_the_panel_says(display, tmp_path, monkeypatch, capsys):
     """Found by a new-user trial: with --hide-panel nothing was said anywhere, not a save's
     error nor its path, nor a mesh's warnings. They go to stderr too, each once."""
-    from phongview.app.messages import setup_logging
+    from phongview.cli.messages import setup_logging
 
     setup_logging(argparse.Namespace(quiet=False, verbose=False))
     bad = tmp_path / "nan.obj"
     bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nf 1 2 3\nf 1 2 4\n")
     monkeypatch.setenv("DISPLAY", display)
     monkeypatch.chdir(tmp_path)
-    from phongview.app.viewer import Viewer
+    from phongview.ui.viewer import Viewer
 
     viewer = Viewer(phongview.Scene.from_mesh(bad), None, tmp_path / "no" / "a.toml",
                     show_panel=False, size=(160, 120))
@@ -501,7 +501,7 @@ def test_a_mesh_of_several_materials_says_that_edits_apply_to_all(display, monke
     """Found by a new-user trial: multinode.glb's red and blue parts showed the red material
     only, and an edit turned the blue cone too, without a word."""
     monkeypatch.setenv("DISPLAY", display)
-    from phongview.app.viewer import Viewer
+    from phongview.ui.viewer import Viewer
 
     glb = Path(__file__).parent / "models" / "multinode.glb"
     viewer = Viewer(phongview.Scene.from_mesh(glb), None, None, size=(320, 240))

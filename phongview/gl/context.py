@@ -93,7 +93,23 @@ def create_headless_context(device: int | None = None) -> moderngl.Context:
             raise ContextError(f"no OpenGL 3.3 context through EGL ({first_line(exc)}); "
                                f"{_HINT}") from None
     _leave(ctx)
+    _live[0] += 1
     return ctx
+
+
+_live = [0]  # headless contexts made by create_headless_context and not yet released
+
+
+def release_headless_context(ctx: moderngl.Context) -> None:
+    """Release a context that ``create_headless_context`` made."""
+    ctx.release()
+    _live[0] -= 1
+
+
+def live_headless_contexts() -> int:
+    """How many contexts ``create_headless_context`` has made that are not released: what a
+    leak test counts."""
+    return _live[0]
 
 
 def _leave(ctx: moderngl.Context) -> None:

@@ -19,7 +19,7 @@ import numpy as np
 from phongview.errors import PhongviewError
 from phongview.geometry.mesh import Mesh, Surface
 from phongview.gl import gpu
-from phongview.gl.context import create_headless_context, gl_function
+from phongview.gl.context import create_headless_context, gl_function, release_headless_context
 from phongview.gl.shaders import name_sources, shader_source
 from phongview.gl.uniforms import (
     LIGHT_BYTES,
@@ -99,7 +99,7 @@ class Renderer:
         with self.ctx:
             self._release_objects()
         if self._owns_context:
-            self.ctx.release()
+            release_headless_context(self.ctx)
 
     def _release_objects(self) -> None:
         for _, uploaded in self._uploads.values():

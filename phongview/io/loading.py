@@ -27,6 +27,7 @@ from phongview.io.objects import (
     trimesh_module,
 )
 from phongview.io.surfaces import build_surface, finish_mesh
+from phongview.io.unpack import check_unpacked_size, is_container, unpacked
 from phongview.scene.data import MeshSource
 from phongview.scene.file import COMPRESSED, MESH_SUFFIXES
 
@@ -50,42 +51,20 @@ def _check_file(path: Path) -> None:
     if size > MAX_FILE_BYTES:
         raise MeshError(f"mesh file is {size / 2**30:.1f} GiB, over the "
                         f"{MAX_FILE_BYTES / 2**30:.0f} GiB limit: {path}")
-    if path.suffix.lower() in COMPRESSED and not _one_packed_file(path):
-        _unpacked(path, keep=False)  # an archive trimesh opens itself: its size first
+    if is_container(path) and not _one_packed_file(path):  # trimesh unpacks it in memory:
+        check_unpacked_size(path, MAX_FILE_BYTES)  # every member counted, before it does
 
 
 #: What the ``[formats]`` extra installs, by import name (pyproject.toml).
 FORMATS_MODULES = frozenset({"lxml", "networkx", "collada", "charset_normalizer"})
 
 
-def _unpacked(path: Path, keep: bool = True) -> bytes:
-    """The content of a compressed file, refused past ``MAX_FILE_BYTES`` (a 2.6 KB .obj.bz2
-    can hold 2 GiB) while it unpacks, 1 MiB at a time; ``keep=False`` only counts it
-    (holding 1 MiB at a time) and returns nothing."""
-    import bz2
-    import gzip
-
-    opener = bz2.open if path.suffix.lower() == ".bz2" else gzip.open
-    chunks, unpacked = [], 0
-    try:
-        with opener(path, "rb") as stream:
-            while chunk := stream.read(1 << 20):
-                unpacked += len(chunk)
-                if unpacked > MAX_FILE_BYTES:
-                    raise MeshError(f"{path.name} unpacks to over "
-                                    f"{MAX_FILE_BYTES / 2**30:.0f} GiB, the limit")
-                if keep:
-                    chunks.append(chunk)
-    except (OSError, EOFError, ValueError) as exc:
-        raise MeshError(f"cannot unpack {path.name}: {first_line(exc)}") from None
-    return b"".join(chunks)
-
-
 def _one_packed_file(path: Path) -> bool:
     """``model.obj.gz`` or ``model.obj.bz2``: one compressed mesh file, which phongview
-    unpacks once for trimesh (an archive, ``.tar.gz``, trimesh opens itself)."""
+    unpacks once for trimesh (an archive, ``.tar.gz`` or a ZIP container, trimesh opens
+    itself, once ``check_unpacked_size`` has counted it)."""
     inner = Path(path.stem).suffix.lower()
-    return bool(inner) and inner != ".tar"
+    return path.suffix.lower() in COMPRESSED and bool(inner) and inner != ".tar"
 
 
 def _read(path: Path) -> Any:
@@ -93,10 +72,10 @@ def _read(path: Path) -> Any:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            if path.suffix.lower() in COMPRESSED and _one_packed_file(path):
+            if _one_packed_file(path):
                 import io  # unpacked once, bounded (trimesh refuses a bare .gz)
 
-                return trimesh.load(io.BytesIO(_unpacked(path)),
+                return trimesh.load(io.BytesIO(unpacked(path, MAX_FILE_BYTES)),
                                     file_type=Path(path.stem).suffix.lstrip(".").lower(),
                                     resolver=trimesh.resolvers.FilePathResolver(str(path)),
                                     process=False)

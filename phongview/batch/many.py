@@ -9,8 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from phongview.app.batch import render_view
-from phongview.app.pool import TASKS_PER_WORKER, pool_results, threads_per_worker
+from phongview.batch.job import render_view
+from phongview.batch.pool import TASKS_PER_WORKER, pool_results, threads_per_worker
 from phongview.errors import PhongviewError, first_line
 
 
@@ -22,6 +22,11 @@ class ArraysJob:
     aovs: tuple[str, ...]
     settings: dict[str, Any]
     device: int | None = None
+
+    def create_renderer(self) -> Any:
+        from phongview.gl.renderer import Renderer
+
+        return Renderer(device=self.device)
 
     def run(self, renderer: Any, item: Any) -> dict[str, Any]:
         return {"status": "ok", "views": list(item_views(renderer, item, self.views, self.aovs,

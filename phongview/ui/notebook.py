@@ -15,15 +15,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import weakref
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
-from phongview.app.orbit import Orbit
 from phongview.errors import PhongviewError
 from phongview.model.framing import nearest_axis
+from phongview.model.orbit import Orbit
 from phongview.scene.data import COLOR_SPACES, NORMALS_MODES, SHADING_MODES, Scene
 
 #: The interactive frame's scale while the pointer is down (full size when released).
@@ -82,17 +83,38 @@ def show(obj: Any, **settings: Any) -> Any:
     scene = as_scene(obj, **settings)
     if scene.mesh is None:
         raise PhongviewError("the scene has no mesh")
-    renderer = Renderer()
-    mesh = load_mesh(scene.mesh)
+    mesh = load_mesh(scene.mesh)  # first: a file that fails to load leaves no context
     if scene.camera is None:  # the CLI's framing, made explicit: the orbit starts from it
         scene = dataclasses.replace(scene, camera=scene_camera(scene, mesh.view_bounds,
                                                                 mesh.view_points))
-    return NotebookView(scene, mesh, renderer)
+    renderer = Renderer()
+    try:
+        return NotebookView(scene, mesh, renderer)
+    except BaseException:
+        renderer.release()
+        raise
+
+
+def _release(renderer: Any, widgets: tuple[Any, ...]) -> None:
+    """What a ``NotebookView`` holds outside Python's memory: its GL context and uploads,
+    and its widgets' comms (their children too: the controls are rebuilt at times)."""
+    try:
+        for widget in widgets:
+            for child in getattr(widget, "children", ()):
+                child.close()
+            widget.close()
+    finally:
+        renderer.release()
 
 
 class NotebookView:
     """The canvas (``.canvas``, a jupyter_rfb widget) and its controls (``.controls``), shown
-    together (``.widget``); the notebook displays it as that widget."""
+    together (``.widget``); the notebook displays it as that widget.
+
+    The view owns a ``Renderer``: ``close()`` (or a ``with`` block) releases it and closes
+    the widgets, and so does dropping the last reference to the view (re-running the cell
+    that made it). The widgets reach the view only through a weak reference, since
+    ipywidgets keeps every open widget alive."""
 
     def __init__(self, scene: Scene, mesh: Any, renderer: Any) -> None:
         ipywidgets, jupyter_rfb = _libraries()
@@ -101,7 +123,8 @@ class NotebookView:
         self._last: tuple[float, float] = (0.0, 0.0)
         self._fresh: np.ndarray | None = None  # the full-quality image of the current scene
         self.frames_drawn = 0
-        view = self
+        # What the widgets hold of the view (show() releases the renderer if this fails).
+        view = self._weak = cast(NotebookView, weakref.proxy(self))
 
         class Canvas(jupyter_rfb.RemoteFrameBuffer):  # type: ignore[misc,name-defined]
             def get_frame(self) -> np.ndarray:
@@ -114,6 +137,22 @@ class NotebookView:
                              css_height=f"{scene.render.height}px")
         self.controls = self._build_controls(ipywidgets)
         self.widget = ipywidgets.HBox([self.canvas, self.controls])
+        self._finalizer = weakref.finalize(self, _release, renderer,
+                                           (self.widget, self.controls, self.canvas))
+
+    def close(self) -> None:
+        """Release the GL context and close the widgets (once; later calls do nothing)."""
+        self._finalizer()
+
+    @property
+    def closed(self) -> bool:
+        return not self._finalizer.alive
+
+    def __enter__(self) -> NotebookView:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
     def _repr_mimebundle_(self, **kwargs: Any) -> Any:
         return self.widget._repr_mimebundle_(**kwargs)
@@ -221,9 +260,10 @@ class NotebookView:
         it on to 64. Those echoes are not edits. Each value the kernel gave is kept until its
         echo or a user's edit comes; a late echo of an older one shows the latest again."""
         given = [control.value]  # oldest first
+        view = self._weak  # the widget must not keep the view alive
 
         def changed(change: dict[str, Any]) -> None:
-            if self._syncing:
+            if view._syncing:
                 return
             new = change["new"]
             echo = next((k for k in reversed(range(len(given))) if _same(new, given[k])), None)
@@ -233,11 +273,11 @@ class NotebookView:
                 return
             del given[:echo]
             if len(given) > 1:  # a late echo of an older value
-                self._syncing = True
+                view._syncing = True
                 try:
                     control.value = given[-1]
                 finally:
-                    self._syncing = False
+                    view._syncing = False
 
         def show(value: Any) -> None:
             if not _same(value, control.value):
@@ -251,6 +291,7 @@ class NotebookView:
 
     def _rows(self) -> list[Any]:
         ipywidgets, s = self._ipywidgets, self._scene
+        view = self._weak  # the widgets' callbacks must not keep the view alive
         self._bindings.clear()
         self._light_rows = len(s.lights)
 
@@ -260,29 +301,29 @@ class NotebookView:
                               lambda text: apply(_linear(text)))
 
         def material(name: str) -> Callable[[Any], None]:
-            return lambda v: self._change(material=dataclasses.replace(self._scene.material,
+            return lambda v: view._change(material=dataclasses.replace(view._scene.material,
                                                                        **{name: v}))
 
         def term(name: str) -> Callable[[Scene], Any]:
-            return lambda scene: getattr(self._material(scene), name)
+            return lambda scene: getattr(view._material(scene), name)
 
         rows = [colour(label, term(name), material(name))
                 for name, label in (("ambient", "k_a"), ("diffuse", "k_d"),
                                     ("specular", "k_s"))]
 
         def shininess(scene: Scene) -> float:
-            return max(self._material(scene).shininess or 1.0, 1.0)
+            return max(view._material(scene).shininess or 1.0, 1.0)
 
         rows.append(self._bind(ipywidgets.FloatLogSlider(
             value=shininess(s), base=10, min=0, max=math.log10(MAX_SHININESS),
             step=None, readout_format=".3g", description="shininess"),  # step: no snapping
             shininess, lambda v: material("shininess")(float(v))))
         rows.append(colour("i_a", lambda scene: scene.ambient.color,
-                           lambda v: self._change(ambient=v)))
+                           lambda v: view._change(ambient=v)))
         def light(i: int, name: str) -> tuple[Callable[[Scene], Any], Callable[[Any], None]]:
             """(read, apply) of light ``i``'s field ``name``."""
             return (lambda scene: getattr(scene.lights[i], name),
-                    lambda v: self._set_light(i, **{name: v}))
+                    lambda v: view._set_light(i, **{name: v}))
 
         for i, each in enumerate(s.lights):
             rows.append(colour(f"light {i}", *light(i, "diffuse")))
@@ -290,11 +331,11 @@ class NotebookView:
             rows.append(self._bind(on, *light(i, "enabled")))
         menus: tuple[tuple[str, tuple[str, ...], Callable[[Scene], str], Any], ...] = (
             ("normals", NORMALS_MODES, lambda scene: scene.mesh.normals if scene.mesh else "auto",
-             self._set_normals),
+             lambda v: view._set_normals(v)),  # not the bound method: it holds the view
             ("shading", SHADING_MODES, lambda scene: scene.render.shading,
-             lambda v: self._change(shading=v)),
+             lambda v: view._change(shading=v)),
             ("colour", COLOR_SPACES, lambda scene: scene.render.color_space,
-             lambda v: self._change(color_space=v)))
+             lambda v: view._change(color_space=v)))
         for label, choices, read, apply in menus:
             rows.append(self._bind(ipywidgets.Dropdown(options=list(choices), value=read(s),
                                                        description=label), read, apply))

@@ -1,8 +1,8 @@
-"""The CLI's messages: one line each on stderr, ``phongview: error: ...`` for errors."""
+"""How phongview speaks to a person and stops, for every front end: the success level of
+its log, one line on stderr, and SIGTERM taken as an interrupt."""
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import logging
 import signal
@@ -11,25 +11,9 @@ import threading
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
-log = logging.getLogger("phongview")
-
-EXIT_ERROR = 1
-
-
 #: A success line (the path written) is shown by default and hidden by --quiet: between
 #: INFO (--verbose only) and WARNING.
 SUCCESS = logging.INFO + 5
-
-
-class _StderrLines(logging.Handler):
-    """Messages as one line each, ``phongview: warning: ...`` (or just the text for successes
-    and progress), on the current stderr."""
-
-    def emit(self, record: logging.LogRecord) -> None:
-        text = record.getMessage()
-        if record.levelno >= logging.WARNING:
-            text = f"{record.levelname.lower()}: {text}"
-        say(f"phongview: {text}")
 
 
 def say(line: str) -> None:
@@ -40,26 +24,6 @@ def say(line: str) -> None:
         return
     with contextlib.suppress(OSError):
         print(line, file=sys.stderr)
-
-
-def setup_logging(args: argparse.Namespace) -> None:
-    logger = logging.getLogger("phongview")
-    if not any(isinstance(h, _StderrLines) for h in logger.handlers):
-        logger.addHandler(_StderrLines())
-        logger.propagate = False
-    quiet, verbose = getattr(args, "quiet", False), getattr(args, "verbose", False)
-    logger.setLevel(logging.ERROR if quiet else logging.INFO if verbose else SUCCESS)
-
-
-def print_error(exc: Exception) -> None:
-    """``phongview: error: ...`` on one line, even where a file name holds a newline."""
-    say(f"phongview: error: {' '.join(str(exc).splitlines())}")
-
-
-def shortened(text: str, most: int = 120) -> str:
-    """``text`` on one line of at most ``most`` characters (a 300-character name, a newline)."""
-    text = " ".join(text.split())
-    return text if len(text) <= most else f"{text[:most // 2]}...{text[-most // 2 + 3:]}"
 
 
 class Stopped(KeyboardInterrupt):

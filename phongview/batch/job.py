@@ -23,10 +23,10 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from phongview.app.inputs import INDEX_NAME, Item
+from phongview.batch.inputs import INDEX_NAME, Item
 from phongview.errors import PhongviewError, first_line
 from phongview.io.atomic import TEMPORARY_SUFFIX, write_atomic
-from phongview.scene.data import MeshSource, Scene
+from phongview.scene.data import Scene
 from phongview.scene.file import parse_scene, scene_to_toml
 
 DONE_MARKER = "cameras.json"  # written last: its presence means every output exists
@@ -53,6 +53,12 @@ class Job:
         check runs for every item before any work."""
         return json.dumps([scene_to_toml(self.template, Path("/")), self.views,
                            list(self.aovs)])
+
+    def create_renderer(self) -> Any:
+        """A worker's renderer, on the job's EGL device (its ``release()`` ends it)."""
+        from phongview.gl.renderer import Renderer
+
+        return Renderer(device=self.device)
 
     def run(self, renderer: Any, item: Item) -> dict[str, Any]:
         return render_item(renderer, self, item)
@@ -99,6 +105,7 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     """Render one item's views and write its outputs; its index record."""
     from phongview.io.loading import load_mesh
     from phongview.io.output import write_image
+    from phongview.io.reads import files_read, identity
     from phongview.model.cameras import camera_record, nerf_transforms
     from phongview.model.motion import view_cameras
     from phongview.model.views import turned
@@ -106,7 +113,11 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     start = time.perf_counter()
     scene = item_scene(job, item)
     assert scene.mesh is not None
-    mesh = load_mesh(scene.mesh)
+    mesh_file = item.path.resolve()
+    inputs = {str(mesh_file): identity(mesh_file)}  # before it is read: an edit meanwhile shows
+    with files_read(mesh_file.parent) as read:
+        mesh = load_mesh(scene.mesh)
+    inputs.update({str(p): identity(p) for p in read if str(p) not in inputs})
     w, h = scene.render.width, scene.render.height
     views = turned([(name, np.asarray(d)) for name, d in job.views],  # the item's own up
                    scene.framing.up, job.template.framing.up)
@@ -125,7 +136,8 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
         files.append(f"{name}.png")
     write_atomic(folder / "transforms.json",
                  json.dumps(nerf_transforms(records, files), indent=1).encode())
-    write_atomic(folder / SETTINGS_FILE, item_settings(job, item).encode())
+    write_atomic(folder / SETTINGS_FILE, json.dumps(
+        {"made_of": item_settings(job, item), "inputs": inputs}, indent=1).encode())
     write_atomic(folder / DONE_MARKER, json.dumps(records, indent=1).encode())
     (folder / PENDING_FILE).unlink(missing_ok=True)
     return {"id": item.id, "input": str(item.path), "status": "ok", "error": None,
@@ -204,41 +216,47 @@ def write_aovs(folder: Path, view: str, names: Sequence[str], depth: np.ndarray,
 
 
 def item_settings(job: Job, item: Item) -> str:
-    """A digest of what makes an item's outputs: the template, views and AOVs, and the
-    item's own overrides. Written beside them, so that a rerun with other settings renders
-    the item again instead of skipping it."""
-    made_of = [job.settings, item.scene]
+    """A digest of what makes an item's outputs besides its files' content: the template,
+    views and AOVs, the item's own overrides, and which file it is (its resolved path: a
+    manifest id pointed at another file is another item)."""
+    made_of = [job.settings, item.scene, str(item.path.resolve())]
     return hashlib.sha256(json.dumps(made_of, sort_keys=True, default=str).encode()).hexdigest()
 
 
 def item_state(job: Job, item: Item) -> str:
-    """"done" where every output of ``item`` exists, made with this job's settings; "made
-    with other settings" where they exist from another run's; else "to do" (and with
-    ``overwrite``, always)."""
+    """"done" where every output of ``item`` exists, made with this job's settings from
+    input files as they are now; "made with other settings" where they exist from another
+    run's settings; "inputs changed" where a file the item read then (its mesh, an MTL, a
+    texture, a buffer) has another size or modification time, or has appeared or gone; else
+    "to do" (and with ``overwrite``, always). Written beside the outputs by ``render_item``
+    (``SETTINGS_FILE``)."""
+    from phongview.io.reads import identity
+
     folder = job.out_dir / item.id
     if job.overwrite or not (folder / DONE_MARKER).is_file():
         return "to do"
     try:
-        same = (folder / SETTINGS_FILE).read_text() == item_settings(job, item)
-    except OSError:
-        same = False
-    return "done" if same else "made with other settings"
+        made = json.loads((folder / SETTINGS_FILE).read_text())
+        same = made["made_of"] == item_settings(job, item)
+        inputs = dict(made["inputs"])
+    except (OSError, ValueError, KeyError, TypeError):  # none, or an older run's digest
+        return "made with other settings"
+    if not same:
+        return "made with other settings"
+    for name, was in inputs.items():
+        now = identity(Path(name))
+        if (None if was is None else tuple(was)) != now:
+            return "inputs changed"
+    return "done"
 
 
-class WorkerJob(Protocol):
-    """What a pool worker runs: ``Job`` (files) or ``many.ArraysJob`` (arrays back)."""
-
-    @property
-    def device(self) -> int | None: ...
-
+class _Runs(Protocol):
     def run(self, renderer: Any, item: Any) -> dict[str, Any]: ...
 
     def failed(self, item: Any, error: str) -> dict[str, Any]: ...
 
-    def abandoned(self, item: Any) -> None: ...
 
-
-def run_safely(renderer: Any, job: WorkerJob, item: Any) -> dict[str, Any]:
+def run_safely(renderer: Any, job: _Runs, item: Any) -> dict[str, Any]:
     """``job.run`` of one item; any failure is the item's one-line error, never the
     worker's end."""
     try:
@@ -250,52 +268,6 @@ def run_safely(renderer: Any, job: WorkerJob, item: Any) -> dict[str, Any]:
         return job.failed(item, str(exc))
     except Exception as exc:  # a bug of ours, or a library's: one line in the report
         return job.failed(item, f"internal error ({type(exc).__name__}: {first_line(exc)})")
-
-
-def _worker(job: WorkerJob, tasks: Any, results: Any, threads: int,
-            max_items: int) -> None:
-    """A worker process: one Renderer for up to ``max_items`` items."""
-    os.environ.setdefault("LP_NUM_THREADS", str(threads))  # before the context is made
-    from phongview.gl.renderer import Renderer
-
-    renderer = Renderer(device=job.device)
-    for _ in range(max_items):
-        task = tasks.get()
-        if task is None:
-            break
-        index, item = task
-        results.put((index, {**run_safely(renderer, job, item), "worker": os.getpid()}))
-    renderer.release()
-
-
-def template_scene(scene_path: str | None, size: tuple[int, int] | None, msaa: int | None,
-                   color_space: str | None,
-                   background: tuple[float, float, float] | str | None,
-                   normals: str | None) -> Scene:
-    """The settings every item shares: a scene file's (its mesh replaced by each item's),
-    or what a mesh alone gets, with the flags applied."""
-    from phongview.app.options import background_settings
-    from phongview.scene.data import MESH_AMBIENT, MESH_RENDER, AmbientLight, RenderSettings
-    from phongview.scene.file import load_scene
-
-    if scene_path:
-        scene = load_scene(scene_path)
-    else:
-        scene = Scene(ambient=AmbientLight(MESH_AMBIENT), render=RenderSettings(**MESH_RENDER))
-    settings: dict[str, Any] = {}
-    if size:
-        settings["width"], settings["height"] = size
-    settings.update(background_settings(background))
-    for key, value in (("msaa", msaa), ("color_space", color_space)):
-        if value is not None:
-            settings[key] = value
-    scene = scene.with_settings(**settings)
-    if normals:
-        import dataclasses
-
-        mesh = scene.mesh or MeshSource(Path("<each item>"))
-        scene = dataclasses.replace(scene, mesh=dataclasses.replace(mesh, normals=normals))
-    return scene
 
 
 def write_index(out_dir: Path, records: list[dict[str, Any]]) -> None:

@@ -8,8 +8,8 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from phongview.app.messages import SUCCESS
-from phongview.app.options import DEFAULT_FPS, DEFAULT_TURNS, resolve_scene
+from phongview.cli.flags import DEFAULT_FPS, DEFAULT_TURNS, resolve_scene, scene_options
+from phongview.cli.messages import SUCCESS
 from phongview.errors import PhongviewError, UsageError
 from phongview.io.surfaces import mesh_stem
 from phongview.io.video import MAX_FRAMES, check_frames
@@ -39,7 +39,7 @@ def _clip_frames(args: argparse.Namespace) -> int | None:
 
 def cmd_clip(args: argparse.Namespace, frames: int | None) -> int:
     """``render --turntable`` / ``--duration`` / ``--path``: a clip on one Renderer."""
-    from phongview.app.motion import camera_path_size, read_camera_path, write_cameras
+    from phongview.api.motion import camera_path_size, read_camera_path, write_cameras
     from phongview.gl.clips import turntable_for, write_clip
     from phongview.gl.renderer import Renderer
     from phongview.io.output import image_format
@@ -170,14 +170,14 @@ def cmd_view(args: argparse.Namespace) -> int:
             raise UsageError(f"--save writes a scene file (.toml), got {args.save!r}")
         check_output(Path(args.save))
     try:
-        from phongview.app.viewer import run_viewer
+        from phongview.ui.viewer import ViewerOptions, run_viewer
     except ModuleNotFoundError as exc:
         root = (exc.name or "").partition(".")[0]
         if root not in VIEWER_PACKAGES:
             raise
         raise PhongviewError(f"the viewer needs the {VIEWER_PACKAGES[root]} package, which is "
                              f"not installed: pip install {VIEWER_PACKAGES[root]}") from None
-    return run_viewer(args)
+    return run_viewer(ViewerOptions(scene_options(args), args.save, args.hide_panel))
 
 
 def cmd_bench(args: argparse.Namespace) -> int:

@@ -7,7 +7,6 @@ input draws a few frames (ImGui settles hover and active states over a frame or 
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import ctypes
 import dataclasses
@@ -23,10 +22,6 @@ import imgui_bundle  # noqa: F401  -- first: it points pyGLFW at its bundled GLF
 import numpy as np
 from imgui_bundle import imgui
 
-from phongview.app.messages import SUCCESS, Stopped, signals_handled
-from phongview.app.options import resolve_scene, scene_for_mesh
-from phongview.app.orbit import Orbit
-from phongview.app.panel import PANEL_WIDTH, PanelState, draw_panel
 from phongview.errors import PhongviewError
 from phongview.geometry.mesh import Mesh
 from phongview.gl.clips import ClipJob
@@ -37,8 +32,12 @@ from phongview.io.output import save_scene, write_image
 from phongview.io.surfaces import mesh_stem
 from phongview.model.framing import frame_points, nearest_axis, view_axes
 from phongview.model.motion import turntable_cameras
+from phongview.model.orbit import Orbit
+from phongview.report import SUCCESS, Stopped, signals_handled
 from phongview.scene.data import UP_AXIS_NAMES, Camera, Scene
 from phongview.scene.file import load_scene
+from phongview.scene.options import SceneOptions
+from phongview.ui.panel import PANEL_WIDTH, PanelState, draw_panel
 
 log = logging.getLogger("phongview")
 
@@ -444,13 +443,23 @@ def _create_window(title: str, size: tuple[int, int] = (1024, 768)) -> Any:
     return window
 
 
-def run_viewer(args: argparse.Namespace) -> int:
-    scene = resolve_scene(args)
-    size = args.size or (1024, 768)  # window size; the framebuffer may be larger (HiDPI)
-    viewer = Viewer(scene, Path(args.scene) if args.scene else None,
-                    Path(args.save) if args.save else None,
-                    show_panel=not args.hide_panel, size=size,
-                    scene_for=lambda path: scene_for_mesh(path, args))
+@dataclasses.dataclass(frozen=True)
+class ViewerOptions:
+    """What ``phongview view`` is asked: the scene (``scene.options``), where Ctrl+S writes,
+    and whether the panel starts hidden."""
+
+    scene: SceneOptions = dataclasses.field(default_factory=SceneOptions)
+    save: str | None = None
+    hide_panel: bool = False
+
+
+def run_viewer(options: ViewerOptions) -> int:
+    scene = options.scene.resolve()
+    size = options.scene.size or (1024, 768)  # window size; the framebuffer may be larger
+    viewer = Viewer(scene, Path(options.scene.scene) if options.scene.scene else None,
+                    Path(options.save) if options.save else None,
+                    show_panel=not options.hide_panel, size=size,
+                    scene_for=lambda path: options.scene.for_mesh(path).resolve())
     try:
         return viewer.run()
     finally:

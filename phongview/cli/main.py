@@ -16,9 +16,10 @@ import warnings
 from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
-from phongview.app.batch_command import add_batch_options, cmd_batch
-from phongview.app.commands import cmd_bench, cmd_render, cmd_view
-from phongview.app.messages import (
+from phongview.cli.batch import BATCH_OWN, cmd_batch
+from phongview.cli.commands import cmd_bench, cmd_render, cmd_view
+from phongview.cli.flags import SCENE_FLAGS, add_flags
+from phongview.cli.messages import (
     EXIT_ERROR,
     Stopped,
     print_error,
@@ -27,18 +28,7 @@ from phongview.app.messages import (
     shortened,
     signals_handled,
 )
-from phongview.app.options import (
-    DEFAULT_FPS,
-    DEFAULT_TURNS,
-    add_scene_options,
-    elevation,
-    fps,
-    frame_count,
-    seconds,
-    turns,
-)
 from phongview.errors import PhongviewError, UsageError
-from phongview.io.video import MAX_FPS
 
 DESCRIPTION = "Phong-lit triangle meshes: render them headless, or look at them in a window."
 
@@ -104,48 +94,21 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action=_Version, nargs=0, help="print the version")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     render = sub.add_parser("render", help="render a scene or mesh to an image, headless")
-    add_scene_options(render)
-    render.add_argument("-o", "--output", help="image path: .png (default: <mesh name>.png "
-                        "here), .jpg, .webp or .tif, by its extension; for a clip .gif, "
-                        ".webp, .mp4 or frames/%%04d.png (default: <mesh name>.gif)")
+    add_flags(render, *SCENE_FLAGS, "output")
     motion = render.add_argument_group("clips (a turntable or a camera path)")
-    motion.add_argument("--turntable", type=frame_count, metavar="N",
-                        help="N frames over a full turn about the up axis")
-    motion.add_argument("--duration", type=seconds, metavar="S",
-                        help="seconds of clip, instead of N (N = S x fps)")
-    motion.add_argument("--turns", type=turns, default=DEFAULT_TURNS,
-                        help="turns over the clip (1)")
-    motion.add_argument("--fps", type=fps, default=DEFAULT_FPS,
-                        help=f"frames per second (30; at most {MAX_FPS:g})")
-    motion.add_argument("--elevation", type=elevation, metavar="DEG",
-                        help="camera elevation above the horizon (default: the view's)")
-    motion.add_argument("--path", metavar="CAMERAS.json",
-                        help="a list of cameras: played as they are, or with N or --duration "
-                             "as keyframes of a smooth path")
-    motion.add_argument("--dither", action="store_true", help="dither a GIF's palette")
-    motion.add_argument("--cameras-out", metavar="PATH",
-                        help="write each frame's camera here (JSON, as --path reads)")
+    add_flags(motion, "turntable", "duration", "turns", "fps", "elevation", "path", "dither",
+              "cameras_out")
     view = sub.add_parser("view", help="open an interactive window")
-    add_scene_options(view)
-    view.add_argument("--save", help="where Ctrl+S writes the scene")
-    view.add_argument("--hide-panel", action="store_true", help="start with the panel hidden")
-    add_batch_options(sub.add_parser("batch", help="render many meshes from many views (a "
-                                  "dataset), on a pool of worker processes"))
+    add_flags(view, *SCENE_FLAGS, "save", "hide_panel")
+    batch = sub.add_parser("batch", help="render many meshes from many views (a dataset), on a "
+                           "pool of worker processes")
+    add_flags(batch, "inputs", "output", "scene", "size", "msaa", "color_space", "background",
+              "normals", "views", "orbit", "elevation", "seed", "workers",
+              "max_items_per_worker", "timeout", "aov", "overwrite", "ray", "gpus_per_actor",
+              "device", **BATCH_OWN)
     bench = sub.add_parser("bench", help="benchmark run time against error (about 2.5 minutes)")
-    bench.add_argument("--quick", action="store_true", help="a small run for CI (< 1 minute)")
-    bench.add_argument("--json", help="write one record per configuration to this file")
-    bench.add_argument("--plot", help="draw frame time against error to this PNG")
-    bench.add_argument("--only", action="append", choices=("goal", "accuracy", "scaling",
-                                                            "skips"),
-                       help="run only this part (repeatable); the goal alone takes ~20 s")
-    bench.add_argument("--batch", action="store_true",
-                       help="instead: dataset throughput and a worker's memory (a few minutes)")
-    bench.add_argument("--pyrender-python", metavar="PYTHON",
-                       help="with --batch: also time pyrender's loop under this interpreter "
-                            "(one with pyrender installed; from a checkout)")
-    bench.add_argument("--clips", action="store_true",
-                       help="instead: a turntable's encoders against its render loop (1 min)")
-    for command in (render, view, bench, sub.choices["batch"]):
+    add_flags(bench, "quick", "json", "plot", "only", "batch", "pyrender_python", "clips")
+    for command in (render, view, bench, batch):
         loudness = command.add_mutually_exclusive_group()
         loudness.add_argument("-q", "--quiet", action="store_true",
                               help="print errors only (no warnings, no path written)")

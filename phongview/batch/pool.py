@@ -1,0 +1,183 @@
+"""The batch's local workers: spawned processes, one item at a time each, for the supervisor.
+
+Each worker is started with ``spawn`` (a GL context must never cross a fork) and talks to the
+parent over a pipe of its own: a worker killed while it writes a message can break only that
+pipe, which dies with it, where one queue shared by every worker could be left corrupt for
+all of them (Python's multiprocessing documentation warns of exactly this). Each worker holds
+one renderer for all its items (``job.create_renderer``) and says when it starts an item, so
+that its start-up is not counted against the item's timeout.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing as mp
+import os
+import signal
+from collections.abc import Callable, Generator, Hashable, Sequence
+from multiprocessing.connection import Connection, wait
+from typing import Any, Protocol
+
+from phongview.batch.supervisor import Died, Event, Finished, Started, supervise
+
+#: Items a worker renders before it is replaced, where the caller does not say.
+TASKS_PER_WORKER = 200
+#: Seconds a worker is given to end by itself (its renderer released) before it is killed.
+JOIN_S = 5.0
+
+
+class WorkerJob(Protocol):
+    """What a pool worker runs: ``job.Job`` (files) or ``many.ArraysJob`` (arrays back)."""
+
+    def create_renderer(self) -> Any: ...
+
+    def run(self, renderer: Any, item: Any) -> dict[str, Any]: ...
+
+    def failed(self, item: Any, error: str) -> dict[str, Any]: ...
+
+    def abandoned(self, item: Any) -> None: ...
+
+
+def threads_per_worker(workers: int) -> int:
+    """llvmpipe's threads for each of ``workers`` processes: workers x threads = the cores."""
+    return max(1, (os.cpu_count() or 1) // workers)
+
+
+def _worker(job: WorkerJob, conn: Connection, threads: int) -> None:
+    """A worker process: one renderer, then (attempt, item) tasks until told to stop (None)
+    or until the parent has gone (the pipe's end)."""
+    os.environ.setdefault("LP_NUM_THREADS", str(threads))  # before the context is made
+    from phongview.batch.job import run_safely
+
+    renderer = job.create_renderer()
+    try:
+        while True:
+            try:
+                task = conn.recv()
+            except (EOFError, OSError):
+                break
+            if task is None:
+                break
+            attempt, item = task
+            conn.send(("started", attempt, None))
+            record = run_safely(renderer, job, item)
+            conn.send(("finished", attempt, {**record, "worker": os.getpid()}))
+    finally:
+        renderer.release()
+
+
+def _start_deaf_to_ctrl_c(process: Any) -> None:
+    """Start a worker with SIGINT blocked, which it inherits through exec. Ctrl+C reaches
+    the whole process group; the parent handles it and ends the workers, where each worker
+    printed a KeyboardInterrupt traceback of its own. A Ctrl+C to the parent meanwhile
+    waits, and arrives when the block is lifted."""
+    if not hasattr(signal, "pthread_sigmask"):  # pragma: no cover - not POSIX
+        process.start()
+        return
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        process.start()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+class ProcessWorkers:
+    """Spawned worker processes, each with its own pipe; a worker's key is its pid."""
+
+    def __init__(self, job: WorkerJob, threads: int, items_per_worker: int | None) -> None:
+        self.job, self.threads = job, threads
+        self.items_per_worker = items_per_worker
+        self._context = mp.get_context("spawn")
+        self._live: dict[int, tuple[Any, Connection]] = {}  # pid: (process, parent's end)
+        self._retired: list[Any] = []
+
+    def start(self) -> Hashable:
+        ours, theirs = self._context.Pipe(duplex=True)
+        process = self._context.Process(target=_worker, args=(self.job, theirs, self.threads),
+                                        daemon=True)
+        _start_deaf_to_ctrl_c(process)
+        theirs.close()  # the child's end lives in the child: its death closes the pipe
+        assert process.pid is not None  # started
+        self._live[process.pid] = (process, ours)
+        return process.pid
+
+    def hand(self, worker: Hashable, attempt: int, item: Any) -> None:
+        with contextlib.suppress(OSError):  # a worker gone: its death is heard next
+            self._live[worker][1].send((attempt, item))  # type: ignore[index]
+
+    def events(self, wait_s: float) -> list[Event]:
+        self._retired = [p for p in self._retired if p.is_alive()]  # reaps those that ended
+        by_handle: dict[Any, int] = {}
+        for pid, (process, conn) in self._live.items():
+            by_handle[conn] = by_handle[process.sentinel] = pid
+        out: list[Event] = []
+        dead: list[int] = []
+        for ready in wait(list(by_handle), timeout=wait_s):
+            pid = by_handle[ready]
+            if pid in dead:
+                continue
+            process, conn = self._live[pid]
+            if not self._read(pid, conn, out) or not process.is_alive():
+                dead.append(pid)
+        for pid in dead:
+            process, _ = self._live[pid]
+            process.join(JOIN_S)
+            out.append(Died(pid, f"exit code {process.exitcode}"))
+        return out
+
+    @staticmethod
+    def _read(pid: int, conn: Connection, out: list[Event]) -> bool:
+        """Every message waiting on ``conn``; False where the pipe has ended (the worker
+        died, perhaps in the middle of a message)."""
+        kinds: dict[str, Callable[[int, Any], Event]] = {
+            "started": lambda attempt, _: Started(pid, attempt),
+            "finished": lambda attempt, record: Finished(pid, attempt, record)}
+        try:
+            while conn.poll():
+                kind, attempt, payload = conn.recv()
+                out.append(kinds[kind](attempt, payload))
+        except Exception:  # EOF, or a message cut short, which unpickles to any error
+            return False
+        return True
+
+    def kill(self, worker: Hashable) -> None:
+        entry = self._live.pop(worker, None)  # type: ignore[call-overload]
+        if entry is None:
+            return
+        process, conn = entry
+        process.kill()
+        process.join(JOIN_S)
+        conn.close()
+
+    def retire(self, worker: Hashable) -> None:
+        process, conn = self._live.pop(worker)  # type: ignore[call-overload]
+        with contextlib.suppress(OSError):
+            conn.send(None)
+        conn.close()
+        self._retired.append(process)
+
+    def close(self) -> None:
+        for pid in list(self._live):
+            _, conn = self._live[pid]
+            with contextlib.suppress(OSError):
+                conn.send(None)
+        ending = [process for process, _ in self._live.values()] + self._retired
+        for process in ending:
+            process.join(JOIN_S)
+            if process.is_alive():
+                process.kill()
+                process.join(JOIN_S)
+        for _, conn in self._live.values():
+            conn.close()
+        self._live.clear()
+        self._retired.clear()
+
+
+def pool_results(job: WorkerJob, items: Sequence[Any], workers: int, threads: int,
+                 max_items: int, timeout: float | None,
+                 may_start: Callable[[int], bool] | None = None
+                 ) -> Generator[tuple[int, dict[str, Any]], None, None]:
+    """(index, record) of every item of ``items``, rendered on ``workers`` local processes,
+    in the order they end (``supervise``'s rules)."""
+    yield from supervise(job, items, ProcessWorkers(job, threads, max_items), workers, timeout,
+                         may_start)
