@@ -780,3 +780,64 @@ def test_an_items_own_camera_is_said_to_keep_only_its_field_of_view(needs_gl, tm
     fovs = [json.loads((tmp_path / "o" / name / "cameras.json").read_text())[0]["phongview"]
             ["fov_y"] for name in ("narrow", "wide", "fov only")]
     assert fovs == [30.0, 60.0, 50.0]
+
+
+def _cow_folder(tmp_path: Path) -> Path:
+    """The bundled cow (OBJ, MTL, PNG texture) in a folder of its own, to be edited."""
+    import shutil
+
+    folder = tmp_path / "cow"
+    folder.mkdir()
+    for name in ("cow.obj", "cow.mtl", "cow_texture.png"):
+        shutil.copy(ROOT / "assets" / name, folder / name)
+    return folder
+
+
+def _touched(path: Path, append: bytes = b"") -> None:
+    """``path`` changed: ``append`` added, and its modification time moved on a second."""
+    if append:
+        with open(path, "ab") as f:
+            f.write(append)
+    stat = path.stat()
+    os.utime(path, ns=(stat.st_atime_ns, stat.st_mtime_ns + 1_000_000_000))
+
+
+def test_resume_renders_again_an_item_whose_input_files_changed(needs_gl, tmp_path):
+    """The done check names every file an item read: the mesh, its MTL and its texture.
+    Each edited in turn is rendered again (with a warning); untouched, it is skipped."""
+    folder = _cow_folder(tmp_path)
+    out = tmp_path / "out"
+    args = (str(folder / "cow.obj"), "-o", str(out), "--views", "front")
+    assert batch(*args).returncode == 0
+    marker = out / "cow.obj" / "cameras.json"
+    for name, extra in (("cow.obj", b"\n# edited\n"), ("cow.mtl", b"\n# edited\n"),
+                        ("cow_texture.png", b"")):
+        before = marker.stat().st_mtime_ns
+        proc = batch(*args)
+        assert proc.returncode == 0 and "1 skipped" in proc.stderr, proc.stderr
+        assert marker.stat().st_mtime_ns == before
+        _touched(folder / name, extra)
+        proc = batch(*args)
+        assert proc.returncode == 0 and "0 skipped" in proc.stderr, (name, proc.stderr)
+        assert "made from inputs that have changed" in proc.stderr
+        assert marker.stat().st_mtime_ns != before, name
+    settings = json.loads((out / "cow.obj" / ".phongview-settings").read_text())
+    assert {Path(p).name for p in settings["inputs"]} == {"cow.obj", "cow.mtl",
+                                                           "cow_texture.png"}
+
+
+def test_resume_renders_again_a_manifest_id_pointed_at_another_file(needs_gl, tmp_path):
+    manifest = tmp_path / "items.jsonl"
+    out = tmp_path / "out"
+
+    def run_with(mesh: Path) -> subprocess.CompletedProcess[str]:
+        manifest.write_text(json.dumps({"path": str(mesh), "id": "thing"}) + "\n")
+        return batch(str(manifest), "-o", str(out), "--views", "front")
+
+    assert run_with(MODELS / "sphere.obj").returncode == 0
+    first = np.asarray(Image.open(out / "thing" / "front.png"))
+    assert "1 skipped" in run_with(MODELS / "sphere.obj").stderr
+    proc = run_with(MODELS / "featuretype.STL")
+    assert proc.returncode == 0 and "0 skipped" in proc.stderr, proc.stderr
+    assert _index(out)["thing"]["input"].endswith("featuretype.STL")
+    assert not np.array_equal(first, np.asarray(Image.open(out / "thing" / "front.png")))

@@ -121,3 +121,99 @@ def test_hoisting_every_lazy_import_breaks_no_import(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code, *modules], cwd=tmp_path,
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
+
+
+#: The front ends that take typed options: none of them may reach the CLI, even indirectly.
+BELOW_THE_CLI = ("phongview.batch", "phongview.ui", "phongview.api", "phongview.bench",
+                 "phongview.gl", "phongview.io", "phongview.model", "phongview.scene")
+
+
+def _reaches_the_cli(graph: object) -> list[str]:
+    return [p for p in BELOW_THE_CLI if graph.chain_exists(  # type: ignore[attr-defined]
+        importer=p, imported="phongview.cli", as_packages=True)]
+
+
+def test_the_batch_engine_and_the_ui_never_import_the_cli():
+    graph = grimp.build_graph("phongview", cache_dir=None)
+    assert {"phongview.cli", "phongview.batch", "phongview.ui"} <= set(graph.modules)
+    assert _reaches_the_cli(graph) == []
+    graph.add_import(importer="phongview.batch.job", imported="phongview.cli.flags")
+    assert _reaches_the_cli(graph) == ["phongview.batch"]  # the check can fail
+
+
+def test_the_layers_contract_names_the_new_subpackages():
+    import tomllib
+
+    layers = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"][
+        "contracts"][0]["layers"]
+    assert layers[:3] == ["phongview.cli", "phongview.batch | phongview.ui", "phongview.api"]
+
+
+def test_only_the_cli_parses_flags():
+    """argparse is the CLI's: the layers below it take typed options."""
+    importers = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        tree = ast.parse(path.read_text("utf-8"))
+        for node in ast.walk(tree):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            if "argparse" in names:
+                importers.append(path.relative_to(PACKAGE).parts[0])
+    assert importers and set(importers) == {"cli"}, importers
+
+
+def _declared_option_strings(package: Path = PACKAGE) -> list[tuple[str, str]]:
+    """(option string, file) of every flag name written in the package: in a ``Flag(...)``
+    or an ``add_argument(...)`` call."""
+    found = []
+    for path in sorted(package.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text("utf-8"))):
+            if not isinstance(node, ast.Call):
+                continue
+            name = node.func.attr if isinstance(node.func, ast.Attribute) else getattr(
+                node.func, "id", "")
+            if name == "Flag" and node.args and isinstance(node.args[0], ast.Tuple):
+                strings = node.args[0].elts
+            elif name == "add_argument":
+                strings = node.args
+            else:
+                continue
+            found += [(s.value, path.name) for s in strings
+                      if isinstance(s, ast.Constant) and isinstance(s.value, str)
+                      and s.value.startswith("-")]
+    return found
+
+
+def test_every_flag_is_declared_once():
+    """Each flag's name appears in one declaration in the whole package, and every flag of
+    every command comes from that declaration (render, view and batch share the scene's)."""
+    from collections import Counter
+
+    from phongview.cli.flags import FLAGS, SCENE_FLAGS
+    from phongview.cli.main import _subcommands, build_parser
+
+    declared = _declared_option_strings()
+    twice = [name for name, n in Counter(name for name, _ in declared).items() if n > 1]
+    assert twice == [], twice
+    assert {"--size", "--msaa", "--background", "--normals"} <= {n for n, _ in declared}
+    by_name = {name: flag for flag in FLAGS.values() for name in flag.names}
+    own = {"-h", "--help", "-q", "--quiet", "-v", "--verbose"}
+    parsers = _subcommands(build_parser())
+    for command, parser in parsers.items():
+        for action in parser._actions:
+            for name in set(action.option_strings) - own:
+                flag = by_name[name]  # a KeyError: declared outside FLAGS
+                assert action.type is flag.options.get("type"), (command, name)
+                assert action.choices == flag.options.get("choices"), (command, name)
+    for command in ("render", "view"):  # the scene's flags, all of them
+        dests = {a.dest for a in parsers[command]._actions}
+        assert set(SCENE_FLAGS) <= dests, command
+
+
+def test_the_flag_check_finds_a_second_declaration(tmp_path):
+    copy = tmp_path / "phongview"
+    shutil.copytree(PACKAGE / "cli", copy / "cli", ignore=shutil.ignore_patterns("__pycache__"))
+    (copy / "batch").mkdir()
+    (copy / "batch" / "engine.py").write_text('def f(p):\n    p.add_argument("--size")\n')
+    names = [n for n, _ in _declared_option_strings(copy)]
+    assert names.count("--size") == 2

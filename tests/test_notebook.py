@@ -150,3 +150,68 @@ def test_the_example_notebook_runs_in_a_kernel(needs_gl, tmp_path):
     assert any("image/png" in o.get("data", {}) for o in outputs)  # the rendered PIL image
     assert any("the saved scene renders to the view" in o.get("text", "") for o in outputs)
     assert (tmp_path / "tuned.toml").is_file()
+
+
+def _rss_bytes() -> int:
+    import os
+
+    return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def _views(end, count: int = 50) -> tuple[int, int, int]:
+    """(contexts before, after; RSS growth in %) over ``count`` views, each drawn once, then
+    ended by ``end(view)``; RSS measured after 10 such views have warmed every cache."""
+    import gc
+
+    from phongview.gl.context import live_headless_contexts
+
+    def one() -> None:
+        view = phongview.show(MODELS / "sphere.obj", width=64, height=48, msaa=4)
+        view.snapshot()
+        end(view)
+
+    for _ in range(10):
+        one()
+    gc.collect()
+    contexts, rss = live_headless_contexts(), _rss_bytes()
+    for _ in range(count):
+        one()
+    gc.collect()
+    return contexts, live_headless_contexts(), round(100 * (_rss_bytes() - rss) / rss)
+
+
+@pytest.mark.parametrize("end", ["close", "with", "del"])
+def test_fifty_views_closed_or_dropped_leave_no_context_and_no_memory(needs_gl, end):
+    """Re-running a cell of show() left an EGL context and its uploads each time. Closed,
+    left with ``with``, or dropped, a view releases them: the count of live contexts stays,
+    and so does the RSS, within 5%."""
+    def ended(view):
+        if end == "close":
+            view.close()
+            assert view.closed and view.canvas.comm is None  # its widgets closed too
+        elif end == "with":
+            with view:
+                pass
+        # "del": the last reference goes when one() returns
+
+    before, after, growth = _views(ended)
+    assert after == before
+    assert growth <= 5, f"RSS grew {growth}% over 50 views"
+
+
+def test_the_leak_check_sees_a_leak(needs_gl):
+    kept = []
+    before, after, _ = _views(kept.append, 3)
+    assert after == before + 3
+    for view in kept:
+        view.close()
+
+
+def test_a_view_whose_load_fails_makes_no_context(needs_gl, tmp_path):
+    from phongview.gl.context import live_headless_contexts
+
+    before = live_headless_contexts()
+    (tmp_path / "bad.obj").write_text("f 1 2 3\n")
+    with pytest.raises(phongview.PhongviewError):
+        phongview.show(tmp_path / "bad.obj")
+    assert live_headless_contexts() == before
