@@ -31,9 +31,20 @@ class Stopped(KeyboardInterrupt):
     partial clip, frame or image is left (``timeout``, ``kill`` and CI cancellation send
     SIGTERM)."""
 
+    #: The signal of the last ``Stopped`` raised in this process: a library that catches
+    #: the exception and raises a plain KeyboardInterrupt in its place (Ray's ``ray.wait``
+    #: does) must not turn a SIGTERM into a Ctrl+C.
+    last: int | None = None
+
     def __init__(self, signum: int) -> None:
         super().__init__(signum)
         self.signum = signum
+        Stopped.last = signum
+
+    @staticmethod
+    def signal_of(exc: KeyboardInterrupt) -> int:
+        """The signal that ``exc`` stands for: its own, the last ``Stopped``'s, else SIGINT."""
+        return int(getattr(exc, "signum", None) or Stopped.last or signal.SIGINT)
 
 
 @contextlib.contextmanager

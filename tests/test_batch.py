@@ -841,3 +841,22 @@ def test_resume_renders_again_a_manifest_id_pointed_at_another_file(needs_gl, tm
     assert proc.returncode == 0 and "0 skipped" in proc.stderr, proc.stderr
     assert _index(out)["thing"]["input"].endswith("featuretype.STL")
     assert not np.array_equal(first, np.asarray(Image.open(out / "thing" / "front.png")))
+
+
+def test_sigterm_on_ray_cleans_up_the_items_in_flight(needs_gl, tmp_path):
+    """As on the pool: the busy actors are killed, and once Ray reports them gone, what their
+    atomic writes left is removed; one line, exit 143."""
+    pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "phongview", "batch", str(MODELS), "-o",
+                             str(out), "--views", "64", "--size", SIZE, "--msaa", "0",
+                             "--aov", "depth,normal", "--ray"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _wait_for_a_file(out, proc, limit=240)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=180)
+    assert proc.returncode == 128 + signal.SIGTERM, stderr
+    assert stderr.strip().splitlines()[-1] == "phongview: error: stopped by SIGTERM", stderr
+    assert "Traceback" not in stderr, stderr
+    time.sleep(1.0)  # nothing is written after the exit either: the actors were gone first
+    assert not list(out.rglob("*.tmp")), list(out.rglob("*.tmp"))

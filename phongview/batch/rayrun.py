@@ -19,8 +19,11 @@ and index.jsonl names the worker that made it).
 
 from __future__ import annotations
 
+import contextlib
 import itertools
-from collections.abc import Hashable
+import signal
+import threading
+from collections.abc import Hashable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -38,6 +41,25 @@ def _ray() -> Any:
     except ImportError:
         raise PhongviewError("--ray needs Ray: pip install 'phongview[ray]'") from None
     return ray
+
+
+@contextlib.contextmanager
+def _signal_handlers_kept() -> Iterator[None]:
+    """Put back the handlers of SIGTERM, SIGINT and SIGHUP after the block: ``ray.init``
+    replaces them with its own (SIGTERM: ``sys.exit(15)``, exit 1, and the core worker's
+    report on stderr), where the caller's handler stops the batch and cleans up as the pool
+    does."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    names = [name for name in ("SIGTERM", "SIGINT", "SIGHUP") if hasattr(signal, name)]
+    kept = {name: signal.getsignal(getattr(signal, name)) for name in names}
+    try:
+        yield
+    finally:
+        for name, handler in kept.items():
+            if handler is not None:
+                signal.signal(getattr(signal, name), handler)
 
 
 def _actor_class(ray: Any, gpus_per_actor: float) -> Any:
@@ -86,7 +108,8 @@ class RayWorkers:
                 options["num_cpus"] = actors
             else:
                 options["address"] = address
-            ray.init(**options)
+            with _signal_handlers_kept():
+                ray.init(**options)
         self.job = job
         self._class = _actor_class(ray, gpus_per_actor)
         self._actors: dict[str, _Actor] = {}

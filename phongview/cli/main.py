@@ -205,7 +205,7 @@ def _dispatch(args: argparse.Namespace) -> int:
     except PhongviewError as exc:
         print_error(exc)
     except KeyboardInterrupt as exc:  # Ctrl+C, or a signal that _stop_cleanly_on_signals took
-        signum = getattr(exc, "signum", signal.SIGINT)
+        signum = Stopped.signal_of(exc)
         said = "interrupted" if signum == signal.SIGINT else \
             f"stopped by {signal.Signals(signum).name}"
         say(f"phongview: error: {said}")
