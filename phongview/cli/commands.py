@@ -6,7 +6,7 @@ import argparse
 import logging
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NoReturn
 
 from phongview.cli.flags import DEFAULT_FPS, DEFAULT_TURNS, resolve_scene, scene_options
 from phongview.cli.messages import SUCCESS
@@ -172,12 +172,20 @@ def cmd_view(args: argparse.Namespace) -> int:
     try:
         from phongview.ui.viewer import ViewerOptions, run_viewer
     except ModuleNotFoundError as exc:
-        root = (exc.name or "").partition(".")[0]
-        if root not in VIEWER_PACKAGES:
-            raise
-        raise PhongviewError(f"the viewer needs the {VIEWER_PACKAGES[root]} package, which is "
-                             f"not installed: pip install {VIEWER_PACKAGES[root]}") from None
-    return run_viewer(ViewerOptions(scene_options(args), args.save, args.hide_panel))
+        _no_viewer_package(exc)
+    if args.frame_log:
+        check_output(Path(args.frame_log))  # refused now, not at the first frame
+    return run_viewer(ViewerOptions(scene_options(args), args.save, args.hide_panel,
+                                    args.frame_log))
+
+
+def _no_viewer_package(exc: ModuleNotFoundError) -> NoReturn:
+    """The one line for a viewer library that is not installed (or ``exc`` as it is)."""
+    root = (exc.name or "").partition(".")[0]
+    if root not in VIEWER_PACKAGES:
+        raise exc
+    raise PhongviewError(f"the viewer needs the {VIEWER_PACKAGES[root]} package, which is "
+                         f"not installed: pip install {VIEWER_PACKAGES[root]}") from None
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -193,6 +201,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return 0
     if args.pyrender_python:
         raise UsageError("--pyrender-python goes with --batch")
+    if args.viewer:
+        if args.json:
+            check_output(Path(args.json))
+        try:
+            from phongview.ui.bench import run_viewer_bench
+        except ModuleNotFoundError as exc:
+            _no_viewer_package(exc)
+        print(run_viewer_bench(args.json))
+        return 0
     if args.clips:
         from phongview.bench.clips import report, run_clip_bench
 

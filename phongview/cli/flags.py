@@ -231,6 +231,10 @@ FLAGS: dict[str, Flag] = {
     "save": Flag(("--save",), {"help": "where Ctrl+S writes the scene"}),
     "hide_panel": Flag(("--hide-panel",), {"action": "store_true",
                                            "help": "start with the panel hidden"}),
+    "frame_log": Flag(("--frame-log",), {
+        "metavar": "FILE", "help": "write a JSON line per drawn frame: its time (monotonic "
+                                   "s), ms, the 3D resolution, faces and MSAA drawn, whether "
+                                   "it is the full frame, and the split of its time"}),
     # batch
     "inputs": Flag(("inputs",), {"nargs": "+", "metavar": "INPUT",
                                  "help": "mesh files, folders (searched recursively) or "
@@ -283,6 +287,9 @@ FLAGS: dict[str, Flag] = {
     "pyrender_python": Flag(("--pyrender-python",), {
         "metavar": "PYTHON", "help": "with --batch: also time pyrender's loop under this "
                                      "interpreter (one with pyrender installed; from a checkout)"}),
+    "viewer": Flag(("--viewer",), {"action": "store_true", "help": "instead: the viewer in a "
+                                   "real window, orbited: frames a second, the panel-only "
+                                   "redraw, the still frame, their split (1 min)"}),
     "clips": Flag(("--clips",), {"action": "store_true", "help": "instead: a turntable's "
                                  "encoders against its render loop (1 min)"}),
 }

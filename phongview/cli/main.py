@@ -99,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_flags(motion, "turntable", "duration", "turns", "fps", "elevation", "path", "dither",
               "cameras_out")
     view = sub.add_parser("view", help="open an interactive window")
-    add_flags(view, *SCENE_FLAGS, "save", "hide_panel")
+    add_flags(view, *SCENE_FLAGS, "save", "hide_panel", "frame_log")
     batch = sub.add_parser("batch", help="render many meshes from many views (a dataset), on a "
                            "pool of worker processes")
     add_flags(batch, "inputs", "output", "scene", "size", "msaa", "color_space", "background",
@@ -107,7 +107,8 @@ def build_parser() -> argparse.ArgumentParser:
               "max_items_per_worker", "timeout", "aov", "overwrite", "ray", "gpus_per_actor",
               "device", **BATCH_OWN)
     bench = sub.add_parser("bench", help="benchmark run time against error (about 2.5 minutes)")
-    add_flags(bench, "quick", "json", "plot", "only", "batch", "pyrender_python", "clips")
+    add_flags(bench, "quick", "json", "plot", "only", "batch", "pyrender_python", "clips",
+              "viewer")
     for command in (render, view, bench, batch):
         loudness = command.add_mutually_exclusive_group()
         loudness.add_argument("-q", "--quiet", action="store_true",

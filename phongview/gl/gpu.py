@@ -213,6 +213,9 @@ class Target:
     #: the AOV attachment alone (cleared on its own, read back)
     both: moderngl.Framebuffer | None = None
     aovs: moderngl.Framebuffer | None = None
+    #: the output's colour as a texture (8-bit targets), which a window presents; sRGB8
+    #: storage where ``srgb_storage`` (sampling it decodes)
+    image: moderngl.Texture | None = None
 
     @property
     def draw_framebuffer(self) -> moderngl.Framebuffer:
@@ -259,11 +262,16 @@ def create_aov_target(ctx: moderngl.Context, size: tuple[int, int]) -> Target:
 def create_target(ctx: moderngl.Context, size: tuple[int, int], samples: int, srgb: bool,
                   dtype: str = "f1") -> Target:
     """``dtype`` "f4" makes a float32 target (no MSAA) for unclamped linear read-back."""
-    if samples <= 1 or dtype != "f1":
+    if dtype != "f1":
         color = ctx.renderbuffer(size, 4, dtype=dtype)
         depth = ctx.depth_renderbuffer(size)
         output = ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
         return Target(size, 1, False, output, owned=[output, color, depth])
+    if samples <= 1:  # a texture, not a renderbuffer: a window presents it without a copy
+        image = ctx.texture(size, 4)
+        depth = ctx.depth_renderbuffer(size)
+        output = ctx.framebuffer(color_attachments=[image], depth_attachment=depth)
+        return Target(size, 1, False, output, owned=[output, image, depth], image=image)
     fmt = GL_SRGB8_ALPHA8 if srgb else None
     ms_color = ctx.texture(size, 4, samples=samples, internal_format=fmt)
     ms_depth = ctx.depth_renderbuffer(size, samples=samples)  # as asked: moderngl compares
@@ -272,4 +280,4 @@ def create_target(ctx: moderngl.Context, size: tuple[int, int], samples: int, sr
     resolved = ctx.texture(size, 4, internal_format=fmt)
     output = ctx.framebuffer(color_attachments=[resolved])
     return Target(size, samples, srgb, output, multisample, ms_color,
-                  owned=[multisample, ms_color, ms_depth, output, resolved])
+                  owned=[multisample, ms_color, ms_depth, output, resolved], image=resolved)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import logging
+import time
 from collections import OrderedDict
 from typing import TYPE_CHECKING, Any, Self, cast
 
@@ -57,6 +58,11 @@ def _depth_and_normal(data: bytes, width: int, height: int) -> tuple[np.ndarray,
     return np.ascontiguousarray(aov[..., 3]), np.ascontiguousarray(aov[..., :3])
 
 
+#: Target sizes kept: a window's full frame and the reduced ones of its moving frames (each
+#: new size zero-fills its buffers: 13 ms for MSAA at 1280x800 on llvmpipe).
+TARGET_SIZES = 3
+
+
 class Renderer:
     """Renders scenes headlessly (or into a given context). Use as a context manager."""
 
@@ -69,6 +75,8 @@ class Renderer:
         self._uploads: OrderedDict[int, tuple[Mesh, gpu.GpuMesh]] = OrderedDict()
         self._targets: dict[tuple[Any, ...], gpu.Target] = {}
         self._resolve_vaos: dict[int, moderngl.VertexArray] = {}
+        #: Draws made: a window's kept frame is still its target's image while this stays.
+        self.draws = 0
         with self.ctx:  # current only while in use (see context._leave)
             self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
             # moderngl rebinds its "current" framebuffer after creating one: keep a live one
@@ -123,7 +131,8 @@ class Renderer:
     #: Program kinds: (vertex shader, fragment shader) in shaders/.
     PROGRAMS: dict[str, tuple[str, str]] = {"phong": ("phong.vert", "phong.frag"),
                                             "resolve": ("resolve.vert", "resolve.frag"),
-                                            "aov": ("aov.vert", "aov.frag")}
+                                            "aov": ("aov.vert", "aov.frag"),
+                                            "present": ("resolve.vert", "present.frag")}
 
     def _program_for(self, kind: str, defines: dict[str, int]) -> moderngl.Program:
         key = (kind, tuple(sorted(defines.items())))
@@ -169,10 +178,13 @@ class Renderer:
         samples = self.supported_samples(samples)
         key = (width, height, samples, srgb and samples > 1)
         if key not in self._targets:
-            for old in [k for k in self._targets if k[:2] != (width, height)]:
-                self._idle_fbo.use()
-                self._targets.pop(old).release()  # keep one size: a resized viewer frees
             self._targets[key] = gpu.create_target(self.ctx, (width, height), samples, srgb)
+            sizes = list(dict.fromkeys(k[:2] for k in reversed(self._targets)))  # newest first
+            for old in [k for k in self._targets if k[:2] in sizes[TARGET_SIZES:]]:
+                self._idle_fbo.use()
+                self._targets.pop(old).release()  # a resized viewer frees the old sizes
+        else:
+            self._targets[key] = self._targets.pop(key)  # the most recently used last
         return self._targets[key]
 
     def supported_samples(self, samples: int) -> int:
@@ -283,17 +295,27 @@ class Renderer:
         self._wait()
         return read_back(target)
 
+    def finish(self) -> None:
+        """Wait until the GL has drawn everything asked of it (a frame's time, measured)."""
+        self._wait()
+
     def _wait(self) -> None:
         """Wait for the frame with Python's GIL released (a ctypes call releases it):
         moderngl's read holds it while the GL finishes, and a thread encoding the previous
         frame of a clip then got 12% of a core instead of the 30% the renderer leaves idle."""
         if self._gl_finish is not None:
             self._gl_finish()
+        else:  # a window's context (no loader to reach): moderngl's, which holds the GIL
+            self.ctx.finish()
 
     def draw(self, scene: Scene, mesh: Mesh | None, target: gpu.Target,
-             linear: bool = False) -> None:
+             linear: bool = False, split: dict[str, float] | None = None) -> None:
         """Draw into ``target``; ends with the encoded image in ``target.output``
-        (or, with ``linear``, the unclamped linear sum)."""
+        (or, with ``linear``, the unclamped linear sum). With ``split``, the GL is waited
+        for after the mesh and after the MSAA resolve, and their milliseconds written there
+        (``mesh_ms``, ``resolve_ms``): the viewer's frame log and ``bench --viewer``."""
+        start = time.perf_counter()
+        self.draws += 1
         mesh = self._mesh_for(scene, mesh)
         uploaded = self.upload(mesh)
         srgb = scene.render.color_space == "srgb"
@@ -310,11 +332,17 @@ class Renderer:
             fbo.use()
         self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and encodes, clamp=not linear,
                         aovs=target.aovs is not None)
+        if split is not None:
+            self._wait()
+            split["mesh_ms"], start = (time.perf_counter() - start) * 1000, time.perf_counter()
         if target.multisample is not None:
             # Binding the samples for the resolve makes llvmpipe finish the draw inside
             # moderngl's call, holding the GIL (6 of a 512x512 frame's 10 ms): finish first.
             self._wait()
             self._resolve(target, scene.render.transparent)
+        if split is not None:
+            self._wait()
+            split["resolve_ms"] = (time.perf_counter() - start) * 1000
 
     def _resolve(self, target: gpu.Target, transparent: bool = False) -> None:
         """MSAA resolve by a shader pass (resolve.frag): sRGB8 samples hold the shader's
@@ -336,6 +364,28 @@ class Renderer:
         self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         target.samples_texture.use(0)
         uniform(program, "u_samples").value = 0
+        self._resolve_vaos[program.glo].render(moderngl.TRIANGLES, vertices=3)
+
+    # -- a window's frame -------------------------------------------------------------------
+    def present(self, target: gpu.Target, viewport: tuple[int, int, int, int]) -> None:
+        """Draw ``target``'s image into ``viewport`` (x, y, width, height: GL's window
+        pixels, y up) of the bound framebuffer: texel for pixel at the same size, filtered
+        up from a smaller one (a moving frame's)."""
+        import moderngl
+
+        assert target.image is not None  # an 8-bit target
+        program = self._program_for("present", {"DECODES": int(target.srgb_storage)})
+        if program.glo not in self._resolve_vaos:
+            self._resolve_vaos[program.glo] = self.ctx.vertex_array(program, [])
+        same = target.size == tuple(viewport[2:])
+        target.image.filter = (moderngl.NEAREST, moderngl.NEAREST) if same else (
+            moderngl.LINEAR, moderngl.LINEAR)
+        self.ctx.viewport = viewport
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        target.image.use(0)
+        uniform(program, "u_frame").value = 0
+        uniform(program, "u_viewport_origin").value = (float(viewport[0]), float(viewport[1]))
+        uniform(program, "u_viewport_size").value = (float(viewport[2]), float(viewport[3]))
         self._resolve_vaos[program.glo].render(moderngl.TRIANGLES, vertices=3)
 
     @staticmethod

@@ -39,6 +39,8 @@ class PanelState:
     """What the panel shows beside the scene: stats, the last message, the effective material."""
 
     frame_ms: float = 0.0
+    view_ms: float = 0.0  # the 3D view's last drawn frame
+    level: str = "full"   # what the 3D view shows (model.levels.Level.describe)
     triangles: int = 0
     message: str = ""
     file_material: Material = field(default_factory=lambda: DEFAULT_MATERIAL)
@@ -87,9 +89,12 @@ def _material(scene: Scene, state: PanelState) -> Scene:
         changed, value = _color(label, getattr(shown, name), state)
         if changed:
             changes[name] = value
-    changed, alpha = imgui.slider_float("shininess", float(shown.shininess or 0.0), 0.0,
-                                        MAX_SHININESS,
-                                        "%.2f", imgui.SliderFlags_.logarithmic)
+    # A drag field, not a slider: a slider's handle covered its value. Drag to change it
+    # (logarithmically), or double-click to type a number.
+    changed, alpha = imgui.drag_float("shininess", float(shown.shininess or 0.0), 0.5, 0.0,
+                                      MAX_SHININESS, "%.2f",
+                                      imgui.SliderFlags_.logarithmic
+                                      | imgui.SliderFlags_.always_clamp)
     _remember(state, "shininess")
     if changed:
         changes["shininess"] = max(f32(alpha), 0.0)
@@ -109,20 +114,28 @@ def _ambient(scene: Scene) -> Scene:
     return scene
 
 
-def _light(index: int, light: Light) -> Light | None:
+def _light(index: int, light: Light, state: PanelState) -> Light | None:
     """One light's widgets; None when its Remove button was pressed."""
     imgui.push_id(index)
     changes: dict[str, Any] = {}
     changed, enabled = imgui.checkbox(f"light {index}", light.enabled)
     if changed:
         changes["enabled"] = enabled
+    # The type and the space share the row after the checkbox, each half of what is left:
+    # at a combo's default width the space's list had been cut off at the panel's edge.
+    spacing = imgui.get_style().item_spacing.x
     imgui.same_line()
+    half = max((imgui.get_content_region_avail().x - spacing) / 2, 40.0)
     kinds = ["directional", "point"]
+    imgui.set_next_item_width(half)
     changed, kind = imgui.combo("##type", kinds.index(light.type), kinds)
+    _remember(state, f"light {index} type")
     if changed and kinds[kind] != light.type:
         light = _converted(light, kinds[kind])
     imgui.same_line()
+    imgui.set_next_item_width(half)
     changed, space = imgui.combo("##space", LIGHT_SPACES.index(light.space), list(LIGHT_SPACES))
+    _remember(state, f"light {index} space")
     if changed:  # camera: the light moves with the camera (the default rig's lights do)
         changes["space"] = LIGHT_SPACES[space]
     where = "direction" if isinstance(light, DirectionalLight) else "position"
@@ -147,11 +160,11 @@ def _converted(light: Light, kind: str) -> Light:
                             specular=light.specular, enabled=light.enabled, space=light.space)
 
 
-def _lights(scene: Scene) -> Scene:
+def _lights(scene: Scene, state: PanelState) -> Scene:
     if not imgui.collapsing_header("Lights", imgui.TreeNodeFlags_.default_open):
         return scene
     lights = [kept for i, light in enumerate(scene.lights)
-              if (kept := _light(i, light)) is not None]
+              if (kept := _light(i, light, state)) is not None]
     if imgui.button("Add light"):
         lights.append(DirectionalLight(direction=(-1.0, -1.0, -1.0)))
     if tuple(lights) != scene.lights:
@@ -226,7 +239,9 @@ def draw_panel(scene: Scene, state: PanelState, height: float) -> Scene:
     imgui.begin("phongview", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize
                 | imgui.WindowFlags_.no_collapse)
     lights_on = sum(light.enabled for light in scene.lights)
-    imgui.text(f"{state.frame_ms:.1f} ms  {state.triangles:,} triangles  {lights_on} lights")
+    imgui.text(f"{state.triangles:,} triangles  {lights_on} lights")
+    imgui.text(f"view: {state.level}, {state.view_ms:.1f} ms")
+    _remember(state, "status")
     if state.message:
         imgui.text_wrapped(state.message)
     for note in state.warnings:  # the mesh's, as the CLI prints them
@@ -238,7 +253,7 @@ def draw_panel(scene: Scene, state: PanelState, height: float) -> Scene:
     imgui.pop_text_wrap_pos()
     if imgui.button("Record turntable (T)"):
         state.record_requested = True
-    for section in (lambda s: _material(s, state), _ambient, _lights,
+    for section in (lambda s: _material(s, state), _ambient, lambda s: _lights(s, state),
                     lambda s: _render(s, state)):
         scene = section(scene)
     imgui.end()

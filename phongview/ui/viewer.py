@@ -38,6 +38,8 @@ from phongview.scene.data import UP_AXIS_NAMES, Camera, Scene
 from phongview.scene.file import load_scene
 from phongview.scene.options import SceneOptions
 from phongview.ui.panel import PANEL_WIDTH, PanelState, draw_panel
+from phongview.ui.swap import Rect, Swapper
+from phongview.ui.view3d import View3D
 
 log = logging.getLogger("phongview")
 
@@ -53,8 +55,9 @@ class Viewer:
     """One window, one scene. Keys and mouse gestures go through tables, not if-chains."""
 
     def __init__(self, scene: Scene, scene_path: Path | None, save_path: Path | None,
-                 show_panel: bool = True, size: tuple[int, int] = (1024, 768),
-                 scene_for: Callable[[Path], Scene] = Scene.from_mesh) -> None:
+                 show_panel: bool = True, size: tuple[int, int] | None = None,
+                 scene_for: Callable[[Path], Scene] = Scene.from_mesh,
+                 frame_log: Path | None = None) -> None:
         self.scene, self.scene_path, self.save_path = scene, scene_path, save_path
         #: the scene a dropped mesh starts with: what ``phongview view MESH`` would show
         self.scene_for = scene_for
@@ -69,8 +72,11 @@ class Viewer:
         self.cursor = (0.0, 0.0)      # the last position the cursor events reported
         assert scene.mesh is not None
         mesh = load_mesh(scene.mesh)  # before the window: a bad file fails in one line
-        self.window = _create_window(_title(scene), size)
+        self.window = _create_window(_title(scene), size or window_size(scene, show_panel))
         self.renderer = Renderer(attach_to_current_context())
+        self.view = View3D(self.renderer, frame_log)
+        self.swapper = Swapper(self.window)
+        self.exposed = True  # the whole window is to be shown again (first frame, resize)
         self.mesh = self._load(scene, mesh)
         self.home = self.camera = self._initial_camera()
         self.up_axis = nearest_axis(self.camera.up)  # the orbit's turntable axis
@@ -104,34 +110,41 @@ class Viewer:
             log.warning("%s", note)
         return mesh
 
-    def _aspect(self) -> float:
-        w, h = glfw.get_framebuffer_size(self.window)
-        return max(w, 1) / max(h, 1)
-
-    def _free_region(self) -> tuple[float, float]:
-        """The NDC x range the panel leaves free (the whole width with the panel hidden)."""
+    def panel_docked(self) -> bool:
+        """Whether the panel takes its strip of the window (a window too narrow for both
+        gives the view all of it, the panel over it)."""
         width, _ = glfw.get_window_size(self.window)
-        if not self.show_panel or width <= 2 * PANEL_WIDTH:
-            return (-1.0, 1.0)
-        return (-1.0 + 2.0 * PANEL_WIDTH / width, 1.0)
+        return self.show_panel and width > 2 * PANEL_WIDTH
+
+    def viewport(self) -> tuple[int, int, int, int]:
+        """The 3D view's part of the window in framebuffer pixels (x, y, width, height; GL's
+        y up): right of the docked panel, or all of it."""
+        fb_w, fb_h = glfw.get_framebuffer_size(self.window)
+        win_w, _ = glfw.get_window_size(self.window)
+        left = round(PANEL_WIDTH * fb_w / max(win_w, 1)) if self.panel_docked() else 0
+        return left, 0, max(fb_w - left, 1), max(fb_h, 1)
+
+    def _aspect(self) -> float:
+        _, _, w, h = self.viewport()
+        return w / h
 
     def _initial_camera(self) -> Camera:
         """The scene's camera exactly as given, or the automatic framing (``--view``,
-        ``[framing]``) fitted into the part of the window beside the panel: with the panel
-        hidden, the camera ``phongview render`` uses."""
+        ``[framing]``) of the view's viewport, about the model's centre: the camera
+        ``phongview render`` uses at the viewport's size."""
         if self.scene.camera is not None:
             return self.scene.camera
         return frame_points(self.mesh.view_points,
                             *view_axes(self.scene.framing.view, self.scene.framing.up),
-                            aspect=self._aspect(), region=self._free_region())
+                            aspect=self._aspect())
 
     def _orbit(self) -> Orbit:
         return Orbit.from_camera(self.camera, self.up_axis)
 
     def frame_scene(self) -> Scene:
-        """The scene as the window shows it: the current camera, the framebuffer's size."""
-        w, h = glfw.get_framebuffer_size(self.window)
-        render = dataclasses.replace(self.scene.render, width=max(w, 1), height=max(h, 1))
+        """The scene as the view shows it: the current camera, the viewport's size."""
+        _, _, w, h = self.viewport()
+        render = dataclasses.replace(self.scene.render, width=w, height=h)
         return dataclasses.replace(self.scene, camera=self.camera, render=render)
 
     def open_file(self, path: Path) -> None:
@@ -210,14 +223,21 @@ class Viewer:
             self._say(str(exc), logging.ERROR)
 
     def cycle_up(self) -> None:
+        """U: the next up axis, and the model framed again about it."""
         up = UP_AXIS_NAMES[(UP_AXIS_NAMES.index(self.up_axis) + 2) % len(UP_AXIS_NAMES)]
         self.camera, self.up_axis = self._orbit().with_up(up).camera(), up
+        self.frame_model()
         self._say(f"up axis {up}")
 
     def frame_model(self) -> None:
-        """F: the same direction, moved so the model fills the free part of the window."""
-        self.camera = self._orbit().fit(self.mesh.view_points, self._aspect(),
-                                        self._free_region()).camera()
+        """F: the same direction, moved so the model fills the view, about its centre."""
+        self.camera = self._orbit().fit(self.mesh.view_points, self._aspect()).camera()
+
+    def toggle_panel(self) -> None:
+        """Tab: the panel hidden (the view takes the whole window) or shown, and the model
+        framed again in the view's new shape."""
+        self.show_panel = not self.show_panel
+        self.frame_model()
 
     def record(self) -> None:
         """T, or the panel's button: a turntable of the scene as the window shows it (the
@@ -256,7 +276,7 @@ class Viewer:
             (glfw.KEY_F, False): self.frame_model,
             (glfw.KEY_R, False): lambda: setattr(self, "camera", self.home),
             (glfw.KEY_U, False): self.cycle_up,
-            (glfw.KEY_TAB, False): lambda: setattr(self, "show_panel", not self.show_panel),
+            (glfw.KEY_TAB, False): self.toggle_panel,
             (glfw.KEY_F12, False): self.screenshot,
             (glfw.KEY_T, False): self.record,
             (glfw.KEY_S, True): self.save,
@@ -272,8 +292,8 @@ class Viewer:
         glfw.set_scroll_callback(w, self._on_scroll)
         glfw.set_drop_callback(w, self._on_drop)  # type: ignore[arg-type]
         glfw.set_window_close_callback(w, lambda *_: self.request_quit())
-        glfw.set_framebuffer_size_callback(w, lambda *_: self._wake())
-        glfw.set_window_refresh_callback(w, lambda *_: self._wake())
+        glfw.set_framebuffer_size_callback(w, lambda *_: self._expose())
+        glfw.set_window_refresh_callback(w, lambda *_: self._expose())
 
     def _on_drop(self, window: Any, paths: list[str]) -> None:
         self._wake()
@@ -281,6 +301,11 @@ class Viewer:
 
     def _wake(self) -> None:
         self.pending = FRAMES_AFTER_INPUT
+
+    def _expose(self) -> None:
+        """The window was resized or uncovered: its next frame is shown whole."""
+        self.exposed = True
+        self._wake()
 
     def _panel_has(self, what: str) -> bool:
         return self.show_panel and bool(getattr(imgui.get_io(), what))
@@ -302,7 +327,7 @@ class Viewer:
         if action == glfw.RELEASE:
             self.drag = None
             return
-        if self._panel_has("want_capture_mouse"):
+        if self._panel_has("want_capture_mouse") or not self._over_view():
             return  # the mouse over the panel never moves the camera
         pan = button in (glfw.MOUSE_BUTTON_RIGHT, glfw.MOUSE_BUTTON_MIDDLE) or bool(
             mods & glfw.MOD_SHIFT)
@@ -316,34 +341,80 @@ class Viewer:
         self.cursor = (x, y)
         if self.drag == "orbit":
             self.camera = self._orbit().rotate(x - x0, y - y0).camera()
+            self.view.moved()
         elif self.drag == "pan":
             _, height = glfw.get_window_size(window)
             self.camera = self._orbit().pan(x - x0, y - y0, max(height, 1)).camera()
+            self.view.moved()
+
+    def _over_view(self) -> bool:
+        """Whether the cursor is over the 3D view (not over the docked panel's strip)."""
+        return not self.panel_docked() or self.cursor[0] >= PANEL_WIDTH
 
     def _on_scroll(self, window: Any, dx: float, dy: float) -> None:
         self._wake()
-        if not self._panel_has("want_capture_mouse"):
+        if not self._panel_has("want_capture_mouse") and self._over_view():
             lo, hi = self.mesh.view_bounds
             self.camera = self._orbit().zoom(dy, float(np.linalg.norm(hi - lo))).camera()
+            self.view.moved()
 
     # -- drawing ---------------------------------------------------------------------------
     def draw(self) -> None:
+        """One frame: the panel laid out, the scene drawn again only if what the view shows
+        changed, then shown: the whole window, or, where only the panel's windows changed,
+        just them (``swap.Swapper``: the view is neither presented nor copied again)."""
         start = time.perf_counter()
+        self._lay_out_panel()
         scene = self.frame_scene()
-        ctx = self.renderer.ctx
+        frame: dict[str, Any] = {"view": False}
         try:
-            target = self.renderer.target(scene.render.width, scene.render.height,
-                                          scene.render.msaa, scene.render.color_space == "srgb")
-            self.renderer.draw(scene, self.mesh, target)
-            ctx.copy_framebuffer(ctx.screen, target.output)
+            frame = self.view.update(scene, self.mesh)
+            if frame["view"]:
+                self.state.view_ms = frame["view_ms"]
+            self.state.level = frame["level"]
         except PhongviewError as exc:
             self._say(str(exc), logging.ERROR)
-        ctx.screen.use()
-        self._draw_panel(scene.render.height)
-        glfw.swap_buffers(self.window)
-        self.state.frame_ms = (time.perf_counter() - start) * 1000.0
+        damage = self.swapper.damage()
+        whole = (self.exposed or frame["view"] or not self.swapper.partial
+                 or self._reaches_view(damage))
+        panel_start = time.perf_counter()
+        self._compose(whole, damage)
+        self.renderer.finish()
+        swap_start = time.perf_counter()
+        frame["shown"] = self.swapper.show(None if whole else damage)
+        self.exposed = False
+        end = time.perf_counter()
+        self.state.frame_ms = (end - start) * 1000.0
+        self.view.finished(frame, self.state.frame_ms)
+        self.view.record({**frame, "ms": round(self.state.frame_ms, 3),
+                          "panel_ms": round((swap_start - panel_start) * 1000, 3),
+                          "swap_ms": round((end - swap_start) * 1000, 3)})
 
-    def _draw_panel(self, height: int) -> None:
+    def _reaches_view(self, damage: Rect | None) -> bool:
+        """Whether the panel's windows (a list, a tooltip) cover part of the view."""
+        return damage is not None and damage[2] > (PANEL_WIDTH if self.panel_docked() else 0)
+
+    def _compose(self, whole: bool, damage: Rect | None) -> None:
+        """The back buffer: cleared (all of it, or the damaged part), the view presented
+        where the whole window is shown, the panel's windows over it."""
+        ctx = self.renderer.ctx
+        ctx.screen.use()
+        fb_w, fb_h = glfw.get_framebuffer_size(self.window)
+        ctx.viewport = (0, 0, fb_w, fb_h)
+        if whole:
+            ctx.clear(*PANEL_BACKDROP)
+            self.view.present(self.viewport())
+            ctx.screen.use()
+            ctx.viewport = (0, 0, fb_w, fb_h)
+        elif damage is not None:
+            ctx.scissor = self.swapper.gl_rect(damage)
+            ctx.clear(*PANEL_BACKDROP)
+            ctx.scissor = None
+        imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
+
+    def _lay_out_panel(self) -> None:
+        """This frame's panel: laid out (an edit applied to the scene now, so this frame
+        shows it), drawn later by ``_compose``."""
         imgui.backends.opengl3_new_frame()
         imgui.backends.glfw_new_frame()
         imgui.new_frame()
@@ -355,7 +426,6 @@ class Viewer:
                 self.camera = edited.camera or self.camera
                 self._apply(dataclasses.replace(edited, camera=self.scene.camera))
         imgui.render()
-        imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
 
     def _apply(self, edited: Scene) -> None:
         if edited.mesh != self.scene.mesh:  # a new normals mode: the mesh is rebuilt once
@@ -372,10 +442,14 @@ class Viewer:
 
     def _loop(self) -> int:
         while not glfw.window_should_close(self.window):
+            settles = self.view.settles_in()
             if self.pending > 0 or self.recording is not None:
                 glfw.poll_events()
-            else:  # idle: block until input (or a signal's next check), draw nothing
-                glfw.wait_events_timeout(SIGNAL_CHECK_S)
+            else:  # idle: block until input (or a signal's next check, or the full frame)
+                glfw.wait_events_timeout(SIGNAL_CHECK_S if settles is None else
+                                         min(SIGNAL_CHECK_S, settles))
+            if self.view.settles_in() == 0.0:  # the camera has stopped: the full frame
+                self.pending = max(self.pending, 1)
             if self.interrupted is not None:
                 break
             if self.recording is not None:  # one frame of the clip a turn: still responsive
@@ -397,6 +471,7 @@ class Viewer:
         imgui.backends.opengl3_shutdown()
         imgui.backends.glfw_shutdown()
         imgui.destroy_context()
+        self.view.close()
         self.renderer.release()
         glfw.destroy_window(self.window)
         glfw.terminate()
@@ -451,15 +526,33 @@ class ViewerOptions:
     scene: SceneOptions = dataclasses.field(default_factory=SceneOptions)
     save: str | None = None
     hide_panel: bool = False
+    frame_log: str | None = None  # a JSON line per drawn frame (View3D.record)
+
+
+#: Most of a screen a window opens at by itself: a scene's size beyond it is scaled down.
+MAX_WINDOW = (1600, 1000)
+#: The window's colour behind the panel (linear RGB, as the GL clears).
+PANEL_BACKDROP = (0.06, 0.06, 0.07)
+
+
+def window_size(scene: Scene, show_panel: bool) -> tuple[int, int]:
+    """The window a scene opens in without --size: its view at the scene's own size (so a
+    scene's camera is shown exactly as it renders), with the panel's strip beside it,
+    scaled down to fit ``MAX_WINDOW``."""
+    width, height = scene.render.width, scene.render.height
+    shrink = min(1.0, (MAX_WINDOW[0] - (PANEL_WIDTH if show_panel else 0)) / width,
+                 MAX_WINDOW[1] / height)
+    view = (max(1, round(width * shrink)), max(1, round(height * shrink)))
+    return (view[0] + (PANEL_WIDTH if show_panel else 0), view[1])
 
 
 def run_viewer(options: ViewerOptions) -> int:
     scene = options.scene.resolve()
-    size = options.scene.size or (1024, 768)  # window size; the framebuffer may be larger
     viewer = Viewer(scene, Path(options.scene.scene) if options.scene.scene else None,
                     Path(options.save) if options.save else None,
-                    show_panel=not options.hide_panel, size=size,
-                    scene_for=lambda path: options.scene.for_mesh(path).resolve())
+                    show_panel=not options.hide_panel, size=options.scene.size,
+                    scene_for=lambda path: options.scene.for_mesh(path).resolve(),
+                    frame_log=Path(options.frame_log) if options.frame_log else None)
     try:
         return viewer.run()
     finally:

@@ -1,0 +1,56 @@
+"""A coarser copy of a mesh, for the frames drawn while the camera moves: the same vertices
+(positions, normals, UVs, colours) under fewer triangles, chosen by meshoptimizer's sloppy
+simplifier (``simplify_sloppy``: a 1.31M-face sphere to 119k faces in 0.08 s here, where its
+topology-keeping ``simplify`` took 1.4 s and fast-simplification 2.0 s).
+
+meshoptimizer comes with the ``viewer`` extra; without it there is no simplified level and
+the moving frames only drop resolution and MSAA.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from phongview.geometry.mesh import Mesh, Surface
+
+#: The relative error (of the mesh's extent) the simplifier may take to reach its target.
+TARGET_ERROR = 0.01
+
+
+def can_simplify() -> bool:
+    """Whether meshoptimizer is installed."""
+    try:
+        import meshoptimizer  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def simplified(mesh: Mesh, faces: int) -> Mesh | None:
+    """``mesh`` with about ``faces`` triangles in all (each surface in proportion to its
+    share), or None where it has no more than that already or meshoptimizer is missing."""
+    total = mesh.triangle_count
+    if total <= faces or not can_simplify():
+        return None
+    surfaces = tuple(_surface(s, max(1, round(faces * s.triangle_count / total)))
+                     for s in mesh.surfaces)
+    return dataclasses.replace(mesh, surfaces=surfaces, warnings=())
+
+
+def _surface(surface: Surface, faces: int) -> Surface:
+    import meshoptimizer
+
+    if surface.triangle_count <= faces:
+        return surface
+    indices = np.ascontiguousarray(surface.indices, dtype=np.uint32).reshape(-1)
+    positions = np.ascontiguousarray(surface.positions, dtype=np.float32)
+    out = np.empty_like(indices)
+    count = meshoptimizer.simplify_sloppy(out, indices, positions,
+                                          target_index_count=3 * faces,
+                                          target_error=TARGET_ERROR)
+    kept = out[:count].reshape(-1, 3).astype(surface.indices.dtype, copy=False)
+    if len(kept) == 0:  # simplified away (a sliver of a surface): keep it whole
+        return surface
+    return dataclasses.replace(surface, indices=kept)

@@ -1,0 +1,162 @@
+"""The viewer's 3D view: drawn into its own viewport beside the panel, only when what it shows
+changes, at a cheaper level while the camera moves (``model.levels``), and logged frame by
+frame (``--frame-log``).
+
+A frame whose scene, level and mesh are those of the kept frame draws no scene: the kept
+frame, still in the renderer's target, is presented again (``Renderer.present``) and the
+panel drawn over it, which is all that a hover, a tooltip or typing costs. The camera is
+moving while it has moved within ``SETTLE_S``; the first frame after that is the full one,
+the pixels ``phongview render`` gives the saved scene.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+from phongview.geometry.mesh import Mesh
+from phongview.geometry.simplify import can_simplify, simplified
+from phongview.gl.renderer import Renderer
+from phongview.model.levels import FACE_BUDGET, FULL, Level, LevelChooser
+from phongview.scene.data import Scene
+
+#: The camera counts as still once it has not moved for this long (s): a wheel's steps and
+#: a drag's pauses between events are motion, a held button over a still pointer is not.
+SETTLE_S = 0.15
+
+
+@dataclass(frozen=True)
+class Shown:
+    """What the kept frame shows: the scene at the view's size, the level, the mesh."""
+
+    scene: Scene
+    level: Level
+    mesh: int  # id() of the mesh drawn
+
+
+@dataclass(frozen=True)
+class Kept:
+    """The kept frame: the target holding it, as the renderer's draw count left it (another
+    draw, a screenshot's or a recording's, may have drawn into the same target since)."""
+
+    shown: Shown
+    target: Any
+    draws: int
+
+
+class View3D:
+    """The 3D view of one window: its kept frame, its levels, its frame log."""
+
+    def __init__(self, renderer: Renderer, frame_log: Path | None = None,
+                 face_budget: int = FACE_BUDGET) -> None:
+        self.renderer = renderer
+        self.face_budget = face_budget
+        self.chooser = LevelChooser()
+        self.kept: Kept | None = None
+        self.moved_at = -math.inf
+        self.coarse: Mesh | None = None  # the simplified copy of ``mesh``, once made
+        self._mesh: Mesh | None = None
+        self._log: IO[str] | None = open(frame_log, "w", buffering=1) if frame_log else None
+
+    # -- the mesh and its simplified copy ---------------------------------------------------
+    def set_mesh(self, mesh: Mesh) -> None:
+        """A new mesh: its simplified copy is made on a thread (meshoptimizer, numpy: the
+        GIL is mostly free) while the full one is drawn."""
+        if mesh is self._mesh:
+            return
+        self._mesh, self.coarse = mesh, None
+        self.chooser.forget()
+        if mesh.triangle_count > self.face_budget and can_simplify():
+            threading.Thread(target=self._simplify, args=(mesh,), daemon=True).start()
+
+    def _simplify(self, mesh: Mesh) -> None:
+        coarse = simplified(mesh, self.face_budget)
+        if mesh is self._mesh:  # not replaced meanwhile
+            self.coarse = coarse
+
+    # -- motion -----------------------------------------------------------------------------
+    def moved(self) -> None:
+        """The camera moved by input (a drag, the wheel)."""
+        self.moved_at = time.monotonic()
+
+    def moving(self, now: float) -> bool:
+        return now - self.moved_at < SETTLE_S
+
+    def settles_in(self) -> float | None:
+        """Seconds until the full frame is due, where a cheaper one is shown; else None."""
+        if self.kept is None or self.kept.shown.level.full:
+            return None
+        return max(0.0, self.moved_at + SETTLE_S - time.monotonic())
+
+    # -- drawing ----------------------------------------------------------------------------
+    def level(self, now: float) -> Level:
+        if not self.moving(now):
+            return FULL
+        self.chooser.simplified = self.coarse is not None
+        return self.chooser.moving(now)
+
+    def update(self, scene: Scene, mesh: Mesh) -> dict[str, Any]:
+        """Draw the scene into the kept frame unless it shows it already; what was done, for
+        the frame log (``record``): ``view`` (whether the scene was drawn), the resolution,
+        faces and MSAA drawn, ``full``, ``level``, and the split of the draw."""
+        self.set_mesh(mesh)
+        start = time.perf_counter()
+        level = self.level(time.monotonic())
+        wanted = Shown(scene, level, id(mesh))
+        split: dict[str, float] = {}
+        kept = self.kept
+        fresh = kept is not None and kept.shown == wanted and kept.draws == self.renderer.draws
+        drawn: dict[str, Any] = {"view": not fresh}
+        if not fresh:
+            target, facts = self._draw_scene(scene, mesh, level, split)
+            drawn.update(facts)
+            self.kept = Kept(wanted, target, self.renderer.draws)
+        drawn.update(split, full=level.full, level=level.describe(self._faces(level, mesh)),
+                     view_ms=(time.perf_counter() - start) * 1000)
+        return drawn
+
+    def present(self, viewport: tuple[int, int, int, int]) -> None:
+        """Draw the kept frame into ``viewport`` of the bound framebuffer (GL pixels: x, y,
+        width, height)."""
+        if self.kept is not None:
+            self.renderer.present(self.kept.target, viewport)
+
+    def finished(self, frame: dict[str, Any], ms: float) -> None:
+        """The window's frame that ``update`` began took ``ms`` in all (the panel and the swap
+        too: the budget is the whole frame's): the level chooser learns from it."""
+        if frame.get("view") and not frame.get("full", True) and self.kept is not None:
+            self.chooser.measured(self.kept.shown.level, frame["view_ms"], ms,
+                                  time.monotonic())
+
+    def _faces(self, level: Level, mesh: Mesh) -> int:
+        return (self.coarse if level.simplified and self.coarse else mesh).triangle_count
+
+    def _draw_scene(self, scene: Scene, mesh: Mesh, level: Level, split: dict[str, float]
+                    ) -> tuple[Any, dict[str, Any]]:
+        r = scene.render
+        width, height = level.size(r.width, r.height)
+        msaa = r.msaa if level.msaa else 0
+        at_level = dataclasses.replace(scene, render=dataclasses.replace(
+            r, width=width, height=height, msaa=msaa))
+        drawn_mesh = self.coarse if level.simplified and self.coarse is not None else mesh
+        target = self.renderer.target(width, height, msaa, r.color_space == "srgb")
+        self.renderer.draw(at_level, drawn_mesh, target, split=split)
+        return target, {"width": width, "height": height, "faces": drawn_mesh.triangle_count,
+                        "msaa": target.samples if target.samples > 1 else 0}
+
+    def record(self, frame: dict[str, Any]) -> None:
+        """One line of the frame log: ``t`` (monotonic s), ``ms``, whether the view was
+        drawn, its resolution, faces and MSAA, whether it is the full frame, the split."""
+        if self._log is not None:
+            self._log.write(json.dumps({"t": round(time.monotonic(), 6), **frame}) + "\n")
+
+    def close(self) -> None:
+        if self._log is not None:
+            self._log.close()
+            self._log = None
