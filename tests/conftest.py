@@ -4,9 +4,16 @@ from __future__ import annotations
 
 import os
 
+import hypothesis  # noqa: F401 - see below
 import pytest
 
 import phongview
+
+# hypothesis imported here, before any test: its pytest plugin otherwise imports it in the
+# terminal summary, where pytest's assertion rewriter parses it, and after the notebook
+# tests have closed many widgets that parse failed with CPython 3.11's "AST constructor
+# recursion depth mismatch" (seen with test_notebook.py run after test_panel.py or
+# test_levels.py, not alone, and not in a script; the cause is not found).
 from phongview.errors import ContextError
 
 

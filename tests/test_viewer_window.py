@@ -39,7 +39,7 @@ def display():
     was taken as ready before it listened (CI failed so, 1 run in 3)."""
     read, write = os.pipe()
     log = tempfile.TemporaryFile()
-    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "800x600x24",
+    server = subprocess.Popen(["Xvfb", "-displayfd", str(write), "-screen", "0", "1600x1200x24",
                                "-nolisten", "tcp"], pass_fds=(write,),
                               stdout=subprocess.DEVNULL, stderr=log)
     os.close(write)
@@ -509,5 +509,226 @@ def test_a_mesh_of_several_materials_says_that_edits_apply_to_all(display, monke
         assert viewer.state.file_materials == 2
         viewer.draw()
         assert viewer.renderer.ctx.error == "GL_NO_ERROR"
+    finally:
+        viewer.close()
+
+
+# -- the 3D view's own viewport, its levels, its frame log -------------------------------------
+
+MODELS = Path(__file__).parent / "models"
+#: Where the view may put a model's centre: within 2% of the view's width of its centre.
+CENTRED = 0.02
+#: Columns of the view that the panel's window border covers (ImGui draws it 1 px out).
+EDGE = 2
+
+
+def _silhouette(image, region):
+    """(x0, y0, x1, y1) of the pixels in ``region`` (x0, x1 columns of ``image``) that differ
+    from the view's background (its top-right pixel), and their bounding box's centre."""
+    x0, x1 = region
+    view = image[:, x0:x1, :3].astype(int)
+    covered = np.abs(view - view[0, -1]).max(-1) > 12
+    ys, xs = np.nonzero(covered)
+    assert len(xs) > 500, "no model in the view"
+    box = (xs.min() + x0, ys.min(), xs.max() + x0, ys.max())
+    return box, ((box[0] + box[2]) / 2, (box[1] + box[3]) / 2)
+
+
+def _drag(display, window, start, delta, steps=12):
+    xdo(display, "mousemove", "--window", window, str(start[0]), str(start[1]))
+    xdo(display, "mousedown", "1")
+    for k in range(1, steps + 1):
+        xdo(display, "mousemove", "--window", window, str(start[0] + delta[0] * k // steps),
+            str(start[1] + delta[1] * k // steps))
+    xdo(display, "mouseup", "1")
+
+
+def _open(display, *args, size="1024x768"):
+    return subprocess.Popen([sys.executable, "-m", "phongview", "view", *args, "--size", size],
+                            env={**os.environ, "DISPLAY": display}, stderr=subprocess.PIPE,
+                            text=True)
+
+
+def test_a_sphere_orbited_four_ways_stays_centred_in_its_view(needs_gl, display):
+    """The orbit turns about the model's centre in the view beside the panel: drags right,
+    down, left and up leave the sphere where it was, within 2% of the view's width (it had
+    slid half under the panel)."""
+    from phongview.ui.panel import PANEL_WIDTH
+
+    viewer = _open(display, str(MODELS / "sphere.obj"))
+    try:
+        window = viewer_window(display, viewer)
+        xdo(display, "windowfocus", "--sync", window, check=False)
+        image = settled_frame(display, window)
+        width = image.shape[1] - PANEL_WIDTH
+        centre = (PANEL_WIDTH + width / 2, image.shape[0] / 2)
+        for delta in ((240, 0), (0, 200), (-240, 0), (0, -200)):
+            _drag(display, window, (PANEL_WIDTH + 200, 300), delta)
+            image = settled_frame(display, window, unlike=image)
+            _, (cx, cy) = _silhouette(image, (PANEL_WIDTH + EDGE, image.shape[1]))
+            assert abs(cx - centre[0]) <= CENTRED * width, (delta, cx, centre)
+            assert abs(cy - centre[1]) <= CENTRED * width, (delta, cy, centre)
+    finally:
+        err = stop(viewer)
+    assert "Traceback" not in err
+
+
+@pytest.mark.parametrize("args", [(), (str(MODELS / "featuretype.STL"),)],
+                         ids=["default cow", "a mesh alone"])
+def test_a_model_opens_clear_of_the_panel_and_tab_centres_it(needs_gl, display, args):
+    """No part of the silhouette under the panel: the view begins at the panel's edge, so a
+    model it cut there would touch the view's left edge; after Tab the view is the whole
+    window and the model is framed again, centred in it."""
+    from phongview.ui.panel import PANEL_WIDTH
+
+    viewer = _open(display, *args, size="1024x768") if args else _open(display)
+    try:
+        window = viewer_window(display, viewer)
+        xdo(display, "windowfocus", "--sync", window, check=False)
+        image = settled_frame(display, window)
+        edge = PANEL_WIDTH + EDGE  # the panel's border drawn over the view's first column
+        (x0, y0, x1, y1), _ = _silhouette(image, (edge, image.shape[1]))
+        assert x0 > edge and x1 < image.shape[1] - 2, (x0, x1)
+        assert y0 > 1 and y1 < image.shape[0] - 2, (y0, y1)
+        xdo(display, "key", "--window", window, "Tab")
+        image = settled_frame(display, window, unlike=image)
+        _, (cx, cy) = _silhouette(image, (0, image.shape[1]))
+        w, h = image.shape[1], image.shape[0]
+        assert abs(cx - w / 2) <= CENTRED * w and abs(cy - h / 2) <= CENTRED * w, (cx, cy)
+    finally:
+        err = stop(viewer)
+    assert "Traceback" not in err
+
+
+def _viewer_of(display, monkeypatch, scene, **kwargs):
+    monkeypatch.setenv("DISPLAY", display)
+    from phongview.ui.viewer import Viewer
+
+    return Viewer(scene, None, None, **kwargs)
+
+
+def _orbit_in_process(viewer, dx=120, steps=6):
+    import glfw
+
+    viewer._on_cursor(viewer.window, 600.0, 300.0)
+    viewer._on_button(viewer.window, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+    for k in range(1, steps + 1):
+        viewer._on_cursor(viewer.window, 600.0 + dx * k / steps, 300.0 + 5 * k)
+        viewer.draw()
+    viewer._on_button(viewer.window, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+
+
+def test_f12_and_the_still_frame_are_render_of_the_saved_scene_byte_for_byte(
+        needs_gl, display, monkeypatch, tmp_path):
+    """With the panel shown: after an orbit, the frames drawn while moving are cheaper ones,
+    the frame after the motion stops is the full one, and it, F12's screenshot and
+    ``phongview render --scene`` of the Ctrl+S file are the same pixels."""
+    import json
+
+    from phongview.cli.main import main
+    from phongview.gl.uniforms import read_back
+    from phongview.ui.view3d import SETTLE_S
+
+    monkeypatch.chdir(tmp_path)
+    log = tmp_path / "frames.jsonl"
+    scene = phongview.load_scene(asset_dir() / "default.toml")
+    viewer = _viewer_of(display, monkeypatch, scene, size=(900, 600), frame_log=log)
+    try:
+        viewer.view.chooser.budget_ms = 0.001  # every moving frame below full
+        viewer.draw()
+        _orbit_in_process(viewer)
+        moving = [json.loads(line) for line in log.read_text().splitlines()[1:]]
+        assert moving and all(not r["full"] for r in moving if r["view"]), moving
+        time.sleep(SETTLE_S)
+        viewer.draw()
+        still = json.loads(log.read_text().splitlines()[-1])
+        assert still["view"] and still["full"] and still["msaa"] == 4
+        viewer.save_path = tmp_path / "saved.toml"
+        viewer.save()
+        viewer.screenshot()
+        with viewer.renderer.ctx:
+            shown = read_back(viewer.view.kept.target)
+        left, _, width, height = viewer.viewport()
+        assert left > 0 and (width, height) == (900 - left, 600)
+    finally:
+        viewer.close()
+    assert main(["render", "--scene", str(tmp_path / "saved.toml"), "-o",
+                 str(tmp_path / "cli.png")]) == 0
+    cli = np.asarray(Image.open(tmp_path / "cli.png").convert("RGBA"))
+    f12 = np.asarray(Image.open(tmp_path / "cow-screenshot.png").convert("RGBA"))
+    assert cli.shape == (height, width, 4)
+    assert np.array_equal(f12, cli), f"{(f12 != cli).any(-1).sum()} pixels differ"
+    assert np.array_equal(shown, cli), f"{(shown != cli).any(-1).sum()} pixels differ"
+
+
+def test_a_panel_only_frame_draws_no_scene_and_the_frame_log_says_so(
+        needs_gl, display, monkeypatch, tmp_path):
+    import json
+
+    log = tmp_path / "frames.jsonl"
+    scene = phongview.Scene.from_mesh(MODELS / "featuretype.STL")
+    viewer = _viewer_of(display, monkeypatch, scene, size=(800, 600), frame_log=log)
+    try:
+        for _ in range(4):
+            viewer.draw()
+        draws = viewer.renderer.draws
+        viewer.draw()  # nothing changed: the panel only
+        assert viewer.renderer.draws == draws
+    finally:
+        viewer.close()
+    records = [json.loads(line) for line in log.read_text().splitlines()]
+    assert len(records) == 5 and records[0]["view"] and not records[-1]["view"]
+    first = records[0]
+    for key in ("t", "ms", "width", "height", "faces", "msaa", "full", "level", "mesh_ms",
+                "resolve_ms", "panel_ms", "swap_ms"):
+        assert key in first, key
+    assert first["faces"] == 3476 and first["full"] and first["level"] == "full"
+    assert records[-1]["shown"] == "part"  # only the panel's windows copied to the screen
+    assert all(a["t"] < b["t"] for a, b in zip(records, records[1:], strict=False))
+
+
+def test_esc_closes_an_open_combo_list_and_only_that(needs_gl, display, monkeypatch):
+    import glfw
+    from imgui_bundle import imgui
+
+    scene = phongview.load_scene(asset_dir() / "default.toml")
+    viewer = _viewer_of(display, monkeypatch, scene, size=(1024, 768))
+    try:
+        for _ in range(3):
+            viewer.draw()
+        x0, y0, x1, y1 = viewer.state.rects["light 0 space"]
+        io = imgui.get_io()
+        # The pointer itself: ImGui's glfw backend reads it each frame of a focused window.
+        for event in (lambda: glfw.set_cursor_pos(viewer.window, (x0 + x1) / 2, (y0 + y1) / 2),
+                      lambda: io.add_mouse_button_event(0, True),
+                      lambda: io.add_mouse_button_event(0, False)):
+            event()  # one a frame: ImGui takes queued input a frame at a time
+            viewer.draw()
+            viewer.draw()
+        any_popup = imgui.PopupFlags_.any_popup_id | imgui.PopupFlags_.any_popup_level
+        assert imgui.is_popup_open("", any_popup), "the list did not open"
+        viewer._on_key(viewer.window, glfw.KEY_ESCAPE, 0, glfw.PRESS, 0)
+        viewer.draw()
+        viewer.draw()
+        assert not imgui.is_popup_open("", any_popup), "Esc left the list open"
+        assert not glfw.window_should_close(viewer.window), "Esc quit the viewer"
+    finally:
+        viewer.close()
+
+
+def test_the_panel_fits_a_1024x768_window(needs_gl, display, monkeypatch):
+    """Every light row's selectors inside the panel (the space list had been a 5-pixel
+    sliver at its edge)."""
+    from phongview.ui.panel import PANEL_WIDTH
+
+    scene = phongview.load_scene(asset_dir() / "default.toml")
+    viewer = _viewer_of(display, monkeypatch, scene, size=(1024, 768))
+    try:
+        for _ in range(3):
+            viewer.draw()
+        for i in range(len(scene.lights)):
+            for what in ("type", "space"):
+                x0, _, x1, _ = viewer.state.rects[f"light {i} {what}"]
+                assert x1 - x0 >= 60 and x1 <= PANEL_WIDTH - 8, (i, what, x0, x1)
     finally:
         viewer.close()

@@ -15,8 +15,10 @@ import numpy as np
 
 from phongview.geometry.mesh import Mesh, Surface
 
-#: The relative error (of the mesh's extent) the simplifier may take to reach its target.
-TARGET_ERROR = 0.01
+#: The relative error (of the mesh's extent) the simplifier may take to reach its target:
+#: none, the face budget decides (at 0.01 an 82k-face sphere stopped at 62k faces of a 10k
+#: target; the copy is only drawn while the camera moves).
+TARGET_ERROR = 1.0
 
 
 def can_simplify() -> bool:

@@ -69,6 +69,7 @@ class Viewer:
         self.state = PanelState()
         self.pending = FRAMES_AFTER_INPUT
         self.drag: str | None = None  # "orbit" or "pan" while a button is held
+        self.closing_popups = False  # Esc was pressed over an open list: closed next frame
         self.cursor = (0.0, 0.0)      # the last position the cursor events reported
         assert scene.mesh is not None
         mesh = load_mesh(scene.mesh)  # before the window: a bad file fails in one line
@@ -315,9 +316,13 @@ class Viewer:
         tab = key == glfw.KEY_TAB  # Tab always toggles, even with a widget focused
         if action != glfw.PRESS or (self._panel_has("want_capture_keyboard") and not tab):
             return
-        if self.show_panel and (imgui.is_any_item_active() or imgui.is_popup_open(
-                "", imgui.PopupFlags_.any_popup_id | imgui.PopupFlags_.any_popup_level)):
-            return  # an edit or a popup (a list, a colour picker): Esc closes it, not us
+        popup = self.show_panel and imgui.is_popup_open(
+            "", imgui.PopupFlags_.any_popup_id | imgui.PopupFlags_.any_popup_level)
+        if popup and key == glfw.KEY_ESCAPE:  # a list or a colour picker: Esc closes it
+            self.closing_popups = True  # (ImGui leaves a combo's list open on Esc)
+            return
+        if popup or (self.show_panel and imgui.is_any_item_active()):
+            return  # an edit or a popup: the key is theirs, not an action's
         action_for = self._keys().get((key, bool(mods & glfw.MOD_CONTROL)))
         if action_for is not None:
             action_for()
@@ -418,6 +423,9 @@ class Viewer:
         imgui.backends.opengl3_new_frame()
         imgui.backends.glfw_new_frame()
         imgui.new_frame()
+        if self.closing_popups:
+            imgui.internal.close_popups_except_modals()
+            self.closing_popups = False
         if self.show_panel:
             _, win_h = glfw.get_window_size(self.window)
             shown = dataclasses.replace(self.scene, camera=self.camera)  # its fov slider
