@@ -215,3 +215,30 @@ def test_a_view_whose_load_fails_makes_no_context(needs_gl, tmp_path):
     with pytest.raises(phongview.PhongviewError):
         phongview.show(tmp_path / "bad.obj")
     assert live_headless_contexts() == before
+
+
+def test_a_drag_draws_at_the_viewers_moving_level_and_release_draws_the_full_frame(
+        view, gl, monkeypatch):
+    """The viewer's rule and budget: with a budget no frame fits, the coarsest level, from
+    the simplified mesh (the face budget lowered under the model's 3,476 faces)."""
+    import time
+
+    from phongview.model.levels import SCALES
+    from phongview.ui import notebook
+
+    pytest.importorskip("meshoptimizer", reason="the viewer extra is not installed")
+    monkeypatch.setattr(notebook, "FACE_BUDGET", 1000)
+    view._chooser.budget_ms = 0.001
+    view.handle_event({"event_type": "pointer_down", "x": 50, "y": 40, "button": 1,
+                       "modifiers": ()})
+    sizes = []
+    for k in range(6):
+        view.handle_event({"event_type": "pointer_move", "x": 50 + 5 * k, "y": 40,
+                           "buttons": (1,), "modifiers": ()})
+        sizes.append(view._frame().shape[:2])
+        time.sleep(0.05)  # the simplified mesh, made on a thread
+    assert sizes[-1] == (max(1, round(90 * SCALES[-1])), max(1, round(120 * SCALES[-1])))
+    assert view.level.simplified and view._coarse.triangle_count <= 1000
+    view.handle_event({"event_type": "pointer_up", "x": 75, "y": 40, "button": 1,
+                       "modifiers": ()})
+    assert np.array_equal(view._frame(), gl.render(view.scene))  # the full frame

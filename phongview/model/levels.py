@@ -77,7 +77,12 @@ class LevelChooser:
     simplified: bool = False  # whether a simplified mesh is there to draw
     draws: dict[float, tuple[float, float]] = field(default_factory=dict)  # scale: (ms, when)
     rest_ms: float = 0.0  # the running time of a frame's other work
+    #: the scale of the first moving frame, before anything is measured
+    first: float = SCALES[0]
     current: float = SCALES[0]
+
+    def __post_init__(self) -> None:
+        self.current = self.first
 
     def moving(self, now: float) -> Level:
         """The level of the next moving frame."""
@@ -102,15 +107,15 @@ class LevelChooser:
         if own is not None and now - own[1] <= MEMORY_S:
             return self.rest_ms + own[0]
         base = self.draws.get(self.current)
-        if base is None:  # nothing measured yet: the finest first
-            return 0.0 if scale == SCALES[0] else math.inf
+        if base is None:  # nothing measured yet: the first scale
+            return 0.0 if scale == self.first else math.inf
         return self.rest_ms + base[0] * (scale / self.current) ** 2
 
     def forget(self) -> None:
         """A new mesh or size: what was measured no longer says anything."""
         self.draws.clear()
         self.rest_ms = 0.0
-        self.current = SCALES[0]
+        self.current = self.first
 
 
 def _smoothed(old: float, new: float) -> float:

@@ -4,7 +4,9 @@ the same ``Renderer`` (EGL, headless: it works on a remote server with no displa
 Built on jupyter_rfb (vispy's remote frame buffer, an anywidget) and ipywidgets controls: no
 frame protocol of ours. jupyter_rfb throttles frames (at most ``max_buffered_frames`` in
 flight), so a fast drag never queues more than it can draw; while the pointer is down the
-frames are drawn at half size without MSAA, and at full quality when it is released.
+frames are drawn at the viewer's moving level (``model.levels``: no MSAA, the finest
+resolution that the last frames' times fit in the 33 ms budget, a simplified mesh over the
+face budget), and at full quality when it is released.
 The state is a ``Scene``: ``.scene`` reads and sets it, ``.save(path)`` writes a scene file
 that ``phongview render --scene`` turns into the view's image, ``.snapshot()`` returns that
 image as an array (drawing it when no frame has been drawn since the last change, so it
@@ -24,11 +26,10 @@ import numpy as np
 
 from phongview.errors import PhongviewError
 from phongview.model.framing import nearest_axis
+from phongview.model.levels import FACE_BUDGET, FULL, LevelChooser
 from phongview.model.orbit import Orbit
 from phongview.scene.data import COLOR_SPACES, NORMALS_MODES, SHADING_MODES, Scene
 
-#: The interactive frame's scale while the pointer is down (full size when released).
-MOVING_SCALE = 0.5
 MAX_SHININESS = 10000.0
 #: The values the kernel gave a control that still count as echoes when they come back.
 ECHOES = 8
@@ -123,6 +124,12 @@ class NotebookView:
         self._last: tuple[float, float] = (0.0, 0.0)
         self._fresh: np.ndarray | None = None  # the full-quality image of the current scene
         self.frames_drawn = 0
+        # The moving frames' level, as the viewer's; from half size, as a frame also travels
+        # to the page (encoded, sent: time the render's does not count).
+        self._chooser = LevelChooser(first=0.5)
+        self.level = FULL  # the level of the last frame drawn mid-drag
+        self._coarse: Any = None  # the simplified mesh, once made
+        self._coarse_for: Any = None  # the mesh it is being made for
         # What the widgets hold of the view (show() releases the renderer if this fails).
         view = self._weak = cast(NotebookView, weakref.proxy(self))
 
@@ -201,14 +208,45 @@ class NotebookView:
 
     # -- drawing and input ---------------------------------------------------------------------
     def _frame(self) -> np.ndarray:
-        """What the canvas shows: the current scene, smaller and without MSAA mid-drag."""
+        """What the canvas shows: the current scene; mid-drag at the viewer's moving level,
+        chosen from the last frames' times against the same budget (``model.levels``):
+        without MSAA, smaller, and from a simplified mesh over the face budget."""
+        import time
+
         self.frames_drawn += 1
         if self._drag is None:
             return self.snapshot()
-        r = self._scene.render
-        moving = self._scene.with_settings(width=max(1, int(r.width * MOVING_SCALE)),
-                                           height=max(1, int(r.height * MOVING_SCALE)), msaa=0)
-        return np.asarray(self._renderer.render(moving, self._mesh))
+        self._start_simplifying()
+        now = time.monotonic()
+        self._chooser.simplified = self._coarse is not None
+        level = self._chooser.moving(now)
+        width, height = level.size(self._scene.render.width, self._scene.render.height)
+        moving = self._scene.with_settings(width=width, height=height, msaa=0)
+        mesh = self._coarse if level.simplified and self._coarse is not None else self._mesh
+        start = time.perf_counter()
+        image = np.asarray(self._renderer.render(moving, mesh))
+        ms = (time.perf_counter() - start) * 1000
+        self._chooser.measured(level, ms, ms, now)
+        self.level = level
+        return image
+
+    def _start_simplifying(self) -> None:
+        """The simplified copy of a mesh over the face budget, made once, on a thread."""
+        from phongview.geometry.simplify import can_simplify, simplified
+
+        mesh = self._mesh
+        if self._coarse_for is mesh or mesh.triangle_count <= FACE_BUDGET or not can_simplify():
+            return
+        self._coarse_for, self._coarse = mesh, None
+
+        def make() -> None:
+            coarse = simplified(mesh, FACE_BUDGET)
+            if self._coarse_for is mesh:
+                self._coarse = coarse
+
+        import threading
+
+        threading.Thread(target=make, daemon=True).start()
 
     def _orbit(self) -> Orbit:
         """The viewer's turntable orbit through the current camera."""
