@@ -63,8 +63,8 @@ def test_a_simplified_mesh_keeps_its_vertices_under_fewer_faces():
     import trimesh
 
     from phongview.geometry.simplify import simplified
-    from phongview.scene.data import InMemoryMesh, MeshSource
     from phongview.io.objects import mesh_from_memory
+    from phongview.scene.data import InMemoryMesh, MeshSource
 
     sphere = trimesh.creation.icosphere(subdivisions=6)  # 81,920 faces
     mesh = mesh_from_memory(MeshSource("sphere", data=InMemoryMesh(sphere)))

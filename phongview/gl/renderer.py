@@ -106,6 +106,10 @@ class Renderer:
         self._released = True
         with self.ctx:
             self._release_objects()
+            if not self._owns_context:  # another renderer goes on in this context: moderngl
+                # rebinds its last bound framebuffer (our released one) after creating one,
+                # which was GL_INVALID_OPERATION in that renderer's next new target
+                self.ctx.detect_framebuffer(0).use()
         if self._owns_context:
             release_headless_context(self.ctx)
 

@@ -11,7 +11,6 @@ import contextlib
 import ctypes
 import dataclasses
 import logging
-import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -40,6 +39,7 @@ from phongview.scene.options import SceneOptions
 from phongview.ui.panel import PANEL_WIDTH, PanelState, draw_panel
 from phongview.ui.swap import Rect, Swapper
 from phongview.ui.view3d import View3D
+from phongview.ui.window import PANEL_BACKDROP, create_window, title_of, window_size
 
 log = logging.getLogger("phongview")
 
@@ -47,10 +47,6 @@ FRAMES_AFTER_INPUT = 3
 SIGNAL_CHECK_S = 0.25  # how often an idle window wakes to see whether a signal came
 QUIT_CONFIRM_S = 5.0  # a second Esc within this many seconds quits with unsaved changes
 RECORD_FRAMES = 72  # a turntable from the viewer: 72 frames, 2.4 s at 30 fps
-NO_DISPLAY = ("no display to open a window on: use 'phongview render' to write images "
-              "headless, or run the viewer under Xvfb (xvfb-run phongview view) for testing")
-
-
 class Viewer:
     """One window, one scene. Keys and mouse gestures go through tables, not if-chains."""
 
@@ -73,7 +69,7 @@ class Viewer:
         self.cursor = (0.0, 0.0)      # the last position the cursor events reported
         assert scene.mesh is not None
         mesh = load_mesh(scene.mesh)  # before the window: a bad file fails in one line
-        self.window = _create_window(_title(scene), size or window_size(scene, show_panel))
+        self.window = create_window(title_of(scene), size or window_size(scene, show_panel))
         self.renderer = Renderer(attach_to_current_context())
         self.view = View3D(self.renderer, frame_log)
         self.swapper = Swapper(self.window)
@@ -172,7 +168,7 @@ class Viewer:
         self.home = self.camera = self._initial_camera()
         self.up_axis = nearest_axis(self.camera.up)
         self.saved = self.frame_scene()
-        glfw.set_window_title(self.window, _title(scene))
+        glfw.set_window_title(self.window, title_of(scene))
         self._say(f"loaded {path.name}")
 
     # -- actions (the key map) -------------------------------------------------------------
@@ -496,34 +492,9 @@ def _signals_noted(viewer: Viewer) -> contextlib.AbstractContextManager[None]:
     return signals_handled(note, ("SIGINT", "SIGTERM", "SIGHUP"))
 
 
-def _title(scene: Scene) -> str:
-    name = Path(scene.mesh.path).name if scene.mesh else "no mesh"
-    return f"phongview - {name}"
-
-
 def _stem(scene: Scene) -> str:
     assert scene.mesh is not None
     return mesh_stem(scene.mesh.path)
-
-
-def _create_window(title: str, size: tuple[int, int] = (1024, 768)) -> Any:
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise PhongviewError(NO_DISPLAY)
-    glfw.set_error_callback(lambda code, text: None)  # failures are reported below, once
-    if not glfw.init():
-        raise PhongviewError(NO_DISPLAY)
-    glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
-    glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
-    glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
-    glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
-    glfw.window_hint(glfw.SCALE_TO_MONITOR, True)  # HiDPI: framebuffer size != window size
-    window = glfw.create_window(*size, title, None, None)
-    if not window:
-        glfw.terminate()
-        raise PhongviewError("could not open an OpenGL 3.3 window (is the display's GL too old?)")
-    glfw.make_context_current(window)
-    glfw.swap_interval(1)
-    return window
 
 
 @dataclasses.dataclass(frozen=True)
@@ -535,23 +506,6 @@ class ViewerOptions:
     save: str | None = None
     hide_panel: bool = False
     frame_log: str | None = None  # a JSON line per drawn frame (View3D.record)
-
-
-#: Most of a screen a window opens at by itself: a scene's size beyond it is scaled down.
-MAX_WINDOW = (1600, 1000)
-#: The window's colour behind the panel (linear RGB, as the GL clears).
-PANEL_BACKDROP = (0.06, 0.06, 0.07)
-
-
-def window_size(scene: Scene, show_panel: bool) -> tuple[int, int]:
-    """The window a scene opens in without --size: its view at the scene's own size (so a
-    scene's camera is shown exactly as it renders), with the panel's strip beside it,
-    scaled down to fit ``MAX_WINDOW``."""
-    width, height = scene.render.width, scene.render.height
-    shrink = min(1.0, (MAX_WINDOW[0] - (PANEL_WIDTH if show_panel else 0)) / width,
-                 MAX_WINDOW[1] / height)
-    view = (max(1, round(width * shrink)), max(1, round(height * shrink)))
-    return (view[0] + (PANEL_WIDTH if show_panel else 0), view[1])
 
 
 def run_viewer(options: ViewerOptions) -> int:
