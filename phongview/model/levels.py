@@ -16,8 +16,10 @@ from dataclasses import dataclass, field
 
 #: The frame time a moving frame should fit (ms): 30 frames a second.
 BUDGET_MS = 33.0
-#: Meshes over this many faces are drawn from a simplified copy while the camera moves.
-FACE_BUDGET = 120_000
+#: Meshes over this many faces are drawn from a simplified copy of about as many while the
+#: camera moves (``bench --viewer``, the 1.31M-face sphere orbited at 1280x800: 24.8-26.6
+#: frames a second with a 120k-face copy, 33.3-35.3 with 50k, 34-37 with 25k).
+FACE_BUDGET = 50_000
 #: The resolutions tried while moving, as fractions of the view's, finest first.
 SCALES = (1.0, 0.5, 0.25, 0.125)
 #: A level's measured time counts for this long (s); after that it is predicted again from
