@@ -242,3 +242,11 @@ def test_a_drag_draws_at_the_viewers_moving_level_and_release_draws_the_full_fra
     view.handle_event({"event_type": "pointer_up", "x": 75, "y": 40, "button": 1,
                        "modifiers": ()})
     assert np.array_equal(view._frame(), gl.render(view.scene))  # the full frame
+
+
+def test_the_show_list_draws_one_term(view, gl):
+    show = next(w for w in view.controls.children if w.description == "show")
+    assert "diffuse" in show.options and "light:1" in show.options
+    show.value = "specular"
+    assert view.scene.render.show == "specular"
+    assert np.array_equal(view._frame(), gl.render(view.scene))

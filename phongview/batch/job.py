@@ -28,6 +28,7 @@ from phongview.errors import PhongviewError, first_line
 from phongview.io.atomic import TEMPORARY_SUFFIX, write_atomic
 from phongview.scene.data import Scene
 from phongview.scene.file import parse_scene, scene_to_toml
+from phongview.scene.terms import encoding_of
 
 DONE_MARKER = "cameras.json"  # written last: its presence means every output exists
 SETTINGS_FILE = ".phongview-settings"  # item_settings of the run that made the outputs
@@ -130,7 +131,7 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
         image, depth, normal = render_view(renderer, scene, mesh, camera, bool(job.aovs))
         if depth is not None and normal is not None:
             write_aovs(folder, name, job.aovs, depth, normal)
-        write_image(folder / f"{name}.png", image, scene.render.color_space,
+        write_image(folder / f"{name}.png", image, encoding_of(scene),
                     scene.render.transparent)
         records.append({"view": name, **camera_record(camera, mesh.view_bounds, w, h)})
         files.append(f"{name}.png")

@@ -9,6 +9,7 @@ from typing import Any
 from phongview.batch.run import BatchOptions, BatchSetupError, run_batch
 from phongview.cli.flags import scene_options
 from phongview.cli.messages import EXIT_ERROR, print_error
+from phongview.errors import UsageError
 
 #: What batch says of the shared flags in its own words (``flags.add_flags``).
 BATCH_OWN: dict[str, dict[str, Any]] = {
@@ -29,6 +30,10 @@ def batch_options(args: argparse.Namespace) -> BatchOptions:
 
 
 def cmd_batch(args: argparse.Namespace) -> int:
+    if args.show == "all":
+        print_error(UsageError("--show all writes each term beside the image: it is for "
+                               "phongview render (give batch one term)"))
+        return 2
     try:
         ok = run_batch(batch_options(args))
     except BatchSetupError as exc:  # what the command line asked for: a usage error

@@ -6,17 +6,20 @@ import argparse
 import logging
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from phongview.cli.flags import DEFAULT_FPS, DEFAULT_TURNS, resolve_scene, scene_options
 from phongview.cli.messages import SUCCESS
 from phongview.errors import PhongviewError, UsageError
 from phongview.io.surfaces import mesh_stem
 from phongview.io.video import MAX_FRAMES, check_frames
+from phongview.scene.terms import encoding_of
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from phongview.geometry.mesh import Mesh
-    from phongview.scene.data import MeshSource
+    from phongview.scene.data import MeshSource, Scene
 
 log = logging.getLogger("phongview")
 
@@ -141,14 +144,46 @@ def _render(args: argparse.Namespace) -> int:
                      renderer.ctx.info.get("GL_RENDERER", "?"))
         if renderer.software:  # one frame: bound llvmpipe's binned memory (SOFTWARE_BATCH)
             renderer.batch_triangles = SOFTWARE_BATCH
-        image = renderer.render(scene, mesh)
+        if args.terms:
+            image = _term_strip(renderer, scene, mesh)
+            scene = scene.with_settings(color_space="linear")  # the strip's own encoding
+        else:
+            image = renderer.render(scene, mesh)
+            if args.show == "all":
+                _write_terms(renderer, scene, mesh, output)
         drawn = time.perf_counter()
         log.info("drew %dx%d in %.2f s (programs and uploads included)", scene.render.width,
                  scene.render.height, drawn - made)
-    write_image(output, image, scene.render.color_space, scene.render.transparent)
+    write_image(output, image, encoding_of(scene), scene.render.transparent)
     log.info("encoded and wrote in %.2f s", time.perf_counter() - drawn)
     log.log(SUCCESS, "wrote %s", output)
     return 0
+
+
+def _term_strip(renderer: Any, scene: Scene, mesh: Mesh) -> np.ndarray:
+    """``--terms``: ambient + diffuse + specular = total, each tile the scene at the strip's
+    tile size in linear light, the total too (so that the tiles add up)."""
+    from phongview.io.strip import compose, tile_size
+    from phongview.scene.terms import TERMS, showing
+
+    width, height = scene.render.width, scene.render.height
+    tile_w, tile_h, _ = tile_size(width, height)
+    tile = scene.with_settings(width=tile_w, height=tile_h, color_space="linear")
+    tiles = [renderer.render(showing(tile, term), mesh) for term in (*TERMS, "total")]
+    background = tuple(int(round(min(max(c, 0.0), 1.0) * 255)) for c in scene.render.background)
+    return compose(tiles, width, (background[0], background[1], background[2]))
+
+
+def _write_terms(renderer: Any, scene: Scene, mesh: Mesh, output: Path) -> None:
+    """``--show all``: beside the total, each term as ``<name>.<term><suffix>``."""
+    from phongview.io.output import write_image
+    from phongview.scene.terms import TERMS, showing
+
+    for term in TERMS:
+        path = output.with_name(f"{output.stem}.{term}{output.suffix}")
+        write_image(path, renderer.render(showing(scene, term), mesh), "linear",
+                    scene.render.transparent)
+        log.log(SUCCESS, "wrote %s", path)
 
 
 def _no_alpha(output: Path, instead: str = ".png or .webp") -> None:
@@ -165,6 +200,8 @@ def check_output(path: Path) -> None:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
+    if args.show == "all":
+        raise UsageError("--show all writes each term to a file: it is for phongview render")
     if args.save:  # refused now, not when Ctrl+S is pressed after the work
         if Path(args.save).suffix.lower() != ".toml":
             raise UsageError(f"--save writes a scene file (.toml), got {args.save!r}")

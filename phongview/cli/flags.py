@@ -22,6 +22,7 @@ from phongview.scene.data import (
     Scene,
     as_color,
     as_samples,
+    as_shown,
     up_axis_name,
 )
 from phongview.scene.options import SceneOptions
@@ -159,6 +160,17 @@ def _as_typed(exc: PhongviewError, key: str, text: str) -> argparse.ArgumentType
     return argparse.ArgumentTypeError(f"{said}, got {text!r}")
 
 
+def shown(text: str) -> str:
+    """``--show``: a term the scene's rule names (``as_shown``), or all of them."""
+    if text == "all":
+        return text
+    try:
+        return as_shown("--show", text)
+    except SceneError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--show: ").replace(
+            " or light:N", ", light:N or all")) from None
+
+
 def gpus(text: str) -> float:
     """``--gpus-per-actor``: what Ray takes, a finite count of GPUs, 0 or more."""
     try:
@@ -201,6 +213,15 @@ FLAGS: dict[str, Flag] = {
         "type": degrees, "metavar": "DEG",
         "help": "split normals where faces meet at a sharper angle (default for meshes "
                 f"without stored normals: {DEFAULT_CREASE_ANGLE:g})"}),
+    "show": Flag(("--show",), {
+        "type": shown, "metavar": "TERM",
+        "help": "one term of the Phong model alone, in linear light: ambient, diffuse, "
+                "specular or light:N (light N's diffuse and specular); total (the default); "
+                "with render, all: the total, and each term beside it as <name>.<term>.png"}),
+    "terms": Flag(("--terms",), {
+        "action": "store_true",
+        "help": "write the model's sum as one labelled strip, ambient + diffuse + specular = "
+                "total (in linear light), laid out for the image's width"}),
     "view": Flag(("--view",), {"choices": VIEW_NAMES,
                                "help": "framing direction when there is no camera"}),
     "up": Flag(("--up",), {"type": up_axis_name, "choices": UP_AXIS_NAMES,
@@ -296,7 +317,7 @@ FLAGS: dict[str, Flag] = {
 
 #: The flags that make ``SceneOptions``: the same for render, view and batch.
 SCENE_FLAGS = ("mesh", "scene", "size", "msaa", "color_space", "background", "normals",
-               "crease_angle", "view", "up")
+               "crease_angle", "view", "up", "show")
 #: What a command may set of a flag for itself.
 OWN_KEYWORDS = frozenset({"help", "default", "required", "metavar"})
 
@@ -315,8 +336,11 @@ def add_flags(parser: argparse.ArgumentParser | Any, *names: str, **own: dict[st
 
 def scene_options(args: argparse.Namespace) -> SceneOptions:
     """The ``SceneOptions`` the parsed scene flags describe (a flag the command does not have
-    is None)."""
-    return SceneOptions(**{name: getattr(args, name, None) for name in SCENE_FLAGS})
+    is None; ``--show all`` is the render command's, which draws each term itself)."""
+    values = {name: getattr(args, name, None) for name in SCENE_FLAGS}
+    if values["show"] == "all":
+        values["show"] = None
+    return SceneOptions(**values)
 
 
 def resolve_scene(args: argparse.Namespace) -> Scene:

@@ -94,7 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action=_Version, nargs=0, help="print the version")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     render = sub.add_parser("render", help="render a scene or mesh to an image, headless")
-    add_flags(render, *SCENE_FLAGS, "output")
+    add_flags(render, *SCENE_FLAGS, "terms", "output")
     motion = render.add_argument_group("clips (a turntable or a camera path)")
     add_flags(motion, "turntable", "duration", "turns", "fps", "elevation", "path", "dither",
               "cameras_out")
@@ -103,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     batch = sub.add_parser("batch", help="render many meshes from many views (a dataset), on a "
                            "pool of worker processes")
     add_flags(batch, "inputs", "output", "scene", "size", "msaa", "color_space", "background",
-              "normals", "views", "orbit", "elevation", "seed", "workers",
+              "normals", "show", "views", "orbit", "elevation", "seed", "workers",
               "max_items_per_worker", "timeout", "aov", "overwrite", "ray", "gpus_per_actor",
               "device", **BATCH_OWN)
     bench = sub.add_parser("bench", help="benchmark run time against error (about 2.5 minutes)")

@@ -37,6 +37,7 @@ from phongview.model.transforms import clip_from_world, view_from_world, with_wo
 from phongview.model.variant import Variant, active_lights, variant_for
 from phongview.scene.data import Camera, Light, Material, Scene
 from phongview.scene.file import as_scene
+from phongview.scene.terms import term_scene
 
 if TYPE_CHECKING:
     import moderngl
@@ -255,6 +256,7 @@ class Renderer:
         colour); with MSAA, or flat shading, the AOVs from their own pass, as defined."""
         if settings or not isinstance(scene, Scene):
             scene = as_scene(scene, **settings)
+        scene = term_scene(scene)
         with self.ctx:
             if self.supported_samples(scene.render.msaa) > 1 or scene.render.shading == "flat":
                 return (self._render(scene, mesh), *self._aovs(scene, mesh))
@@ -292,6 +294,7 @@ class Renderer:
         return _depth_and_normal(target.output.read(components=4, dtype="f4"), w, h)
 
     def _render(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
+        scene = term_scene(scene)  # a term alone is its own scene (linear: a linear target)
         settings = scene.render
         target = self.target(settings.width, settings.height, settings.msaa,
                              settings.color_space == "srgb")
@@ -320,6 +323,7 @@ class Renderer:
         (``mesh_ms``, ``resolve_ms``): the viewer's frame log and ``bench --viewer``."""
         start = time.perf_counter()
         self.draws += 1
+        scene = term_scene(scene)  # render.show: one term of the model, as its own scene
         mesh = self._mesh_for(scene, mesh)
         uploaded = self.upload(mesh)
         srgb = scene.render.color_space == "srgb"

@@ -39,6 +39,7 @@ from phongview.scene.data import (
     Material,
     Scene,
 )
+from phongview.scene.terms import term_scene
 
 #: Candidate pixels evaluated per numpy batch (memory ~ 200 bytes each).
 BATCH_PIXELS = 1 << 21
@@ -253,7 +254,9 @@ def encode(linear: np.ndarray, color_space: str) -> np.ndarray:
 
 
 def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
-    """Render ``scene`` with ``mesh`` in float64. Slow but exact; MSAA is not modelled."""
+    """Render ``scene`` with ``mesh`` in float64. Slow but exact; MSAA is not modelled.
+    ``render.show`` other than ``total`` renders that term alone (``scene.terms``)."""
+    scene = term_scene(scene)
     width, height = scene.render.width, scene.render.height
     bounds = mesh.view_bounds
     camera = scene_camera(scene, bounds, mesh.view_points)

@@ -133,6 +133,20 @@ def as_choice(key: str, value: Any, choices: tuple[str, ...]) -> str:
     return str(value)
 
 
+#: What ``render.show`` names besides ``light:N``: the sum, or one term of it.
+SHOWN_TERMS = ("total", "ambient", "diffuse", "specular")
+
+
+def as_shown(key: str, value: Any) -> str:
+    """``total``, ``ambient``, ``diffuse``, ``specular`` or ``light:N`` (N a light's index,
+    checked against the scene's lights by ``Scene``)."""
+    if isinstance(value, str) and (value in SHOWN_TERMS or (
+            value.startswith("light:") and value[6:].isascii() and value[6:].isdigit())):
+        return value
+    raise SceneError(f"{key}: expected one of {', '.join(SHOWN_TERMS)} or light:N, got "
+                     f"{_shown(value)}")
+
+
 def as_bool(key: str, value: Any) -> bool:
     if not isinstance(value, bool):
         raise SceneError(f"{key}: expected true or false, got {value!r}")
@@ -344,6 +358,9 @@ class RenderSettings:
     two_sided: bool = True                  # back faces lit with the flipped normal
     shading: str = "phong"                  # phong (per fragment) | gouraud (per vertex) | flat
     transparent: bool = False               # the background's alpha 0: coverage in alpha
+    #: total | ambient | diffuse | specular | light:N: one term of the model alone, in
+    #: linear light (``scene.terms``)
+    show: str = "total"
 
     def __post_init__(self) -> None:
         _set(self, "width", as_number("render.width", self.width, low=1, high=16384, integer=True))
@@ -355,6 +372,7 @@ class RenderSettings:
         _set(self, "two_sided", as_bool("render.two_sided", self.two_sided))
         _set(self, "shading", as_choice("render.shading", self.shading, SHADING_MODES))
         _set(self, "transparent", as_bool("render.transparent", self.transparent))
+        _set(self, "show", as_shown("render.show", self.show))
 
 
 @dataclass(frozen=True, eq=False)
@@ -420,7 +438,7 @@ MESH_RENDER: dict[str, Any] = {"width": 800, "height": 600, "msaa": 4,
                                "background": (0.05, 0.05, 0.06), "color_space": "srgb",
                                "two_sided": True}
 _RENDER_KEYS = ("width", "height", "msaa", "background", "color_space", "two_sided", "shading",
-                "transparent")
+                "transparent", "show")
 _ARRAY_KEYS = ("normals", "colors", "uvs", "texture")
 
 
@@ -466,6 +484,11 @@ class Scene:
             if not isinstance(light, (DirectionalLight, PointLight)):
                 raise SceneError(f"light: expected a DirectionalLight or PointLight, got {light!r}")
         _set(self, "lights", lights)
+        show = self.render.show
+        if show.startswith("light:") and int(show[6:]) >= len(lights):
+            have = "no lights" if not lights else f"{len(lights)} light" + (
+                "s" if len(lights) > 1 else "") + f" (light:0 to light:{len(lights) - 1})"
+            raise SceneError(f"render.show: {show}, but the scene has {have}")
 
     @classmethod
     def from_mesh(cls, obj: Any, **settings: Any) -> Scene:

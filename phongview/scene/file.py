@@ -33,7 +33,7 @@ _TABLES: dict[str, tuple[type, tuple[str, ...]]] = {
     "camera": (Camera, ("position", "target", "up", "fov_y")),
     "framing": (Framing, ("view", "up")),
     "render": (RenderSettings, ("width", "height", "msaa", "background", "color_space",
-                                "two_sided", "shading", "transparent")),
+                                "two_sided", "shading", "transparent", "show")),
 }
 #: ``light_rig = true`` adds the camera rig to the [[light]] tables; ``false`` (or
 #: ``light = []``) leaves a scene without [[light]] unlit but for the ambient term. A scene
@@ -127,6 +127,8 @@ def scene_to_toml(scene: Scene, base_dir: Path) -> str:
         value = getattr(scene, name)
         if value is not None:
             document[name] = _fields(value, _TABLES[name][1])
+    if document["render"].get("show") == "total":  # the default: files stay as they were
+        del document["render"]["show"]
     # Always written, [] included: a file without [[light]] means the camera rig.
     document["light"] = [_fields(light, LIGHT_KEYS[light.type][1]) for light in scene.lights]
     return tomli_w.dumps(document)

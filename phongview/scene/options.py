@@ -37,6 +37,7 @@ class SceneOptions:
     crease_angle: float | None = None
     view: str | None = None
     up: str | None = None
+    show: str | None = None  # one term of the model alone (``scene.terms``)
 
     def resolve(self) -> Scene:
         """The scene: the file's (or the bundled default scene, or the mesh alone with its
@@ -84,6 +85,8 @@ class SceneOptions:
             render["msaa"] = self.msaa
         if self.color_space:
             render["color_space"] = self.color_space
+        if self.show:
+            render["show"] = self.show
         if self.background == "transparent":
             render["transparent"] = True
         elif self.background is not None:

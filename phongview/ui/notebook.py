@@ -28,7 +28,7 @@ from phongview.errors import PhongviewError
 from phongview.model.framing import nearest_axis
 from phongview.model.levels import FACE_BUDGET, FULL, LevelChooser
 from phongview.model.orbit import Orbit
-from phongview.scene.data import COLOR_SPACES, NORMALS_MODES, SHADING_MODES, Scene
+from phongview.scene.data import COLOR_SPACES, NORMALS_MODES, SHADING_MODES, SHOWN_TERMS, Scene
 
 MAX_SHININESS = 10000.0
 #: The values the kernel gave a control that still count as echoes when they come back.
@@ -373,7 +373,9 @@ class NotebookView:
             ("shading", SHADING_MODES, lambda scene: scene.render.shading,
              lambda v: view._change(shading=v)),
             ("colour", COLOR_SPACES, lambda scene: scene.render.color_space,
-             lambda v: view._change(color_space=v)))
+             lambda v: view._change(color_space=v)),
+            ("show", tuple(SHOWN_TERMS) + tuple(f"light:{i}" for i in range(len(s.lights))),
+             lambda scene: scene.render.show, lambda v: view._change(show=v)))
         for label, choices, read, apply in menus:
             rows.append(self._bind(ipywidgets.Dropdown(options=list(choices), value=read(s),
                                                        description=label), read, apply))

@@ -22,6 +22,7 @@ from phongview.scene.data import (
     LIGHT_SPACES,
     NORMALS_MODES,
     SHADING_MODES,
+    SHOWN_TERMS,
     DirectionalLight,
     Light,
     Material,
@@ -168,6 +169,10 @@ def _lights(scene: Scene, state: PanelState) -> Scene:
     if imgui.button("Add light"):
         lights.append(DirectionalLight(direction=(-1.0, -1.0, -1.0)))
     if tuple(lights) != scene.lights:
+        show = scene.render.show
+        if show.startswith("light:") and int(show[6:]) >= len(lights):  # that light removed
+            scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render,
+                                                                          show="total"))
         scene = dataclasses.replace(scene, lights=tuple(lights))
     return scene
 
@@ -190,6 +195,11 @@ def _render(scene: Scene, state: PanelState) -> Scene:
     _remember(state, "shading")
     if changed:
         changes["shading"] = SHADING_MODES[shading]
+    terms = shown_choices(scene)
+    changed, term = imgui.combo("show", terms.index(r.show) if r.show in terms else 0, terms)
+    _remember(state, "show")
+    if changed:  # one term of the model alone, in linear light
+        changes["show"] = terms[term]
     changed, two_sided = imgui.checkbox("two-sided", r.two_sided)
     if changed:
         changes["two_sided"] = two_sided
@@ -212,6 +222,12 @@ def _render(scene: Scene, state: PanelState) -> Scene:
             scene = dataclasses.replace(scene, mesh=mesh)
         scene = _crease(scene, state)
     return scene
+
+
+def shown_choices(scene: Scene) -> list[str]:
+    """What the panel's (and the widget's) "show" list offers: the total, each term, and
+    each light's share."""
+    return [*SHOWN_TERMS, *(f"light:{i}" for i in range(len(scene.lights)))]
 
 
 def _crease(scene: Scene, state: PanelState) -> Scene:

@@ -25,6 +25,7 @@ from phongview.geometry.simplify import can_simplify, simplified
 from phongview.gl.renderer import Renderer
 from phongview.model.levels import FACE_BUDGET, FULL, Level, LevelChooser
 from phongview.scene.data import Scene
+from phongview.scene.terms import term_scene
 
 #: The camera counts as still once it has not moved for this long (s): a wheel's steps and
 #: a drag's pauses between events are motion, a held button over a still pointer is not.
@@ -139,6 +140,7 @@ class View3D:
 
     def _draw_scene(self, scene: Scene, mesh: Mesh, level: Level, split: dict[str, float]
                     ) -> tuple[Any, dict[str, Any]]:
+        scene = term_scene(scene)  # a term alone is drawn linear: a linear target
         r = scene.render
         width, height = level.size(r.width, r.height)
         msaa = r.msaa if level.msaa else 0

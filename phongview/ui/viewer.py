@@ -36,6 +36,7 @@ from phongview.report import SUCCESS, Stopped, signals_handled
 from phongview.scene.data import UP_AXIS_NAMES, Camera, Scene
 from phongview.scene.file import load_scene
 from phongview.scene.options import SceneOptions
+from phongview.scene.terms import encoding_of
 from phongview.ui.panel import PANEL_WIDTH, PanelState, draw_panel
 from phongview.ui.swap import Rect, Swapper
 from phongview.ui.view3d import View3D
@@ -213,7 +214,7 @@ class Viewer:
         path = Path.cwd() / f"{stem}-screenshot.png"
         try:
             scene = self.frame_scene()
-            write_image(path, self.renderer.render(scene, self.mesh), scene.render.color_space,
+            write_image(path, self.renderer.render(scene, self.mesh), encoding_of(scene),
                         scene.render.transparent)
             self._say(f"screenshot {path}", SUCCESS)
         except PhongviewError as exc:
