@@ -23,6 +23,7 @@ from phongview.scene.data import (
     PointLight,
     RenderSettings,
     Scene,
+    materials,
 )
 from phongview.scene.file import as_scene, default_scene, load_scene
 
@@ -30,7 +31,7 @@ __all__ = [
     "AmbientLight", "Camera", "ContextError", "DirectionalLight", "Framing", "Material",
     "MeshError", "MeshSource", "PhongviewError", "PointLight", "RenderSettings", "Renderer",
     "Scene", "SceneError", "load_scene", "render", "save_scene", "as_scene", "default_scene",
-    "InMemoryMesh", "turntable", "render_many", "show",
+    "InMemoryMesh", "turntable", "render_many", "show", "materials",
 ]
 register_notebook_display()
 __version__ = "0.1.0"

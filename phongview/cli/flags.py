@@ -26,6 +26,7 @@ from phongview.scene.data import (
     up_axis_name,
 )
 from phongview.scene.options import SceneOptions
+from phongview.scene.presets import preset_fields
 
 
 def number(text: str) -> float:
@@ -171,6 +172,15 @@ def shown(text: str) -> str:
             " or light:N", ", light:N or all")) from None
 
 
+def material_name(text: str) -> str:
+    """``--material``: a preset's name, the nearest ones named for a mistake."""
+    try:
+        preset_fields(text, "--material")
+    except SceneError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--material: ")) from None
+    return text
+
+
 def gpus(text: str) -> float:
     """``--gpus-per-actor``: what Ray takes, a finite count of GPUs, 0 or more."""
     try:
@@ -218,6 +228,11 @@ FLAGS: dict[str, Flag] = {
         "help": "one term of the Phong model alone, in linear light: ambient, diffuse, "
                 "specular or light:N (light N's diffuse and specular); total (the default); "
                 "with render, all: the total, and each term beside it as <name>.<term>.png"}),
+    "material": Flag(("--material",), {
+        "type": material_name, "metavar": "NAME",
+        "help": "a named Phong material over the file's: brass, bronze, chrome, copper, gold, "
+                "silver, pewter, jade, obsidian, pearl, ruby, emerald, {black,white,red,green,"
+                "blue,yellow} {plastic,rubber}, metal, plastic (quote a name with a space)"}),
     "terms": Flag(("--terms",), {
         "action": "store_true",
         "help": "write the model's sum as one labelled strip, ambient + diffuse + specular = "
@@ -317,7 +332,7 @@ FLAGS: dict[str, Flag] = {
 
 #: The flags that make ``SceneOptions``: the same for render, view and batch.
 SCENE_FLAGS = ("mesh", "scene", "size", "msaa", "color_space", "background", "normals",
-               "crease_angle", "view", "up", "show")
+               "crease_angle", "view", "up", "show", "material")
 #: What a command may set of a flag for itself.
 OWN_KEYWORDS = frozenset({"help", "default", "required", "metavar"})
 

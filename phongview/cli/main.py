@@ -103,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     batch = sub.add_parser("batch", help="render many meshes from many views (a dataset), on a "
                            "pool of worker processes")
     add_flags(batch, "inputs", "output", "scene", "size", "msaa", "color_space", "background",
-              "normals", "show", "views", "orbit", "elevation", "seed", "workers",
+              "normals", "show", "material", "views", "orbit", "elevation", "seed", "workers",
               "max_items_per_worker", "timeout", "aov", "overwrite", "ray", "gpus_per_actor",
               "device", **BATCH_OWN)
     bench = sub.add_parser("bench", help="benchmark run time against error (about 2.5 minutes)")

@@ -19,6 +19,7 @@ from typing import Any, Literal
 import numpy as np
 
 from phongview.errors import SceneError
+from phongview.scene.presets import PRESETS, preset_fields
 
 Vec3 = tuple[float, float, float]
 Color = tuple[float, float, float]
@@ -182,6 +183,27 @@ class Material:
         """This material's given values, falling back to ``base`` for the rest."""
         return Material(*(getattr(base, n) if getattr(self, n) is None else getattr(self, n)
                           for n in ("ambient", "diffuse", "specular", "shininess")))
+
+
+def material_preset(name: str, key: str = "material", **overrides: Any) -> Material:
+    """The named Phong material (``scene.presets``: brass, gold, ruby, red plastic, metal,
+    ...), with ``overrides`` of its fields."""
+    return Material(**{**preset_fields(name, key), **overrides})
+
+
+def materials() -> dict[str, Material]:
+    """Every material preset by name (``phongview.materials()``), in the table's order."""
+    return {name: material_preset(name) for name in PRESETS}
+
+
+_NAMED: dict[Material, str] = {}
+
+
+def preset_name(material: Material) -> str | None:
+    """The preset that ``material`` is, if it is one."""
+    if not _NAMED:
+        _NAMED.update({m: name for name, m in materials().items()})
+    return _NAMED.get(material)
 
 
 #: What a mesh without a material of its own is lit with.
@@ -526,6 +548,8 @@ class Scene:
             scene = replace(scene, framing=framing, camera=None)
         if "material" in settings:
             material = settings.pop("material")
+            if isinstance(material, str):  # a preset's name
+                material = material_preset(material)
             scene = replace(scene, material=_from_fields(Material, "material", material)
                             if isinstance(material, dict) else material)
         if "camera" in settings:

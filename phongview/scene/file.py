@@ -23,6 +23,7 @@ from phongview.scene.data import (
     as_bool,
     check_keys,
     light_from_table,
+    material_preset,
 )
 
 # table -> (constructor, keys it accepts)
@@ -57,9 +58,16 @@ def parse_scene(data: dict[str, Any], base_dir: Path) -> Scene:
     """Validate a parsed TOML document into a ``Scene``; relative paths are against base_dir."""
     check_keys("", data, _TOP_KEYS)
     parts: dict[str, Any] = {}
+    if isinstance(data.get("material"), str):  # material = "gold": a preset's name
+        data = {**data, "material": {"preset": data["material"]}}
     for name, (cls, keys) in _TABLES.items():
         if name in data:
             table = _table(name, data[name])
+            if name == "material" and "preset" in table:  # a preset, the keys beside it over
+                check_keys(name, table, (*keys, "preset"))
+                parts[name] = material_preset(table["preset"], "material.preset", **{
+                    k: v for k, v in table.items() if k != "preset"})
+                continue
             check_keys(name, table, keys)
             for key in _REQUIRED.get(name, ()):
                 if key not in table:

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from phongview.errors import UsageError
-from phongview.scene.data import Framing, MeshSource, Scene
+from phongview.scene.data import Framing, MeshSource, Scene, material_preset
 
 Background = tuple[float, float, float] | str  # linear RGB, or "transparent"
 
@@ -38,6 +38,7 @@ class SceneOptions:
     view: str | None = None
     up: str | None = None
     show: str | None = None  # one term of the model alone (``scene.terms``)
+    material: str | None = None  # a preset's name (``scene.presets``), over the file's
 
     def resolve(self) -> Scene:
         """The scene: the file's (or the bundled default scene, or the mesh alone with its
@@ -69,6 +70,9 @@ class SceneOptions:
             if self.crease_angle is not None:
                 mesh = dataclasses.replace(mesh, crease_angle=self.crease_angle)
             scene = dataclasses.replace(scene, mesh=mesh)
+        if self.material:
+            scene = dataclasses.replace(scene, material=material_preset(self.material,
+                                                                        "--material"))
         if self.view or self.up:  # asked for: they replace a scene's own camera, not lose to it
             framing = Framing(view=self.view or scene.framing.view,
                               up=self.up or scene.framing.up)

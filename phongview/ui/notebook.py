@@ -28,7 +28,17 @@ from phongview.errors import PhongviewError
 from phongview.model.framing import nearest_axis
 from phongview.model.levels import FACE_BUDGET, FULL, LevelChooser
 from phongview.model.orbit import Orbit
-from phongview.scene.data import COLOR_SPACES, NORMALS_MODES, SHADING_MODES, SHOWN_TERMS, Scene
+from phongview.scene.data import (
+    COLOR_SPACES,
+    NORMALS_MODES,
+    SHADING_MODES,
+    SHOWN_TERMS,
+    Material,
+    Scene,
+    material_preset,
+    preset_name,
+)
+from phongview.scene.presets import PRESETS
 
 MAX_SHININESS = 10000.0
 #: The values the kernel gave a control that still count as echoes when they come back.
@@ -345,9 +355,16 @@ class NotebookView:
         def term(name: str) -> Callable[[Scene], Any]:
             return lambda scene: getattr(view._material(scene), name)
 
-        rows = [colour(label, term(name), material(name))
-                for name, label in (("ambient", "k_a"), ("diffuse", "k_d"),
-                                    ("specular", "k_s"))]
+        def named(scene: Scene) -> str:
+            return preset_name(scene.material) or "-"
+
+        presets = ipywidgets.Dropdown(options=["-", *PRESETS], value=named(s),
+                                      description="preset")
+        rows = [self._bind(presets, named, lambda v: view._change(
+            material=material_preset(v) if v != "-" else Material()))]
+        rows += [colour(label, term(name), material(name))
+                 for name, label in (("ambient", "k_a"), ("diffuse", "k_d"),
+                                     ("specular", "k_s"))]
 
         def shininess(scene: Scene) -> float:
             return max(view._material(scene).shininess or 1.0, 1.0)

@@ -28,7 +28,10 @@ from phongview.scene.data import (
     Material,
     PointLight,
     Scene,
+    material_preset,
+    preset_name,
 )
+from phongview.scene.presets import PRESETS
 
 MSAA_CHOICES = (0, 2, 4, 8)
 MAX_SHININESS = 10000.0
@@ -84,6 +87,14 @@ def _material(scene: Scene, state: PanelState) -> Scene:
     if state.file_materials > 1:  # the scene's material is one override over all of them
         imgui.text_wrapped(f"the file has {state.file_materials} materials: shown is the "
                            "first; an edited value applies to every surface")
+    names = ["(the file's)", *PRESETS]
+    named = preset_name(scene.material)
+    current = names.index(named) if named else 0
+    changed, chosen = imgui.combo("preset", current, names)
+    _remember(state, "preset")
+    if changed:  # a named material replaces every field; the first entry, the file's own
+        return dataclasses.replace(scene, material=material_preset(names[chosen]) if chosen
+                                   else Material())
     changes: dict[str, Any] = {}
     for name, label in (("ambient", "k_a ambient"), ("diffuse", "k_d diffuse"),
                         ("specular", "k_s specular")):
