@@ -21,6 +21,11 @@
 #ifndef USE_SPECULAR
 #define USE_SPECULAR 1
 #endif
+// Blinn's lobe max(N.H, 0)^alpha', H = normalize(L + V), instead of Phong's; the CPU gives
+// u_shininess the exponent of the same highlight width (phongview/model/lobes.py).
+#ifndef SPECULAR_BLINN
+#define SPECULAR_BLINN 0
+#endif
 
 struct DirectionalLight {
     vec4 to_light;  // xyz = L = -normalize(direction)
@@ -64,9 +69,16 @@ void add_light(inout LightSum sum, vec3 N, vec3 L, vec3 V, vec3 i_d, vec3 i_s) {
     sum.diffuse += i_d * n_dot_l;
 #endif
 #if USE_SPECULAR
+#if SPECULAR_BLINN
+    vec3 h = L + V;
+    float h2 = dot(h, h);  // zero where the light is exactly behind the viewer
+    float n_dot_h = h2 > 0.0 ? max(dot(N, h) * inversesqrt(h2), 0.0) : 0.0;
+    sum.specular += i_s * phong_power(n_dot_h, u_shininess);
+#else
     vec3 R = 2.0 * n_dot_l * N - L;
     float r_dot_v = max(dot(R, V), 0.0);
     sum.specular += i_s * phong_power(r_dot_v, u_shininess);
+#endif
 #endif
 }
 

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 
 from phongview.gl import gpu
+from phongview.model.lobes import blinn_exponent
 from phongview.scene.data import DirectionalLight, Light, Material, Scene
 
 if TYPE_CHECKING:
@@ -47,7 +48,9 @@ def surface_uniforms(material: Material, scene: Scene, clip_from_render: np.ndar
         "u_ambient_term": tuple(ambient_term),
         "u_diffuse": material.diffuse,
         "u_specular": material.specular,
-        "u_shininess": material.shininess,
+        # Blinn's N.H lobe takes the exponent of Phong's highlight width (model.lobes).
+        "u_shininess": blinn_exponent(material.shininess or 0.0)
+        if scene.render.shading == "blinn" else material.shininess,
     }
 
 

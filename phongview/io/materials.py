@@ -29,6 +29,7 @@ import numpy as np
 from phongview.errors import first_line
 from phongview.geometry.mesh import Texture
 from phongview.model.color import srgb_to_linear
+from phongview.model.lobes import phong_exponent
 from phongview.scene.data import DEFAULT_MATERIAL, Material
 
 #: Largest texture side we upload; bigger images are refused with a warning (plain k_d).
@@ -322,24 +323,6 @@ _MATERIAL_KEYS = ("ambient", "diffuse", "specular", "shininess")
 def mtl_material(mtl: dict[str, dict[str, Any]], name: str) -> Material:
     """The Phong values the MTL wrote for material ``name`` (unset ones stay None)."""
     return Material(**{k: v for k, v in mtl.get(name, {}).items() if k in _MATERIAL_KEYS})
-
-
-def phong_exponent(blinn_exponent: float) -> float:
-    """The R.V exponent whose highlight has the half-maximum width of the N.H lobe
-    ``max(N.H, 0)^blinn_exponent`` (0 where no R.V lobe is that wide).
-
-    Move V away from the mirror direction R by an angle d in the plane of incidence: H turns
-    from N by d / 2, so the Blinn lobe is cos(d / 2)^b and the Phong lobe cos(d)^p. Equal at
-    half maximum: d = 2 acos(2^(-1/b)) and p = -ln 2 / ln cos d. For narrow lobes
-    cos^n(x) ~ exp(-n x^2 / 2), so p ~ b / 4: the angle to R is twice the angle to H, and
-    applying a Blinn exponent to R.V would make every highlight half as wide.
-    """
-    if blinn_exponent <= 0.0:
-        return 0.0
-    d = 2.0 * math.acos(2.0 ** (-1.0 / blinn_exponent))
-    if d >= math.pi / 2:  # wider than any R.V lobe with p > 0 reaches
-        return 0.0
-    return -math.log(2.0) / math.log(math.cos(d))
 
 
 def pbr_to_phong(base: tuple[float, float, float], metallic: float, roughness: float) -> Material:

@@ -6,6 +6,9 @@ project (clip_from_world) -> rasterise at pixel centres -> interpolate perspecti
 
     I = k_a i_a + sum_lights k_d i_d max(N.L, 0) + k_s i_s max(R.V, 0)^alpha
 
+(``shading = "blinn"``: max(N.H, 0)^alpha' for the lobe, H = normalize(L + V), alpha' the
+exponent of the same highlight width, ``model.lobes``.)
+
 N (the interpolated normal, renormalised; flipped on back faces when two_sided), L (to the
 light: -normalize(direction), or normalize(position - P)), V = normalize(eye - P), and
 R = 2 (N.L) N - L are unit vectors pointing away from the surface. The specular term is zero
@@ -28,6 +31,7 @@ import numpy as np
 from phongview.geometry.mesh import Mesh, Surface
 from phongview.model.color import linear_to_srgb
 from phongview.model.framing import scene_camera
+from phongview.model.lobes import blinn_exponent
 from phongview.model.texturing import sample_texture, texture_lod
 from phongview.model.transforms import clip_from_world, with_world_lights
 from phongview.model.variant import active_lights
@@ -150,17 +154,23 @@ def _light_dirs(light: Light, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def light_sums(P: np.ndarray, N: np.ndarray, V: np.ndarray, lights: tuple[Light, ...],
-               shininess: float) -> tuple[np.ndarray, np.ndarray]:
-    """(sum i_d max(N.L,0), sum i_s max(R.V,0)^alpha [N.L > 0]), each (K, 3) float64."""
+               shininess: float, blinn: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(sum i_d max(N.L,0), sum i_s max(R.V,0)^alpha [N.L > 0]), each (K, 3) float64. With
+    ``blinn``, the lobe is Blinn's max(N.H, 0)^alpha' instead, H = normalize(L + V) (zero
+    where L + V is) and alpha' = ``lobes.blinn_exponent(alpha)``: the same highlight width."""
     diffuse = np.zeros_like(P)
     specular = np.zeros_like(P)
+    exponent = blinn_exponent(shininess) if blinn else shininess
     for light in lights:
         L, valid = _light_dirs(light, P)
         n_dot_l = np.einsum("ij,ij->i", N, L)
         lit = valid & (n_dot_l > 0)
-        R = 2.0 * n_dot_l[:, None] * N - L
-        r_dot_v = np.maximum(np.einsum("ij,ij->i", R, V), 0.0)
-        power = np.ones_like(r_dot_v) if shininess == 0 else r_dot_v ** shininess
+        if blinn:
+            lobe = np.maximum(np.einsum("ij,ij->i", N, _unit(L + V)), 0.0)
+        else:
+            R = 2.0 * n_dot_l[:, None] * N - L
+            lobe = np.maximum(np.einsum("ij,ij->i", R, V), 0.0)
+        power = np.ones_like(lobe) if exponent == 0 else lobe ** exponent
         diffuse += np.where(lit, n_dot_l, 0.0)[:, None] * np.asarray(light.diffuse)
         specular += np.where(lit, power, 0.0)[:, None] * np.asarray(light.specular)
     return diffuse, specular
@@ -212,7 +222,8 @@ def _shade_surface(scene: Scene, surface: Surface, material: Material, tri: np.n
         diffuse, specular = _gouraud(surface, corner_ids, alpha, flip, eye, lights, material)
     else:
         N = np.where(flip, -N, N)
-        diffuse, specular = light_sums(P, N, V, lights, material.shininess or 0.0)
+        diffuse, specular = light_sums(P, N, V, lights, material.shininess or 0.0,
+                                       blinn=shading == "blinn")
     albedo = np.ones_like(P)  # the texture and vertex colours: they modulate k_d and k_a
     if surface.texture is not None and surface.uvs is not None:
         albedo *= sample_texture(surface.texture.image,

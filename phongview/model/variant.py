@@ -41,7 +41,7 @@ class Variant:
     texture: bool = False
     vertex_colors: bool = False
     two_sided: bool = True
-    shading: str = "phong"       # phong | gouraud | flat
+    shading: str = "phong"       # phong | blinn | gouraud | flat
     output_srgb: bool = True     # encode in the shader (else write linear)
     clamp_output: bool = True    # clamp to [0, 1] (off only for float read-back in tests)
     aov_output: bool = False     # also write the AOVs (normal, depth) to a second target
@@ -56,7 +56,8 @@ class Variant:
             "USE_TEXTURE": int(self.texture),
             "USE_VERTEX_COLOR": int(self.vertex_colors),
             "TWO_SIDED": int(self.two_sided),
-            "SHADING_PHONG": int(self.shading == "phong"),
+            "SHADING_PHONG": int(self.shading in ("phong", "blinn")),
+            "SPECULAR_BLINN": int(self.shading == "blinn"),
             "SHADING_GOURAUD": int(self.shading == "gouraud"),
             "SHADING_FLAT": int(self.shading == "flat"),
             "OUTPUT_SRGB": int(self.output_srgb),

@@ -26,7 +26,8 @@ Color = tuple[float, float, float]
 
 NORMALS_MODES = ("auto", "smooth", "flat")
 COLOR_SPACES = ("srgb", "linear")
-SHADING_MODES = ("phong", "gouraud", "flat")
+#: phong (per fragment) | blinn (per fragment, N.H: model.lobes) | gouraud (per vertex) | flat
+SHADING_MODES = ("phong", "blinn", "gouraud", "flat")
 LIGHT_TYPES = ("directional", "point")
 #: Where a light's direction or position is given: the world, or the camera's view space
 #: (x right, y up, z towards the viewer), so that it moves with the camera.
