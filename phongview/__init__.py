@@ -31,7 +31,7 @@ __all__ = [
     "AmbientLight", "Camera", "ContextError", "DirectionalLight", "Framing", "Material",
     "MeshError", "MeshSource", "PhongviewError", "PointLight", "RenderSettings", "Renderer",
     "Scene", "SceneError", "load_scene", "render", "save_scene", "as_scene", "default_scene",
-    "InMemoryMesh", "turntable", "render_many", "show", "materials",
+    "InMemoryMesh", "turntable", "render_many", "show", "materials", "probe",
 ]
 register_notebook_display()
 __version__ = "0.1.0"
@@ -48,6 +48,10 @@ def __getattr__(name: str) -> object:
         from phongview.ui.notebook import show
 
         return show
+    if name == "probe":
+        from phongview.api.probe import probe
+
+        return probe
     if name == "render_many":
         from phongview.batch.many import render_many
 

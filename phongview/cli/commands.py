@@ -238,6 +238,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
         return 0
     if args.pyrender_python:
         raise UsageError("--pyrender-python goes with --batch")
+    if args.json == "-":
+        raise UsageError("bench's --json takes the file to write")
     if args.viewer:
         if args.json:
             check_output(Path(args.json))
@@ -252,8 +254,54 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         print(report(run_clip_bench(runs=1 if args.quick else 3)))
         return 0
+    if args.json == "-":
+        raise UsageError("bench's --json takes the file to write")
     for destination in (args.json, args.plot):  # refused now, not after two minutes' run
         if destination:
             check_output(Path(destination))
     only = tuple(args.only) if args.only else ("goal", "accuracy", "scaling", "skips")
     return run_bench(quick=args.quick, json_path=args.json, plot_path=args.plot, only=only)
+
+
+def cmd_probe(args: argparse.Namespace) -> int:
+    """``phongview probe``: the model at ``--pixel``, as lines or as JSON."""
+    import json
+
+    from phongview.api.probe import probe
+
+    if args.show == "all":
+        raise UsageError("--show all is for phongview render: probe one term, or the total")
+    scene = resolve_scene(args)
+    if args.json not in (None, "-"):
+        check_output(Path(args.json))
+    found = probe(scene, *args.pixel)
+    if args.json is None:
+        print(probe_lines(found))
+    elif args.json == "-":
+        print(json.dumps(found.record(), indent=1))
+    else:
+        from phongview.io.atomic import write_atomic
+
+        write_atomic(Path(args.json), json.dumps(found.record(), indent=1).encode())
+        log.log(SUCCESS, "wrote %s", args.json)
+    return 0
+
+
+def probe_lines(found: Any) -> str:
+    """A probe as a person reads it: a line a quantity, each light's block indented."""
+    def v(values: Any) -> str:
+        return "(" + ", ".join(f"{float(c):.6g}" for c in values) + ")"
+
+    lines = [f"pixel {found.pixel[0]},{found.pixel[1]}: point {v(found.point)}, triangle "
+             f"{found.triangle} (surface {found.surface}), barycentric {v(found.barycentric)}",
+             f"N {v(found.N)}  V {v(found.V)}  exponent {found.shininess:.6g}",
+             f"ambient k_a i_a {v(found.ambient)}"]
+    for light in found.lights:
+        gate = "" if light.gated else "  (N.L <= 0: no highlight)"
+        lines += [f"light {light.index}: L {v(light.L)}  R {v(light.lobe_vector)}",
+                  f"  N.L {light.n_dot_l:.6g}  R.V {light.lobe_dot:.6g}  power "
+                  f"{light.power:.6g}{gate}",
+                  f"  diffuse {v(light.diffuse)}  specular {v(light.specular)}"]
+    lines += [f"total {v(found.total)}  clamped {v(found.clamped)}",
+              f"8-bit {found.encoded}  GL {found.gl}"]
+    return "\n".join(lines)

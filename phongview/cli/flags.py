@@ -172,6 +172,17 @@ def shown(text: str) -> str:
             " or light:N", ", light:N or all")) from None
 
 
+def pixel(text: str) -> tuple[int, int]:
+    """``--pixel X,Y``: a pixel's column and row, whole numbers from 0."""
+    try:
+        x, y = (integer(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y such as 320,240, got {text!r}") from None
+    if x < 0 or y < 0:
+        raise argparse.ArgumentTypeError(f"a pixel's column and row are 0 or more, got {text!r}")
+    return x, y
+
+
 def material_name(text: str) -> str:
     """``--material``: a preset's name, the nearest ones named for a mistake."""
     try:
@@ -263,6 +274,9 @@ FLAGS: dict[str, Flag] = {
     "dither": Flag(("--dither",), {"action": "store_true", "help": "dither a GIF's palette"}),
     "cameras_out": Flag(("--cameras-out",), {
         "metavar": "PATH", "help": "write each frame's camera here (JSON, as --path reads)"}),
+    # probe
+    "pixel": Flag(("--pixel",), {"type": pixel, "metavar": "X,Y", "required": True,
+                                 "help": "the pixel to probe: column, row (row 0 at the top)"}),
     # view
     "save": Flag(("--save",), {"help": "where Ctrl+S writes the scene"}),
     "hide_panel": Flag(("--hide-panel",), {"action": "store_true",
@@ -312,7 +326,8 @@ FLAGS: dict[str, Flag] = {
     # bench
     "quick": Flag(("--quick",), {"action": "store_true",
                                  "help": "a small run for CI (< 1 minute)"}),
-    "json": Flag(("--json",), {"help": "write one record per configuration to this file"}),
+    "json": Flag(("--json",), {"nargs": "?", "const": "-", "metavar": "FILE",
+                               "help": "write one record per configuration to this file"}),
     "plot": Flag(("--plot",), {"help": "draw frame time against error to this PNG"}),
     "only": Flag(("--only",), {"action": "append",
                                "choices": ("goal", "accuracy", "scaling", "skips"),

@@ -17,7 +17,7 @@ from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
 from phongview.cli.batch import BATCH_OWN, cmd_batch
-from phongview.cli.commands import cmd_bench, cmd_render, cmd_view
+from phongview.cli.commands import cmd_bench, cmd_probe, cmd_render, cmd_view
 from phongview.cli.flags import SCENE_FLAGS, add_flags
 from phongview.cli.messages import (
     EXIT_ERROR,
@@ -98,6 +98,10 @@ def build_parser() -> argparse.ArgumentParser:
     motion = render.add_argument_group("clips (a turntable or a camera path)")
     add_flags(motion, "turntable", "duration", "turns", "fps", "elevation", "path", "dither",
               "cameras_out")
+    probe = sub.add_parser("probe", help="the Phong model at one pixel: the point, N, V, each "
+                           "light's L, R, dot products and terms, from the float64 reference")
+    add_flags(probe, *SCENE_FLAGS, "pixel", "json", json={
+        "help": "the probe as JSON: on stdout, or into FILE"})
     view = sub.add_parser("view", help="open an interactive window")
     add_flags(view, *SCENE_FLAGS, "save", "hide_panel", "frame_log")
     batch = sub.add_parser("batch", help="render many meshes from many views (a dataset), on a "
@@ -109,7 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="benchmark run time against error (about 2.5 minutes)")
     add_flags(bench, "quick", "json", "plot", "only", "batch", "pyrender_python", "clips",
               "viewer")
-    for command in (render, view, bench, batch):
+    for command in (render, view, bench, batch, probe):
         loudness = command.add_mutually_exclusive_group()
         loudness.add_argument("-q", "--quiet", action="store_true",
                               help="print errors only (no warnings, no path written)")
@@ -129,6 +133,7 @@ def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.Argument
 
 COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
     "render": cmd_render, "view": cmd_view, "bench": cmd_bench, "batch": cmd_batch,
+    "probe": cmd_probe,
 }
 
 
