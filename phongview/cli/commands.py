@@ -144,7 +144,9 @@ def _render(args: argparse.Namespace) -> int:
                      renderer.ctx.info.get("GL_RENDERER", "?"))
         if renderer.software:  # one frame: bound llvmpipe's binned memory (SOFTWARE_BATCH)
             renderer.batch_triangles = SOFTWARE_BATCH
-        if args.terms:
+        if args.compare:
+            image = _compare(renderer, scene, mesh, args.compare)
+        elif args.terms:
             image = _term_strip(renderer, scene, mesh)
             scene = scene.with_settings(color_space="linear")  # the strip's own encoding
         else:
@@ -172,6 +174,16 @@ def _term_strip(renderer: Any, scene: Scene, mesh: Mesh) -> np.ndarray:
     tiles = [renderer.render(showing(tile, term), mesh) for term in (*TERMS, "total")]
     background = tuple(int(round(min(max(c, 0.0), 1.0) * 255)) for c in scene.render.background)
     return compose(tiles, width, (background[0], background[1], background[2]))
+
+
+def _compare(renderer: Any, scene: Scene, mesh: Mesh, modes: str) -> np.ndarray:
+    """``--compare``: the grid of the modes and their errors; the table on stdout."""
+    from phongview.bench.compare import compare, grid, parse_modes, table
+
+    results = compare(renderer, scene, mesh, parse_modes(modes))
+    print(table(results))
+    background = tuple(int(c) for c in results[0].image[0, 0, :3])
+    return grid(results, (background[0], background[1], background[2]))
 
 
 def _write_terms(renderer: Any, scene: Scene, mesh: Mesh, output: Path) -> None:

@@ -244,6 +244,11 @@ FLAGS: dict[str, Flag] = {
         "help": "a named Phong material over the file's: brass, bronze, chrome, copper, gold, "
                 "silver, pewter, jade, obsidian, pearl, ruby, emerald, {black,white,red,green,"
                 "blue,yellow} {plastic,rubber}, metal, plastic (quote a name with a space)"}),
+    "compare": Flag(("--compare",), {
+        "metavar": "MODES",
+        "help": "instead: these shading modes (such as flat,gouraud,phong,blinn) side by side, "
+                "each over its error against the float64 reference of Phong shading, with "
+                "their errors and frame times printed"}),
     "terms": Flag(("--terms",), {
         "action": "store_true",
         "help": "write the model's sum as one labelled strip, ambient + diffuse + specular = "

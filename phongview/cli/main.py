@@ -94,7 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action=_Version, nargs=0, help="print the version")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     render = sub.add_parser("render", help="render a scene or mesh to an image, headless")
-    add_flags(render, *SCENE_FLAGS, "terms", "output")
+    add_flags(render, *SCENE_FLAGS, "terms", "compare", "output")
     motion = render.add_argument_group("clips (a turntable or a camera path)")
     add_flags(motion, "turntable", "duration", "turns", "fps", "elevation", "path", "dither",
               "cameras_out")
