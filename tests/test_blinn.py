@@ -65,3 +65,20 @@ def test_blinn_in_a_scene_file_and_the_cli(tmp_path):
     path = tmp_path / "b.toml"
     path.write_text('[render]\nshading = "blinn"\n')
     assert phongview.load_scene(path).render.shading == "blinn"
+
+
+def test_compare_draws_each_mode_over_its_error_and_prints_the_table(gl):
+    from phongview.bench.compare import compare, grid, parse_modes, table
+
+    s = scene("srgb", size=(96, 72))
+    results = compare(gl, s, SPHERE, parse_modes("flat,gouraud,phong,blinn"))
+    by = {r.mode: r for r in results}
+    assert by["phong"].max_error <= BOUND_LSB  # the reference's own model, same samples
+    assert by["flat"].mean_error > by["gouraud"].mean_error > by["phong"].mean_error
+    assert by["blinn"].max_error > BOUND_LSB  # another lobe
+    sheet = grid(results, (0, 0, 0))
+    assert sheet.shape[1] == 4 * 96 and sheet.shape[0] > 2 * 72
+    text = table(results)
+    assert all(mode in text for mode in by) and "frame ms" in text
+    with pytest.raises(phongview.errors.UsageError, match="--compare: expected shading"):
+        parse_modes("phong,glossy")
