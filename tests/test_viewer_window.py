@@ -732,3 +732,43 @@ def test_the_panel_fits_a_1024x768_window(needs_gl, display, monkeypatch):
                 assert x1 - x0 >= 60 and x1 <= PANEL_WIDTH - 8, (i, what, x0, x1)
     finally:
         viewer.close()
+
+
+def test_a_click_on_the_model_probes_the_point_under_it(needs_gl, display, monkeypatch):
+    """A plane seen at an angle: the probed point is where the ray through the clicked
+    pixel's centre meets it, within 1e-6 of the model's extent; the panel lists it and the
+    arrows are drawn."""
+    import glfw
+
+    from phongview.geometry import shapes
+    from phongview.model.transforms import clip_from_world
+
+    plane = shapes.plane(size=4.0, divisions=4).surfaces[0]
+    camera = phongview.Camera(position=(0.3, -0.2, 3.0), target=(0.1, 0.05, 0.0))
+    scene = phongview.Scene.from_mesh((plane.positions, plane.indices), camera=camera)
+    viewer = _viewer_of(display, monkeypatch, scene, size=(900, 600))
+    try:
+        viewer.draw()
+        viewer._on_cursor(viewer.window, 610.0, 250.0)
+        viewer._on_button(viewer.window, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+        viewer._on_button(viewer.window, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+        viewer.draw()
+        found = viewer.probing.probe
+        frame = viewer.frame_scene()
+        left = viewer.viewport()[0]
+        assert found is not None and found.pixel == (610 - left, 250)
+        assert any("point" in line for line in viewer.state.probe)
+        assert viewer.renderer.ctx.error == "GL_NO_ERROR"
+        mesh = viewer.mesh
+    finally:
+        viewer.close()
+    w, h = frame.render.width, frame.render.height
+    x, y = found.pixel
+    ndc = np.array([(x + 0.5) / w * 2 - 1, 1 - (y + 0.5) / h * 2])
+    world_from_clip = np.linalg.inv(clip_from_world(frame.camera, mesh.view_bounds, w, h))
+    near, far = (world_from_clip @ np.r_[ndc, z, 1.0] for z in (-1.0, 1.0))
+    near, far = near[:3] / near[3], far[:3] / far[3]
+    t = near[2] / (near[2] - far[2])  # where the ray meets z = 0
+    expected = near + t * (far - near)
+    extent = np.linalg.norm(np.subtract(*mesh.view_bounds))
+    assert np.linalg.norm(np.asarray(found.point) - expected) <= 1e-6 * extent

@@ -288,7 +288,7 @@ def cmd_probe(args: argparse.Namespace) -> int:
         check_output(Path(args.json))
     found = probe(scene, *args.pixel)
     if args.json is None:
-        print(probe_lines(found))
+        print("\n".join(found.lines()))
     elif args.json == "-":
         print(json.dumps(found.record(), indent=1))
     else:
@@ -297,23 +297,3 @@ def cmd_probe(args: argparse.Namespace) -> int:
         write_atomic(Path(args.json), json.dumps(found.record(), indent=1).encode())
         log.log(SUCCESS, "wrote %s", args.json)
     return 0
-
-
-def probe_lines(found: Any) -> str:
-    """A probe as a person reads it: a line a quantity, each light's block indented."""
-    def v(values: Any) -> str:
-        return "(" + ", ".join(f"{float(c):.6g}" for c in values) + ")"
-
-    lines = [f"pixel {found.pixel[0]},{found.pixel[1]}: point {v(found.point)}, triangle "
-             f"{found.triangle} (surface {found.surface}), barycentric {v(found.barycentric)}",
-             f"N {v(found.N)}  V {v(found.V)}  exponent {found.shininess:.6g}",
-             f"ambient k_a i_a {v(found.ambient)}"]
-    for light in found.lights:
-        gate = "" if light.gated else "  (N.L <= 0: no highlight)"
-        lines += [f"light {light.index}: L {v(light.L)}  R {v(light.lobe_vector)}",
-                  f"  N.L {light.n_dot_l:.6g}  R.V {light.lobe_dot:.6g}  power "
-                  f"{light.power:.6g}{gate}",
-                  f"  diffuse {v(light.diffuse)}  specular {v(light.specular)}"]
-    lines += [f"total {v(found.total)}  clamped {v(found.clamped)}",
-              f"8-bit {found.encoded}  GL {found.gl}"]
-    return "\n".join(lines)

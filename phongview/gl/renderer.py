@@ -137,7 +137,8 @@ class Renderer:
     PROGRAMS: dict[str, tuple[str, str]] = {"phong": ("phong.vert", "phong.frag"),
                                             "resolve": ("resolve.vert", "resolve.frag"),
                                             "aov": ("aov.vert", "aov.frag"),
-                                            "present": ("resolve.vert", "present.frag")}
+                                            "present": ("resolve.vert", "present.frag"),
+                                            "overlay": ("overlay.vert", "flat_color.frag")}
 
     def _program_for(self, kind: str, defines: dict[str, int]) -> moderngl.Program:
         key = (kind, tuple(sorted(defines.items())))
@@ -395,6 +396,25 @@ class Renderer:
         uniform(program, "u_viewport_origin").value = (float(viewport[0]), float(viewport[1]))
         uniform(program, "u_viewport_size").value = (float(viewport[2]), float(viewport[3]))
         self._resolve_vaos[program.glo].render(moderngl.TRIANGLES, vertices=3)
+
+    def draw_lines(self, lines: list[tuple[np.ndarray, tuple[float, float, float]]],
+                   viewport: tuple[int, int, int, int]) -> None:
+        """Line segments over what the bound framebuffer holds, no depth test: each entry
+        (clip-space ends (K, 2, 4) float64, a colour written as it is)."""
+        import moderngl
+
+        program = self._program_for("overlay", {})
+        self.ctx.viewport = viewport
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        for ends, color in lines:
+            buffer = self.ctx.buffer(np.ascontiguousarray(ends, dtype="f4").tobytes())
+            vao = self.ctx.vertex_array(program, [(buffer, "4f", "a_clip")])
+            try:
+                uniform(program, "u_color").value = color
+                vao.render(moderngl.LINES)
+            finally:
+                vao.release()
+                buffer.release()
 
     @staticmethod
     def _clear_color(scene: Scene, shader_encodes: bool) -> tuple[float, float, float]:

@@ -73,6 +73,26 @@ class Probe:
     #: the GL image's pixel there, read back (``phongview.probe``; None from the reference)
     gl: tuple[int, int, int] | None = None
 
+    def lines(self) -> list[str]:
+        """The probe as a person reads it: a line a quantity, each light's indented."""
+        def v(values: tuple[float, ...]) -> str:
+            return "(" + ", ".join(f"{float(c):.6g}" for c in values) + ")"
+
+        out = [f"pixel {self.pixel[0]},{self.pixel[1]}: point {v(self.point)}",
+               f"triangle {self.triangle} (surface {self.surface}), barycentric "
+               f"{v(self.barycentric)}",
+               f"N {v(self.N)}  V {v(self.V)}  exponent {self.shininess:.6g}",
+               f"ambient k_a i_a {v(self.ambient)}"]
+        for light in self.lights:
+            gate = "" if light.gated else "  (N.L <= 0: no highlight)"
+            out += [f"light {light.index}: L {v(light.L)}  R {v(light.lobe_vector)}",
+                    f"  N.L {light.n_dot_l:.6g}  R.V {light.lobe_dot:.6g}  power "
+                    f"{light.power:.6g}{gate}",
+                    f"  diffuse {v(light.diffuse)}  specular {v(light.specular)}"]
+        out += [f"total {v(self.total)}  clamped {v(self.clamped)}",
+                f"8-bit {self.encoded}" + ("" if self.gl is None else f"  GL {self.gl}")]
+        return out
+
     def record(self) -> dict[str, object]:
         """The probe as plain data (``phongview probe --json``)."""
         import dataclasses

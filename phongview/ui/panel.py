@@ -52,6 +52,7 @@ class PanelState:
     crease_edit: float | None = None  # the crease angle while its slider is dragged
     warnings: tuple[str, ...] = ()    # the loaded mesh's (skipped faces, missing textures)
     record_requested: bool = False    # the "record turntable" button was pressed
+    probe: list[str] = field(default_factory=list)  # the probed point's lines (model.probe)
     #: Screen rectangles (x0, y0, x1, y1) of the last frame's widgets, by label: for tests
     #: that drive the panel with mouse events, and for nothing else.
     rects: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
@@ -280,6 +281,11 @@ def draw_panel(scene: Scene, state: PanelState, height: float) -> Scene:
     imgui.pop_text_wrap_pos()
     if imgui.button("Record turntable (T)"):
         state.record_requested = True
+    if state.probe and imgui.collapsing_header("Probe (click the model)",
+                                               imgui.TreeNodeFlags_.default_open):
+        for line in state.probe:
+            imgui.text_wrapped(line)
+        _remember(state, "probe")
     for section in (lambda s: _material(s, state), _ambient, lambda s: _lights(s, state),
                     lambda s: _render(s, state)):
         scene = section(scene)

@@ -38,6 +38,7 @@ from phongview.scene.file import load_scene
 from phongview.scene.options import SceneOptions
 from phongview.scene.terms import encoding_of
 from phongview.ui.panel import PANEL_WIDTH, PanelState, draw_panel
+from phongview.ui.probing import CLICK_PX, ProbeView, draw_labels
 from phongview.ui.swap import Rect, Swapper
 from phongview.ui.view3d import View3D
 from phongview.ui.window import PANEL_BACKDROP, create_window, title_of, window_size
@@ -67,6 +68,8 @@ class Viewer:
         self.pending = FRAMES_AFTER_INPUT
         self.drag: str | None = None  # "orbit" or "pan" while a button is held
         self.closing_popups = False  # Esc was pressed over an open list: closed next frame
+        self.pressed_at: tuple[float, float] | None = None  # where a left press began
+        self.probing = ProbeView()  # what a click on the model probed
         self.cursor = (0.0, 0.0)      # the last position the cursor events reported
         assert scene.mesh is not None
         mesh = load_mesh(scene.mesh)  # before the window: a bad file fails in one line
@@ -327,10 +330,15 @@ class Viewer:
     def _on_button(self, window: Any, button: int, action: int, mods: int) -> None:
         self._wake()
         if action == glfw.RELEASE:
+            pressed, self.pressed_at = self.pressed_at, None
+            if (self.drag == "orbit" and pressed is not None
+                    and np.hypot(*np.subtract(self.cursor, pressed)) < CLICK_PX):
+                self.probe_click(*self.cursor)  # a click, not a drag: probe there
             self.drag = None
             return
         if self._panel_has("want_capture_mouse") or not self._over_view():
             return  # the mouse over the panel never moves the camera
+        self.pressed_at = self.cursor
         pan = button in (glfw.MOUSE_BUTTON_RIGHT, glfw.MOUSE_BUTTON_MIDDLE) or bool(
             mods & glfw.MOD_SHIFT)
         self.drag = "pan" if pan else "orbit"
@@ -348,6 +356,18 @@ class Viewer:
             _, height = glfw.get_window_size(window)
             self.camera = self._orbit().pan(x - x0, y - y0, max(height, 1)).camera()
             self.view.moved()
+
+    def probe_click(self, x: float, y: float) -> None:
+        """Probe the model under the window pixel (x, y): its numbers in the panel, its
+        vectors over the view (``ui.probing``)."""
+        left, _, width, _ = self.viewport()
+        fb_w, _ = glfw.get_framebuffer_size(self.window)
+        scale = fb_w / max(glfw.get_window_size(self.window)[0], 1)
+        px, py = int((x * scale) - left), int(y * scale)
+        said = self.probing.at(self.frame_scene(), self.mesh, px, py)
+        self.state.probe = self.probing.probe.lines() if self.probing.probe else []
+        self._say(said)
+        self.exposed = True  # the arrows are drawn over the whole view
 
     def _over_view(self) -> bool:
         """Whether the cursor is over the 3D view (not over the docked panel's strip)."""
@@ -406,6 +426,9 @@ class Viewer:
         if whole:
             ctx.clear(*PANEL_BACKDROP)
             self.view.present(self.viewport())
+            if self.probing.probe is not None:  # its vectors, over the shaded model
+                self.renderer.draw_lines(self.probing.lines(self.frame_scene(), self.mesh),
+                                         self.viewport())
             ctx.screen.use()
             ctx.viewport = (0, 0, fb_w, fb_h)
         elif damage is not None:
@@ -430,6 +453,12 @@ class Viewer:
             if edited != shown:
                 self.camera = edited.camera or self.camera
                 self._apply(dataclasses.replace(edited, camera=self.scene.camera))
+        if self.probing.probe is not None:
+            left, _, _, _ = self.viewport()
+            scale = glfw.get_framebuffer_size(self.window)[0] / max(
+                glfw.get_window_size(self.window)[0], 1)
+            draw_labels(self.probing, self.frame_scene(), self.mesh, (left / scale, 0.0),
+                        scale, imgui)
         imgui.render()
 
     def _apply(self, edited: Scene) -> None:
