@@ -250,3 +250,20 @@ def test_the_show_list_draws_one_term(view, gl):
     show.value = "specular"
     assert view.scene.render.show == "specular"
     assert np.array_equal(view._frame(), gl.render(view.scene))
+
+
+def test_a_click_probes_the_model_and_shows_the_numbers(view):
+    """A pointer down and up at one place: the model at that pixel, as the reference has it."""
+    from phongview.io.loading import load_mesh
+    from phongview.model.probe import probe_reference
+
+    for kind in ("pointer_down", "pointer_up"):
+        view.handle_event({"event_type": kind, "x": 60, "y": 45, "button": 1,
+                           "modifiers": ()})
+    expected = probe_reference(view.scene, load_mesh(view.scene.mesh), 60, 45)
+    assert "point" in view.probe_text.value and str(expected.encoded) in view.probe_text.value
+    view.handle_event({"event_type": "pointer_down", "x": 1, "y": 1, "button": 1,
+                       "modifiers": ()})
+    view.handle_event({"event_type": "pointer_up", "x": 1, "y": 1, "button": 1,
+                       "modifiers": ()})
+    assert "no surface at pixel 1,1" in view.probe_text.value

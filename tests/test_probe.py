@@ -47,8 +47,9 @@ def test_250_random_pixels_of_each_model_agree_with_the_reference_and_the_gl(gl,
 @pytest.mark.parametrize("shading", ["phong", "blinn", "flat"])
 def test_the_probes_terms_add_up_to_its_total(shading):
     s = scene("srgb", size=(120, 90), shading=shading)
-    from phongview.geometry import shapes
     from helpers import MATERIAL
+
+    from phongview.geometry import shapes
 
     mesh = shapes.icosphere(4, material=MATERIAL)
     found = probe_reference(s, mesh, 60, 45)

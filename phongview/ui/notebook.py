@@ -132,6 +132,7 @@ class NotebookView:
         self._scene, self._mesh, self._renderer = scene, mesh, renderer
         self._drag: str | None = None
         self._last: tuple[float, float] = (0.0, 0.0)
+        self._pressed: tuple[float, float] | None = None  # where the pointer went down
         self._fresh: np.ndarray | None = None  # the full-quality image of the current scene
         self.frames_drawn = 0
         # The moving frames' level, as the viewer's; from half size, as a frame also travels
@@ -153,9 +154,12 @@ class NotebookView:
         self.canvas = Canvas(css_width=f"{scene.render.width}px",
                              css_height=f"{scene.render.height}px")
         self.controls = self._build_controls(ipywidgets)
-        self.widget = ipywidgets.HBox([self.canvas, self.controls])
+        self.probe_text = ipywidgets.HTML("<pre>click the model to probe it</pre>")
+        self.widget = ipywidgets.HBox([self.canvas, ipywidgets.VBox([self.controls,
+                                                                     self.probe_text])])
         self._finalizer = weakref.finalize(self, _release, renderer,
-                                           (self.widget, self.controls, self.canvas))
+                                           (self.widget, self.controls, self.canvas,
+                                            self.probe_text))
 
     def close(self) -> None:
         """Release the GL context and close the widgets (once; later calls do nothing)."""
@@ -258,6 +262,21 @@ class NotebookView:
 
         threading.Thread(target=make, daemon=True).start()
 
+    def probe(self, x: int, y: int) -> Any:
+        """The Phong model at the view's pixel (x, y) (``model.probe``, from the float64
+        reference), shown under the controls; the probe, or None on the background."""
+        from phongview.model.probe import NoSurface, probe_reference
+
+        try:
+            found = probe_reference(self._scene, self._mesh, x, y)
+        except (NoSurface, ValueError) as exc:
+            self.probe_text.value = f"<pre>{exc}</pre>"
+            return None
+        import html
+
+        self.probe_text.value = "<pre>" + html.escape("\n".join(found.lines())) + "</pre>"
+        return found
+
     def _orbit(self) -> Orbit:
         """The viewer's turntable orbit through the current camera."""
         assert self._scene.camera is not None
@@ -274,7 +293,7 @@ class NotebookView:
         elif kind == "pointer_down":
             shift = "Shift" in event.get("modifiers", ())
             self._drag = "pan" if event.get("button") in (2, 3) or shift else "orbit"
-            self._last = (event["x"], event["y"])
+            self._last = self._pressed = (event["x"], event["y"])
         elif kind == "pointer_move" and self._drag is not None:
             dx, dy = event["x"] - self._last[0], event["y"] - self._last[1]
             self._last = (event["x"], event["y"])
@@ -283,8 +302,12 @@ class NotebookView:
                 dx, dy, self._scene.render.height)
             self._change(camera=moved.camera())
         elif kind == "pointer_up":
+            clicked = self._drag == "orbit" and self._pressed == (event["x"], event["y"])
             self._drag = None
             self._fresh = None
+            if clicked:  # a click, not a drag: the model at that point
+                ratio = float(event.get("pixel_ratio", 1.0))
+                self.probe(round(event["x"] * ratio), round(event["y"] * ratio))
             self.canvas.request_draw()  # the full-quality frame
         elif kind == "wheel":
             steps = -float(event.get("dy", 0.0)) / 100.0
