@@ -772,3 +772,42 @@ def test_a_click_on_the_model_probes_the_point_under_it(needs_gl, display, monke
     expected = near + t * (far - near)
     extent = np.linalg.norm(np.subtract(*mesh.view_bounds))
     assert np.linalg.norm(np.asarray(found.point) - expected) <= 1e-6 * extent
+
+
+def test_the_split_view_shows_two_modes_beside_a_draggable_divider(needs_gl, display,
+                                                                    monkeypatch):
+    """Left of the divider the scene's own shading, right of it the chosen mode: each side
+    the renderer's image of that mode at the view's size; dragging the divider moves it."""
+    import glfw
+
+    scene = phongview.Scene.from_mesh(MODELS / "sphere.obj", msaa=0)
+    viewer = _viewer_of(display, monkeypatch, scene, size=(800, 500))
+    try:
+        viewer.state.split = "flat"
+        viewer.draw()
+        left, _, width, _ = viewer.viewport()
+        frame = viewer.frame_scene()
+        phong = viewer.renderer.render(frame, viewer.mesh)
+        flat = viewer.renderer.render(dataclasses_replace_shading(frame, "flat"), viewer.mesh)
+        viewer.draw()
+        window = xdo(display, "search", "--name", "phongview").split()[0]
+        shown = grab(display, window)[..., :3].astype(int)
+        cut = round(width * viewer.divider)
+        view = shown[:, left:left + width]
+        assert np.abs(view[:, :cut - 2] - phong[:, :cut - 2, :3]).max() <= BOUND_LSB
+        assert np.abs(view[:, cut + 2:] - flat[:, cut + 2:, :3]).max() <= BOUND_LSB
+        assert not np.array_equal(phong, flat)
+        x = viewer._divider_x()  # drag the divider to a quarter of the view
+        viewer._on_cursor(viewer.window, x, 200.0)
+        viewer._on_button(viewer.window, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+        viewer._on_cursor(viewer.window, left + width / 4, 200.0)
+        viewer._on_button(viewer.window, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+        assert abs(viewer.divider - 0.25) < 0.01 and viewer.camera == frame.camera
+    finally:
+        viewer.close()
+
+
+def dataclasses_replace_shading(scene, mode):
+    import dataclasses
+
+    return dataclasses.replace(scene, render=dataclasses.replace(scene.render, shading=mode))

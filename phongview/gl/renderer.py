@@ -180,9 +180,12 @@ class Renderer:
     def upload_count(self) -> int:
         return len(self._uploads)
 
-    def target(self, width: int, height: int, samples: int, srgb: bool) -> gpu.Target:
+    def target(self, width: int, height: int, samples: int, srgb: bool,
+               slot: int = 0) -> gpu.Target:
+        """The kept target of that size and kind; ``slot`` keeps others of the same kind
+        apart (a window's split view holds two images at once)."""
         samples = self.supported_samples(samples)
-        key = (width, height, samples, srgb and samples > 1)
+        key = (width, height, samples, srgb and samples > 1) + ((slot,) if slot else ())
         if key not in self._targets:
             self._targets[key] = gpu.create_target(self.ctx, (width, height), samples, srgb)
             sizes = list(dict.fromkeys(k[:2] for k in reversed(self._targets)))  # newest first

@@ -53,6 +53,7 @@ class PanelState:
     warnings: tuple[str, ...] = ()    # the loaded mesh's (skipped faces, missing textures)
     record_requested: bool = False    # the "record turntable" button was pressed
     probe: list[str] = field(default_factory=list)  # the probed point's lines (model.probe)
+    split: str = "off"  # the split view's right side: a shading mode, or off
     #: Screen rectangles (x0, y0, x1, y1) of the last frame's widgets, by label: for tests
     #: that drive the panel with mouse events, and for nothing else.
     rects: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
@@ -207,6 +208,11 @@ def _render(scene: Scene, state: PanelState) -> Scene:
     _remember(state, "shading")
     if changed:
         changes["shading"] = SHADING_MODES[shading]
+    sides = ["off", *SHADING_MODES]
+    changed, side = imgui.combo("split view", sides.index(state.split), sides)
+    _remember(state, "split view")
+    if changed:  # right of a divider (drag it), the scene in this mode
+        state.split = sides[side]
     terms = shown_choices(scene)
     changed, term = imgui.combo("show", terms.index(r.show) if r.show in terms else 0, terms)
     _remember(state, "show")

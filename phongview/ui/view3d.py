@@ -20,6 +20,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+import numpy as np
+
 from phongview.geometry.mesh import Mesh
 from phongview.geometry.simplify import can_simplify, simplified
 from phongview.gl.renderer import Renderer
@@ -43,12 +45,14 @@ class Shown:
 
 @dataclass(frozen=True)
 class Kept:
-    """The kept frame: the target holding it, as the renderer's draw count left it (another
-    draw, a screenshot's or a recording's, may have drawn into the same target since)."""
+    """The kept frame: the targets holding it (two in a split view: the scene's shading left
+    of the divider, another mode right of it), as the renderer's draw count left them
+    (another draw, a screenshot's or a recording's, may have drawn into one since)."""
 
     shown: Shown
-    target: Any
+    targets: tuple[Any, ...]
     draws: int
+    split: str | None = None  # the right side's shading mode
 
 
 class View3D:
@@ -102,31 +106,53 @@ class View3D:
         self.chooser.simplified = self.coarse is not None
         return self.chooser.moving(now)
 
-    def update(self, scene: Scene, mesh: Mesh) -> dict[str, Any]:
+    def update(self, scene: Scene, mesh: Mesh, split: str | None = None) -> dict[str, Any]:
         """Draw the scene into the kept frame unless it shows it already; what was done, for
         the frame log (``record``): ``view`` (whether the scene was drawn), the resolution,
-        faces and MSAA drawn, ``full``, ``level``, and the split of the draw."""
+        faces and MSAA drawn, ``full``, ``level``, and the split of the draw's time. With
+        ``split`` (a shading mode), the same scene in that mode too, for the view's right side."""
         self.set_mesh(mesh)
         start = time.perf_counter()
         level = self.level(time.monotonic())
         wanted = Shown(scene, level, id(mesh))
-        split: dict[str, float] = {}
         kept = self.kept
-        fresh = kept is not None and kept.shown == wanted and kept.draws == self.renderer.draws
+        fresh = kept is not None and kept.shown == wanted and kept.split == split and (
+            kept.draws == self.renderer.draws)
         drawn: dict[str, Any] = {"view": not fresh}
+        timing: dict[str, float] = {}
         if not fresh:
-            target, facts = self._draw_scene(scene, mesh, level, split)
+            target, facts = self._draw_scene(scene, mesh, level, timing)
+            targets: tuple[Any, ...] = (target,)
+            if split is not None:  # the other mode, into a target of its own
+                other = dataclasses.replace(scene, render=dataclasses.replace(
+                    scene.render, shading=split))
+                targets += (self._draw_scene(other, mesh, level, {}, slot=1)[0],)
             drawn.update(facts)
-            self.kept = Kept(wanted, target, self.renderer.draws)
-        drawn.update(split, full=level.full, level=level.describe(self._faces(level, mesh)),
+            self.kept = Kept(wanted, targets, self.renderer.draws, split)
+        drawn.update(timing, full=level.full, level=level.describe(self._faces(level, mesh)),
                      view_ms=(time.perf_counter() - start) * 1000)
         return drawn
 
-    def present(self, viewport: tuple[int, int, int, int]) -> None:
+    def present(self, viewport: tuple[int, int, int, int], divider: float = 0.5) -> None:
         """Draw the kept frame into ``viewport`` of the bound framebuffer (GL pixels: x, y,
-        width, height)."""
-        if self.kept is not None:
-            self.renderer.present(self.kept.target, viewport)
+        width, height); a split one's two sides at ``divider`` (a fraction of the width),
+        with a line between them."""
+        if self.kept is None:
+            return
+        if len(self.kept.targets) == 1:
+            self.renderer.present(self.kept.targets[0], viewport)
+            return
+        x, y, w, h = viewport
+        cut = round(w * divider)
+        ctx = self.renderer.ctx
+        for target, (left, width) in zip(self.kept.targets, ((x, cut), (x + cut, w - cut)),
+                                         strict=True):
+            ctx.scissor = (left, y, max(width, 0), h)
+            self.renderer.present(target, viewport)
+        ctx.scissor = None
+        line = 2.0 * divider - 1.0  # the divider, in clip space
+        self.renderer.draw_lines([(np.array([[[line, -1.0, 0.0, 1.0], [line, 1.0, 0.0, 1.0]]]),
+                                   (1.0, 1.0, 1.0))], viewport)
 
     def finished(self, frame: dict[str, Any], ms: float) -> None:
         """The window's frame that ``update`` began took ``ms`` in all (the panel and the swap
@@ -138,8 +164,8 @@ class View3D:
     def _faces(self, level: Level, mesh: Mesh) -> int:
         return (self.coarse if level.simplified and self.coarse else mesh).triangle_count
 
-    def _draw_scene(self, scene: Scene, mesh: Mesh, level: Level, split: dict[str, float]
-                    ) -> tuple[Any, dict[str, Any]]:
+    def _draw_scene(self, scene: Scene, mesh: Mesh, level: Level, split: dict[str, float],
+                    slot: int = 0) -> tuple[Any, dict[str, Any]]:
         scene = term_scene(scene)  # a term alone is drawn linear: a linear target
         r = scene.render
         width, height = level.size(r.width, r.height)
@@ -147,7 +173,7 @@ class View3D:
         at_level = dataclasses.replace(scene, render=dataclasses.replace(
             r, width=width, height=height, msaa=msaa))
         drawn_mesh = self.coarse if level.simplified and self.coarse is not None else mesh
-        target = self.renderer.target(width, height, msaa, r.color_space == "srgb")
+        target = self.renderer.target(width, height, msaa, r.color_space == "srgb", slot)
         self.renderer.draw(at_level, drawn_mesh, target, split=split)
         return target, {"width": width, "height": height, "faces": drawn_mesh.triangle_count,
                         "msaa": target.samples if target.samples > 1 else 0}

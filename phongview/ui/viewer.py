@@ -46,6 +46,7 @@ from phongview.ui.window import PANEL_BACKDROP, create_window, title_of, window_
 log = logging.getLogger("phongview")
 
 FRAMES_AFTER_INPUT = 3
+DIVIDER_PX = 6.0  # a press this near the split view's divider drags it
 SIGNAL_CHECK_S = 0.25  # how often an idle window wakes to see whether a signal came
 QUIT_CONFIRM_S = 5.0  # a second Esc within this many seconds quits with unsaved changes
 RECORD_FRAMES = 72  # a turntable from the viewer: 72 frames, 2.4 s at 30 fps
@@ -70,6 +71,7 @@ class Viewer:
         self.closing_popups = False  # Esc was pressed over an open list: closed next frame
         self.pressed_at: tuple[float, float] | None = None  # where a left press began
         self.probing = ProbeView()  # what a click on the model probed
+        self.divider = 0.5  # the split view's divider, a fraction of the view's width
         self.cursor = (0.0, 0.0)      # the last position the cursor events reported
         assert scene.mesh is not None
         mesh = load_mesh(scene.mesh)  # before the window: a bad file fails in one line
@@ -342,6 +344,8 @@ class Viewer:
         pan = button in (glfw.MOUSE_BUTTON_RIGHT, glfw.MOUSE_BUTTON_MIDDLE) or bool(
             mods & glfw.MOD_SHIFT)
         self.drag = "pan" if pan else "orbit"
+        if self.split() and not pan and abs(self.cursor[0] - self._divider_x()) <= DIVIDER_PX:
+            self.drag = "divider"  # the split view's divider, not the camera
 
     def _on_cursor(self, window: Any, x: float, y: float) -> None:
         # Deltas between reported events: glfw.get_cursor_pos would read the pointer *now*,
@@ -349,7 +353,12 @@ class Viewer:
         self._wake()
         x0, y0 = self.cursor
         self.cursor = (x, y)
-        if self.drag == "orbit":
+        if self.drag == "divider":
+            left = PANEL_WIDTH if self.panel_docked() else 0
+            width = max(glfw.get_window_size(window)[0] - left, 1)
+            self.divider = min(max((x - left) / width, 0.0), 1.0)
+            self.exposed = True  # the view is shown again, split elsewhere
+        elif self.drag == "orbit":
             self.camera = self._orbit().rotate(x - x0, y - y0).camera()
             self.view.moved()
         elif self.drag == "pan":
@@ -368,6 +377,15 @@ class Viewer:
         self.state.probe = self.probing.probe.lines() if self.probing.probe else []
         self._say(said)
         self.exposed = True  # the arrows are drawn over the whole view
+
+    def split(self) -> str | None:
+        """The split view's right side (a shading mode), or None."""
+        return None if self.state.split == "off" else self.state.split
+
+    def _divider_x(self) -> float:
+        """The split view's divider, in window pixels from the left."""
+        left = PANEL_WIDTH if self.panel_docked() else 0
+        return left + self.divider * (glfw.get_window_size(self.window)[0] - left)
 
     def _over_view(self) -> bool:
         """Whether the cursor is over the 3D view (not over the docked panel's strip)."""
@@ -390,7 +408,7 @@ class Viewer:
         scene = self.frame_scene()
         frame: dict[str, Any] = {"view": False}
         try:
-            frame = self.view.update(scene, self.mesh)
+            frame = self.view.update(scene, self.mesh, self.split())
             if frame["view"]:
                 self.state.view_ms = frame["view_ms"]
             self.state.level = frame["level"]
@@ -425,7 +443,7 @@ class Viewer:
         ctx.viewport = (0, 0, fb_w, fb_h)
         if whole:
             ctx.clear(*PANEL_BACKDROP)
-            self.view.present(self.viewport())
+            self.view.present(self.viewport(), self.divider)
             if self.probing.probe is not None:  # its vectors, over the shaded model
                 self.renderer.draw_lines(self.probing.lines(self.frame_scene(), self.mesh),
                                          self.viewport())
