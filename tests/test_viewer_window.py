@@ -811,3 +811,25 @@ def dataclasses_replace_shading(scene, mode):
     import dataclasses
 
     return dataclasses.replace(scene, render=dataclasses.replace(scene.render, shading=mode))
+
+
+def test_the_split_views_error_side_is_the_still_frames_error_against_the_reference(
+        needs_gl, display, monkeypatch):
+    from phongview.gl.uniforms import read_back
+    from phongview.model.reference import render_reference
+    from phongview.ui.view3d import ERROR_SCALE
+
+    scene = phongview.Scene.from_mesh(MODELS / "sphere.obj", msaa=0)
+    viewer = _viewer_of(display, monkeypatch, scene, size=(600, 400))
+    try:
+        viewer.state.split = "error"
+        viewer.draw()
+        with viewer.renderer.ctx:
+            drawn, error = (read_back(t) for t in viewer.view.kept.targets)
+        frame = viewer.frame_scene()
+        ref = render_reference(frame, viewer.mesh)
+    finally:
+        viewer.close()
+    expected = np.abs(drawn[..., :3].astype(int) - ref.rgba[..., :3].astype(int)).max(-1)
+    assert np.array_equal(error[..., 0], np.clip(expected * (255 // ERROR_SCALE), 0, 255))
+    assert error[..., 0][interior(ref.covered)].max() <= BOUND_LSB * (255 // ERROR_SCALE)

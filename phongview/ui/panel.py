@@ -208,7 +208,7 @@ def _render(scene: Scene, state: PanelState) -> Scene:
     _remember(state, "shading")
     if changed:
         changes["shading"] = SHADING_MODES[shading]
-    sides = ["off", *SHADING_MODES]
+    sides = ["off", *SHADING_MODES, "error"]  # error: against the float64 reference
     changed, side = imgui.combo("split view", sides.index(state.split), sides)
     _remember(state, "split view")
     if changed:  # right of a divider (drag it), the scene in this mode

@@ -29,6 +29,10 @@ from phongview.model.levels import FACE_BUDGET, FULL, Level, LevelChooser
 from phongview.scene.data import Scene
 from phongview.scene.terms import term_scene
 
+#: The split view's side that shows the full frame's error against the float64 reference.
+ERROR_SIDE = "error"
+#: Error levels shown white in that image.
+ERROR_SCALE = 16
 #: The camera counts as still once it has not moved for this long (s): a wheel's steps and
 #: a drag's pauses between events are motion, a held button over a still pointer is not.
 SETTLE_S = 0.15
@@ -123,7 +127,9 @@ class View3D:
         if not fresh:
             target, facts = self._draw_scene(scene, mesh, level, timing)
             targets: tuple[Any, ...] = (target,)
-            if split is not None:  # the other mode, into a target of its own
+            if split == ERROR_SIDE and level.full:  # while moving: no error image
+                targets += (self._error_image(scene, mesh, target),)
+            elif split is not None and split != ERROR_SIDE:  # the other mode, its own target
                 other = dataclasses.replace(scene, render=dataclasses.replace(
                     scene.render, shading=split))
                 targets += (self._draw_scene(other, mesh, level, {}, slot=1)[0],)
@@ -177,6 +183,25 @@ class View3D:
         self.renderer.draw(at_level, drawn_mesh, target, split=split)
         return target, {"width": width, "height": height, "faces": drawn_mesh.triangle_count,
                         "msaa": target.samples if target.samples > 1 else 0}
+
+    def _error_image(self, scene: Scene, mesh: Mesh, drawn: Any) -> Any:
+        """A target holding the error of ``drawn`` (the full frame) against the float64
+        reference of ``scene``: the per-pixel maximum over RGB in 8-bit levels, white from
+        ``ERROR_SCALE`` levels up (the reference has one sample a pixel: with MSAA the
+        silhouette shows as well)."""
+        from phongview.gl.uniforms import read_back
+        from phongview.model.reference import render_reference
+
+        image = read_back(drawn)
+        ref = render_reference(scene, mesh).rgba
+        error = np.abs(image[..., :3].astype(int) - ref[..., :3].astype(int)).max(-1)
+        grey = np.clip(error * (255 // ERROR_SCALE), 0, 255).astype(np.uint8)
+        rgba = np.dstack([grey, grey, grey, np.full_like(grey, 255)])
+        w, h = drawn.size
+        target = self.renderer.target(w, h, 0, False, slot=1)
+        assert target.image is not None
+        target.image.write(np.ascontiguousarray(rgba[::-1]).tobytes())
+        return target
 
     def record(self, frame: dict[str, Any]) -> None:
         """One line of the frame log: ``t`` (monotonic s), ``ms``, whether the view was
