@@ -312,3 +312,19 @@ def test_a_newline_in_a_name_and_a_buffer_outside_the_folder_are_one_plain_line(
     proc = cli("render", str(path), "-o", str(tmp_path / "z.png"))
     assert proc.returncode == 1 and "outside its folder" in proc.stderr, proc.stderr
     assert "allow_anywhere" not in proc.stderr
+
+
+def test_unix_habits_and_python_take_what_the_cli_does(tmp_path, needs_gl):
+    """From the third hardening pass: -V is --version, a TIFF carries 72 dpi (not 1), and
+    Python's background="transparent" is the CLI's."""
+    proc = subprocess.run([sys.executable, "-m", "phongview", "-V"], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0 and proc.stdout.startswith("phongview ")
+    sphere = str(Path(__file__).parent / "models" / "sphere.obj")
+    out = tmp_path / "a.tif"
+    proc = subprocess.run([sys.executable, "-m", "phongview", "render", sphere, "--size",
+                           "40x30", "-o", str(out)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert tuple(round(v) for v in Image.open(out).info["dpi"]) == (72, 72)
+    image = phongview.render(sphere, width=40, height=30, background="transparent")
+    assert image.mode == "RGBA" and image.getpixel((0, 0))[3] == 0

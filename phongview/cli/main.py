@@ -91,7 +91,7 @@ class _Version(argparse.Action):
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="phongview", description=DESCRIPTION)
-    parser.add_argument("--version", action=_Version, nargs=0, help="print the version")
+    parser.add_argument("-V", "--version", action=_Version, nargs=0, help="print the version")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     render = sub.add_parser("render", help="render a scene or mesh to an image, headless")
     add_flags(render, *SCENE_FLAGS, "terms", "compare", "output")

@@ -60,6 +60,8 @@ def write_image(path: Path, rgba: np.ndarray, color_space: str = "srgb",
         options["quality"] = LOSSY_QUALITY
     elif fmt == "WEBP":
         options["lossless"] = True
+    elif fmt == "TIFF":
+        options["dpi"] = (72, 72)  # Pillow's default, 1 dpi, printed a 800x600 image 20 m wide
     write_atomic(path, _encoded(image, path, options))
 
 

@@ -540,6 +540,9 @@ class Scene:
         ``Camera`` or a dict)."""
         scene = self
         render = {k: settings.pop(k) for k in _RENDER_KEYS if k in settings}
+        if render.get("background") == "transparent":  # as the CLI's --background takes it
+            render.pop("background")
+            render["transparent"] = True
         _keep_aspect(render, self.render)
         if render:
             scene = replace(scene, render=replace(scene.render, **render))
