@@ -328,3 +328,14 @@ def test_unix_habits_and_python_take_what_the_cli_does(tmp_path, needs_gl):
     assert tuple(round(v) for v in Image.open(out).info["dpi"]) == (72, 72)
     image = phongview.render(sphere, width=40, height=30, background="transparent")
     assert image.mode == "RGBA" and image.getpixel((0, 0))[3] == 0
+
+
+def test_float_faces_say_that_the_dtype_is_the_problem():
+    import numpy as np
+
+    from phongview.io.loading import load_mesh
+
+    scene = phongview.Scene.from_mesh((np.eye(3), np.array([[0.0, 1.0, 2.0]])))
+    with pytest.raises(phongview.PhongviewError, match="faces: expected integer indices, got "
+                                                       "float64"):
+        load_mesh(scene.mesh)

@@ -122,8 +122,12 @@ def _array(name: str, value: Any, columns: tuple[int, ...], kind: str) -> np.nda
         array = np.asarray(value)
     except Exception:
         raise MeshError(f"{name}: expected an array, got {type(value).__name__}") from None
+    shape = " or ".join(f"(N, {c})" for c in columns)
+    if array.ndim == 2 and array.shape[1] in columns and array.dtype.kind not in kind and (
+            kind == "iu" and array.dtype.kind == "f"):  # the shape is right: the dtype is not
+        raise MeshError(f"{name}: expected integer indices, got {array.dtype} (convert them, "
+                        f"as with .astype(int))")
     if array.ndim != 2 or array.shape[1] not in columns or array.dtype.kind not in kind:
-        shape = " or ".join(f"(N, {c})" for c in columns)
         raise MeshError(f"{name}: expected a {shape} array of numbers, got shape "
                         f"{array.shape} of {array.dtype}")
     return array
