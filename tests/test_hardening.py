@@ -339,3 +339,15 @@ def test_float_faces_say_that_the_dtype_is_the_problem():
     with pytest.raises(phongview.PhongviewError, match="faces: expected integer indices, got "
                                                        "float64"):
         load_mesh(scene.mesh)
+
+
+def test_dash_output_writes_the_png_to_stdout(needs_gl, tmp_path):
+    import io
+
+    sphere = str(Path(__file__).parent / "models" / "sphere.obj")
+    proc = subprocess.run([sys.executable, "-m", "phongview", "render", sphere, "--size",
+                           "40x30", "-o", "-"], capture_output=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    image = Image.open(io.BytesIO(proc.stdout))
+    assert image.format == "PNG" and image.size == (40, 30)
+    assert not list(tmp_path.iterdir()) and not Path("-").exists()

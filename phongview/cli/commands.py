@@ -23,6 +23,8 @@ if TYPE_CHECKING:
 
 log = logging.getLogger("phongview")
 
+#: ``-o -``: the image on stdout.
+STDOUT = "-"
 #: The viewer's libraries, by the module name that fails to import.
 VIEWER_PACKAGES = {"glfw": "glfw", "imgui_bundle": "imgui-bundle"}
 
@@ -130,8 +132,13 @@ def _render(args: argparse.Namespace) -> int:
                         "image", flag)
     scene = resolve_scene(args)
     assert scene.mesh is not None
-    output = Path(args.output) if args.output else Path.cwd() / f"{mesh_stem(scene.mesh.path)}.png"
-    check_output(output)
+    to_stdout = args.output == STDOUT  # -o -: a PNG on stdout, for pipes
+    if to_stdout and (args.show == "all" or args.compare):
+        raise UsageError("-o - writes one image on stdout: not with --show all or --compare")
+    output = Path("stdout.png") if to_stdout else Path(args.output) if args.output else \
+        Path.cwd() / f"{mesh_stem(scene.mesh.path)}.png"
+    if not to_stdout:
+        check_output(output)
     _, keeps_alpha = image_format(output)  # an unknown extension is refused before any work
     if scene.render.transparent and not keeps_alpha:
         _no_alpha(output)
@@ -156,6 +163,15 @@ def _render(args: argparse.Namespace) -> int:
         drawn = time.perf_counter()
         log.info("drew %dx%d in %.2f s (programs and uploads included)", scene.render.width,
                  scene.render.height, drawn - made)
+    if to_stdout:
+        import sys
+
+        from phongview.io.output import encode_image
+
+        sys.stdout.buffer.write(encode_image(output, image, encoding_of(scene),
+                                             scene.render.transparent))
+        sys.stdout.flush()
+        return 0
     write_image(output, image, encoding_of(scene), scene.render.transparent)
     log.info("encoded and wrote in %.2f s", time.perf_counter() - drawn)
     log.log(SUCCESS, "wrote %s", output)

@@ -47,6 +47,12 @@ def write_image(path: Path, rgba: np.ndarray, color_space: str = "srgb",
     in the format ``path``'s extension names: RGBA for a ``transparent`` render (where the
     format keeps alpha), else RGB. PNGs say how to read their values: an sRGB chunk for sRGB
     output, gAMA 1.0 for linear."""
+    write_atomic(path, encode_image(path, rgba, color_space, transparent))
+
+
+def encode_image(path: Path, rgba: np.ndarray, color_space: str = "srgb",
+                 transparent: bool = False) -> bytes:
+    """The bytes ``write_image`` writes to ``path`` (its format from its extension)."""
     from PIL import Image
 
     fmt, alpha = image_format(path)  # an unknown extension: one line
@@ -62,7 +68,7 @@ def write_image(path: Path, rgba: np.ndarray, color_space: str = "srgb",
         options["lossless"] = True
     elif fmt == "TIFF":
         options["dpi"] = (72, 72)  # Pillow's default, 1 dpi, printed a 800x600 image 20 m wide
-    write_atomic(path, _encoded(image, path, options))
+    return _encoded(image, path, options)
 
 
 def _encoded(image: Any, path: Path, options: dict[str, Any]) -> bytes:
