@@ -860,3 +860,19 @@ def test_sigterm_on_ray_cleans_up_the_items_in_flight(needs_gl, tmp_path):
     assert "Traceback" not in stderr, stderr
     time.sleep(1.0)  # nothing is written after the exit either: the actors were gone first
     assert not list(out.rglob("*.tmp")), list(out.rglob("*.tmp"))
+
+
+def test_an_items_mesh_warnings_are_said_once_and_kept_in_the_index(needs_gl, tmp_path):
+    """Batch had hidden every mesh warning, even with -v: each item's go on stderr once each
+    (not with --quiet) and into its index record, as a single render says them."""
+    bad = tmp_path / "nan.obj"
+    bad.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nf 1 2 3\nf 1 2 4\n")
+    out = tmp_path / "out"
+    proc = batch(str(bad), "-o", str(out), "--views", "front")
+    assert proc.returncode == 0, proc.stderr
+    said = [line for line in proc.stderr.splitlines() if "skipped 1 face" in line]
+    assert len(said) == 1 and said[0].startswith("phongview: warning: ") and "nan.obj" in said[0]
+    record = _index(out)["nan.obj"]
+    assert record["faces"] == 1 and any("skipped 1 face" in w for w in record["warnings"])
+    quiet = batch(str(bad), "-o", str(tmp_path / "q"), "--views", "front", "--quiet")
+    assert "skipped" not in quiet.stderr

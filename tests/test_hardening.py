@@ -351,3 +351,19 @@ def test_dash_output_writes_the_png_to_stdout(needs_gl, tmp_path):
     image = Image.open(io.BytesIO(proc.stdout))
     assert image.format == "PNG" and image.size == (40, 30)
     assert not list(tmp_path.iterdir()) and not Path("-").exists()
+
+
+def test_a_model_that_covers_no_pixel_is_said(needs_gl, tmp_path):
+    """A scene's own camera looking away: the flat image is written, with a warning why."""
+    sphere = str(Path(__file__).parent / "models" / "sphere.obj")
+    scene_file = tmp_path / "away.toml"
+    scene_file.write_text(f'[mesh]\npath = "{sphere}"\n[camera]\nposition = [0, 0, 5]\n'
+                          'target = [0, 0, 10]\n')
+    proc = subprocess.run([sys.executable, "-m", "phongview", "render", "--scene",
+                           str(scene_file), "--size", "40x30", "-o", str(tmp_path / "a.png")],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and "covers no pixel" in proc.stderr, proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "phongview", "render", sphere, "--size",
+                           "40x30", "-o", str(tmp_path / "b.png")], capture_output=True,
+                          text=True, timeout=60)
+    assert "covers no pixel" not in proc.stderr

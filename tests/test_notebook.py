@@ -267,3 +267,16 @@ def test_a_click_probes_the_model_and_shows_the_numbers(view):
     view.handle_event({"event_type": "pointer_up", "x": 1, "y": 1, "button": 1,
                        "modifiers": ()})
     assert "no surface at pixel 1,1" in view.probe_text.value
+
+
+def test_the_wheel_stays_within_the_viewers_bounds(view):
+    """zoom(-600) had put the camera at 6.7e42: the viewer's range of the model's extent."""
+    from phongview.model.orbit import ZOOM_RANGE
+
+    lo, hi = view._mesh.view_bounds
+    size = float(np.linalg.norm(hi - lo))
+    for dy, bound in ((60000.0, ZOOM_RANGE[1]), (-150000.0, ZOOM_RANGE[0])):
+        view.handle_event({"event_type": "wheel", "dx": 0, "dy": dy, "x": 0, "y": 0})
+        camera = view.scene.camera
+        distance = np.linalg.norm(np.subtract(camera.position, camera.target))
+        assert distance == pytest.approx(size * bound, rel=1e-6), dy

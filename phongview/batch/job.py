@@ -143,7 +143,8 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     (folder / PENDING_FILE).unlink(missing_ok=True)
     return {"id": item.id, "input": str(item.path), "status": "ok", "error": None,
             "faces": mesh.triangle_count, "views": len(records),
-            "seconds": round(time.perf_counter() - start, 3)}
+            "seconds": round(time.perf_counter() - start, 3),
+            "warnings": list(mesh.warnings)}  # what a single render says of the mesh
 
 
 #: The files of one view: its image and every AOV's.

@@ -174,6 +174,8 @@ def _render(options: BatchOptions, job: Job, items: list[Item], todo: list[int],
             record = {**record, "finished": round(time.time(), 3)}  # Unix time, on arrival
             records[todo[index]] = record
             bar.update(1)
+            for note in record.get("warnings") or ():  # as phongview render says them
+                log.warning("%s", item_error(str(record["id"]), str(note)))
             if record["status"] != "ok":
                 bar.set_postfix(failed=sum(1 for r in records if r and r["status"] != "ok"))
                 log.warning("%s", item_error(str(record["id"]), str(record["error"])))

@@ -163,6 +163,9 @@ def _render(args: argparse.Namespace) -> int:
         drawn = time.perf_counter()
         log.info("drew %dx%d in %.2f s (programs and uploads included)", scene.render.width,
                  scene.render.height, drawn - made)
+    if not args.terms and not args.compare and (image == image[0, 0]).all():
+        log.warning("the image is one flat colour: the model covers no pixel of it (it is "
+                    "behind the camera, outside the view, or thinner than a pixel)")
     if to_stdout:
         import sys
 

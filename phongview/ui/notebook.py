@@ -311,7 +311,9 @@ class NotebookView:
             self.canvas.request_draw()  # the full-quality frame
         elif kind == "wheel":
             steps = -float(event.get("dy", 0.0)) / 100.0
-            self._change(camera=self._orbit().zoom(steps).camera())
+            lo, hi = self._mesh.view_bounds  # the viewer's bounds: within ZOOM_RANGE of it
+            self._change(camera=self._orbit().zoom(steps, float(np.linalg.norm(hi - lo)))
+                         .camera())
 
     # -- the controls --------------------------------------------------------------------------
     def _build_controls(self, ipywidgets: Any) -> Any:
