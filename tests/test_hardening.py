@@ -367,3 +367,18 @@ def test_a_model_that_covers_no_pixel_is_said(needs_gl, tmp_path):
                            "40x30", "-o", str(tmp_path / "b.png")], capture_output=True,
                           text=True, timeout=60)
     assert "covers no pixel" not in proc.stderr
+
+
+def test_the_roughness_mapping_is_continuous_and_monotone():
+    """It had jumped at roughness 0.1, from 10,000 just below to 4,999 at it."""
+    import numpy as np
+
+    from phongview.io.materials import pbr_to_phong
+
+    rough = np.linspace(0.0, 1.0, 20001)
+    alpha = np.array([pbr_to_phong((0.5, 0.5, 0.5), 0.0, r).shininess for r in rough])
+    assert (np.diff(alpha) <= 1e-9).all()  # smoother is never broader
+    assert alpha[0] == 10000.0 and alpha[-1] >= 1.0
+    # No jump: a step of 5e-5 in roughness changes the exponent by under 1% (the old cut
+    # halved it; the steepest step now, at the cap near 0.084, is 0.24%).
+    assert (np.abs(np.diff(alpha)) / alpha[1:]).max() < 0.01

@@ -325,6 +325,13 @@ def mtl_material(mtl: dict[str, dict[str, Any]], name: str) -> Material:
     return Material(**{k: v for k, v in mtl.get(name, {}).items() if k in _MATERIAL_KEYS})
 
 
+#: At and under this roughness the Phong exponent is the cap: the formula gives 80,000 at
+#: 0.05 (the cap is reached near 0.084), and in float64 it breaks down (2^(-1/b) rounds to
+#: 1) for much smaller ones. The cut had been at 0.1, where the formula gives 4,999: a jump
+#: from 10,000 to 4,999.
+SMOOTH_ROUGHNESS = 0.05
+
+
 def pbr_to_phong(base: tuple[float, float, float], metallic: float, roughness: float) -> Material:
     """The documented glTF metallic-roughness -> Phong rule (see the module docstring)."""
     b = np.asarray(base, dtype=np.float64)
@@ -333,7 +340,7 @@ def pbr_to_phong(base: tuple[float, float, float], metallic: float, roughness: f
     r = 1.0 if math.isnan(roughness) else float(np.clip(roughness, 0.0, 1.0))
     diffuse = b * (1.0 - m)
     specular = 0.04 * (1.0 - m) + b * m
-    if r < 0.1:  # so smooth that the lobe is narrower than the exponent's cap
+    if r <= SMOOTH_ROUGHNESS:  # the formula gives over the cap there too: continuous
         shininess = MAX_SHININESS
     else:
         blinn = 2.0 / r**4 - 2.0  # Beckmann's equivalent, m = r^2
