@@ -540,8 +540,8 @@ class Scene:
         ``Camera`` or a dict)."""
         scene = self
         render = {k: settings.pop(k) for k in _RENDER_KEYS if k in settings}
-        if render.get("background") == "transparent":  # as the CLI's --background takes it
-            render.pop("background")
+        if isinstance(render.get("background"), str) and render["background"] == "transparent":
+            render.pop("background")  # as the CLI's --background takes it
             render["transparent"] = True
         _keep_aspect(render, self.render)
         if render:
