@@ -26,9 +26,21 @@ SIZE = "96x72"
 
 
 def batch(*args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "phongview", "batch", *args, "--size", SIZE,
-                           "--msaa", "0", "--workers", "2"], capture_output=True, text=True,
-                          timeout=timeout)
+    """``phongview batch ARGS`` in a session of its own. Past ``timeout`` the whole session
+    is killed and the test fails: ``subprocess.run`` kills only the child and then waits
+    with no limit for its pipes, which a process left behind would hold open for ever (a
+    suite run hung so once, in this file)."""
+    command = [sys.executable, "-m", "phongview", "batch", *args, "--size", SIZE, "--msaa",
+               "0", "--workers", "2"]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        out, err = proc.communicate(timeout=30)
+        raise AssertionError(f"batch {' '.join(args)} ran past {timeout} s: {err}") from None
+    return subprocess.CompletedProcess(command, proc.returncode, out, err)
 
 
 def _index(out: Path) -> dict[str, dict]:

@@ -647,7 +647,7 @@ def test_f12_and_the_still_frame_are_render_of_the_saved_scene_byte_for_byte(
         viewer.save()
         viewer.screenshot()
         with viewer.renderer.ctx:
-            shown = read_back(viewer.view.kept.target)
+            shown = read_back(viewer.view.kept.targets[0])
         left, _, width, height = viewer.viewport()
         assert left > 0 and (width, height) == (900 - left, 600)
     finally:
