@@ -382,3 +382,15 @@ def test_the_roughness_mapping_is_continuous_and_monotone():
     # No jump: a step of 5e-5 in roughness changes the exponent by under 1% (the old cut
     # halved it; the steepest step now, at the cap near 0.084, is 0.24%).
     assert (np.abs(np.diff(alpha)) / alpha[1:]).max() < 0.01
+
+
+def test_a_glcontext_device_index_that_is_not_there_is_named(needs_gl, tmp_path):
+    """It had said "install Mesa's EGL"; as --device 5 does, it names the devices found."""
+    sphere = str(Path(__file__).parent / "models" / "sphere.obj")
+    for value, said in (("99", "no EGL device 99 (GLCONTEXT_DEVICE_INDEX): found"),
+                        ("x", "GLCONTEXT_DEVICE_INDEX: expected an EGL device index")):
+        proc = subprocess.run([sys.executable, "-m", "phongview", "render", sphere, "-o",
+                               str(tmp_path / "a.png")], capture_output=True, text=True,
+                              timeout=60, env={**os.environ, "GLCONTEXT_DEVICE_INDEX": value})
+        assert proc.returncode == 1 and said in proc.stderr, proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1

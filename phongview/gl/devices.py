@@ -134,6 +134,15 @@ def choose_device(device: int | None = None) -> int | None:
     from phongview.errors import ContextError
 
     found = list_devices()
+    from_env = os.environ.get("GLCONTEXT_DEVICE_INDEX", "").strip()
+    if from_env:  # glcontext's, over everything: checked as --device is
+        if not from_env.isdigit():
+            raise ContextError(f"GLCONTEXT_DEVICE_INDEX: expected an EGL device index, got "
+                               f"{from_env!r}")
+        if found and int(from_env) >= len(found):
+            names = ", ".join(d.describe() for d in found)
+            raise ContextError(f"no EGL device {from_env} (GLCONTEXT_DEVICE_INDEX): found "
+                               f"{len(found)}: {names}")
     if device is None:
         visible = os.environ.get("CUDA_VISIBLE_DEVICES", "").split(",")[0].strip()
         if not visible.isdigit():
