@@ -394,3 +394,17 @@ def test_a_glcontext_device_index_that_is_not_there_is_named(needs_gl, tmp_path)
                               timeout=60, env={**os.environ, "GLCONTEXT_DEVICE_INDEX": value})
         assert proc.returncode == 1 and said in proc.stderr, proc.stderr
         assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_random_bytes_named_stl_are_not_a_valid_stl(tmp_path):
+    """4 KiB of random bytes had said "needs the module charset_normalizer" (without the
+    formats extra) or "holds nothing" (with it)."""
+    import numpy as np
+
+    from phongview.io.loading import load_mesh
+
+    path = tmp_path / "garbage.stl"
+    path.write_bytes(np.random.default_rng(4).integers(0, 256, 4096, np.uint8).tobytes())
+    with pytest.raises(phongview.MeshError, match=r"^garbage.stl is not a valid STL file: "
+                                                  r"neither binary.*nor ASCII"):
+        load_mesh(phongview.MeshSource(path))

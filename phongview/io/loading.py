@@ -51,8 +51,28 @@ def _check_file(path: Path) -> None:
     if size > MAX_FILE_BYTES:
         raise MeshError(f"mesh file is {size / 2**30:.1f} GiB, over the "
                         f"{MAX_FILE_BYTES / 2**30:.0f} GiB limit: {path}")
+    if path.suffix.lower() == ".stl":
+        _check_stl(path, size)
     if is_container(path) and not _one_packed_file(path):  # trimesh unpacks it in memory:
         check_unpacked_size(path, MAX_FILE_BYTES)  # every member counted, before it does
+
+
+def _check_stl(path: Path, size: int) -> None:
+    """An STL is binary (an 80-byte header, a face count, 50 bytes a face: the size says
+    so) or ASCII (text that begins with ``solid``); anything else is not an STL, said so
+    (4 KiB of random bytes had been "needs the module charset_normalizer", or "holds
+    nothing")."""
+    with open(path, "rb") as f:
+        head = f.read(1024)
+    count = int.from_bytes(head[80:84], "little") if len(head) >= 84 else -1
+    if count >= 0 and size == 84 + 50 * count:
+        return
+    if head.lstrip().lower().startswith(b"solid") and b"\0" not in head:
+        return
+    binary = (f"binary, whose header counts {count:,} faces ({84 + 50 * count:,} bytes; the "
+              f"file has {size:,})") if count >= 0 else "binary (shorter than its header)"
+    raise MeshError(f"{path.name} is not a valid STL file: neither {binary} nor ASCII (it does "
+                    "not begin with 'solid')")
 
 
 #: What the ``[formats]`` extra installs, by import name (pyproject.toml).
