@@ -408,3 +408,16 @@ def test_random_bytes_named_stl_are_not_a_valid_stl(tmp_path):
     with pytest.raises(phongview.MeshError, match=r"^garbage.stl is not a valid STL file: "
                                                   r"neither binary.*nor ASCII"):
         load_mesh(phongview.MeshSource(path))
+
+
+def test_a_lines_only_obj_says_lines_not_points(tmp_path):
+    from phongview.io.loading import load_mesh
+
+    path = tmp_path / "lines.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3\n")
+    with pytest.raises(phongview.MeshError, match=r"lines.obj holds only lines \(the OBJ's "
+                                                  r"'l' elements\)"):
+        load_mesh(phongview.MeshSource(path))
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n")
+    with pytest.raises(phongview.MeshError, match="only points"):
+        load_mesh(phongview.MeshSource(path))

@@ -39,15 +39,30 @@ def _instances(loaded: Any) -> list[tuple[np.ndarray, Any]]:
     return [(np.eye(4), loaded)]
 
 
-def _what(geometries: list[Any]) -> str:
+def _what(geometries: list[Any], path: Path) -> str:
+    """What a file without triangles holds, in words."""
     names = {type(g).__name__ for g in geometries}
     if not names:
         return "nothing"
+    if names <= {"PointCloud"} and _has_obj_lines(path):  # trimesh drops an OBJ's lines
+        return "only lines (the OBJ's 'l' elements)"
     if names <= {"PointCloud"}:
         return "only points (a point cloud)"
     if names & {"Path2D", "Path3D"}:
         return "only lines or 2D paths"
     return "no triangles"
+
+
+def _has_obj_lines(path: Path) -> bool:
+    """Whether ``path`` is an OBJ with line elements (``l`` statements)."""
+    import re
+
+    if path.suffix.lower() != ".obj":
+        return False
+    try:
+        return re.search(rb"(?m)^[ \t]*l[ \t]", path.read_bytes()) is not None
+    except OSError:
+        return False
 
 
 def mesh_from_trimesh(loaded: Any, source: MeshSource, path: Path,
@@ -73,7 +88,7 @@ def mesh_from_trimesh(loaded: Any, source: MeshSource, path: Path,
         surface = build_surface(raw, world_from_model, source, path, notes)
         if surface is not None:
             surfaces.append(surface)
-    return finish_mesh(surfaces, path, notes, _what(all_geometry))
+    return finish_mesh(surfaces, path, notes, _what(all_geometry, path))
 
 
 def _stored_normals(geometry: Any) -> np.ndarray | None:
