@@ -421,3 +421,14 @@ def test_a_lines_only_obj_says_lines_not_points(tmp_path):
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n")
     with pytest.raises(phongview.MeshError, match="only points"):
         load_mesh(phongview.MeshSource(path))
+
+
+def test_a_crease_angle_over_a_files_own_normals_is_said_to_change_nothing(tmp_path):
+    from phongview.io.loading import load_mesh
+
+    sphere = Path(__file__).parent / "models" / "sphere.obj"  # it stores vn
+    kept = load_mesh(phongview.MeshSource(sphere, "auto", 10.0))
+    assert any("crease angle does not change" in note for note in kept.warnings)
+    assert not any("crease" in note for note in load_mesh(phongview.MeshSource(sphere)).warnings)
+    smooth = load_mesh(phongview.MeshSource(sphere, "smooth", 10.0))
+    assert not any("crease" in note for note in smooth.warnings)

@@ -38,7 +38,7 @@ CORPUS = {
     "trimesh/blue_cube.dae": RENDER,
     "trimesh/cap.zip": RENDER,
     "trimesh/empty.stl": "empty.stl",
-    "trimesh/emptyIO/obj_wireframe.obj": "point cloud",
+    "trimesh/emptyIO/obj_wireframe.obj": "only lines",  # its l elements (had said "point cloud")
     "trimesh/featuretype.STL": RENDER,
     "trimesh/fuze.obj": RENDER,
     "trimesh/fuze.ply": RENDER,

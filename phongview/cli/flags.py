@@ -232,8 +232,9 @@ FLAGS: dict[str, Flag] = {
                                      "help": "normals mode for the mesh"}),
     "crease_angle": Flag(("--crease-angle",), {
         "type": degrees, "metavar": "DEG",
-        "help": "split normals where faces meet at a sharper angle (default for meshes "
-                f"without stored normals: {DEFAULT_CREASE_ANGLE:g})"}),
+        "help": "split computed normals where faces meet at a sharper angle (default for "
+                f"meshes without stored normals: {DEFAULT_CREASE_ANGLE:g}; a file's own normals "
+                "are kept: --normals smooth recomputes them)"}),
     "show": Flag(("--show",), {
         "type": shown, "metavar": "TERM",
         "help": "one term of the Phong model alone, in linear light: ambient, diffuse, "

@@ -176,6 +176,12 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
     if uvs is None and colors is None and file_normals is None and source.normals != "flat":
         positions, faces = _merged(positions, faces)
         group = np.arange(len(positions))  # every position now distinct
+    if (source.normals == "auto" and source.crease_angle is not None
+            and file_normals is not None):
+        note = (f"{path.name} has normals of its own, which the crease angle does not change "
+                "(--normals smooth recomputes them, within the crease angle)")
+        if note not in notes:
+            notes.append(note)
     (source_vertex, normals, indices), volume, doubled = _normals(positions, faces, file_normals,
                                                                   source, group)
     lo, hi = extent(positions)
