@@ -1,15 +1,25 @@
 #version 330 core
-// Dataset outputs (AOVs) from the same geometry as the Phong pass: the interpolated normal
-// and the camera-space depth. Positions and normals are in the renderer's recentred space.
+// Dataset outputs (AOVs) from the same geometry as the Phong pass: the normal the shading
+// uses and the camera-space depth. Positions and normals are in the renderer's recentred
+// space. FLAT: the triangle's own plane normal (aov.frag), as flat shading lights it.
+#ifndef FLAT
+#define FLAT 0
+#endif
 uniform mat4 u_clip_from_world;
 uniform mat4 u_view_from_world;  // to camera space, in the mesh's own units
 in vec3 a_position;
 in vec3 a_normal;
 out vec3 v_normal;
 out float v_depth;
+#if FLAT
+out vec3 v_position;
+#endif
 
 void main() {
     gl_Position = u_clip_from_world * vec4(a_position, 1.0);
     v_normal = a_normal;
     v_depth = -(u_view_from_world * vec4(a_position, 1.0)).z;  // distance along the view axis
+#if FLAT
+    v_position = a_position;
+#endif
 }

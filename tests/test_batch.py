@@ -888,3 +888,32 @@ def test_an_items_mesh_warnings_are_said_once_and_kept_in_the_index(needs_gl, tm
     assert record["faces"] == 1 and any("skipped 1 face" in w for w in record["warnings"])
     quiet = batch(str(bad), "-o", str(tmp_path / "q"), "--views", "front", "--quiet")
     assert "skipped" not in quiet.stderr
+
+
+def test_the_normal_aov_is_the_one_flat_shading_lights_with(gl):
+    """It had written the smooth normal beside a faceted image."""
+    from helpers import interior, same_triangle_interior
+
+    from phongview.geometry import shapes
+    from phongview.model.reference import render_reference, render_reference_aovs
+
+    sphere = shapes.icosphere(2)  # big facets
+    scene = phongview.Scene(camera=phongview.Camera(position=(0.3, 0.2, 3.0)),
+                            render=phongview.RenderSettings(width=120, height=90, msaa=0,
+                                                            shading="flat"))
+    _, normal = gl.render_with_aovs(scene, sphere)[1:]
+    ref_depth, ref_normal = render_reference_aovs(scene, sphere)
+    # away from the facets' edges too: a pixel there may be the neighbour facet's in the GL
+    inside = interior(np.isfinite(ref_depth), margin=1) & same_triangle_interior(
+        render_reference(scene, sphere).triangle)
+    assert np.abs(np.round((normal[inside] + 1) * 127.5)
+                  - np.round((ref_normal[inside] + 1) * 127.5)).max() <= NORMAL_LEVELS
+    smooth = render_reference_aovs(dataclasses_replace_render(scene, shading="phong"),
+                                   sphere)[1]
+    assert np.abs(ref_normal[inside] - smooth[inside]).max() > 0.05  # facets, not smooth
+
+
+def dataclasses_replace_render(scene, **changes):
+    import dataclasses
+
+    return dataclasses.replace(scene, render=dataclasses.replace(scene.render, **changes))

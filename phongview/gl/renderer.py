@@ -282,7 +282,8 @@ class Renderer:
         mesh = self._mesh_for(scene, mesh)
         w, h = scene.render.width, scene.render.height
         target, uploaded = self._float_target(w, h), self.upload(mesh)
-        program = self._program_for("aov", {"TWO_SIDED": int(scene.render.two_sided)})
+        program = self._program_for("aov", {"TWO_SIDED": int(scene.render.two_sided),
+                                            "FLAT": int(scene.render.shading == "flat")})
         clip_from_render, _, camera = self._frame(scene, mesh, uploaded)
         view = view_from_world(camera) @ uploaded.world_from_render
         uniform(program, "u_clip_from_world").write(clip_from_render.T.astype("f4").tobytes())

@@ -313,8 +313,9 @@ def render_reference_aovs(scene: Scene, mesh: Mesh) -> tuple[np.ndarray, np.ndar
     """The dataset outputs, defined: (depth (H, W), normal (H, W, 3)) float64, row 0 at the
     top. depth: the camera-space distance along the view axis of the nearest surface at each
     pixel centre, in the mesh's units, +inf where none; normal: the world-space unit normal
-    the shading uses there (interpolated, renormalised, flipped on back faces when
-    two-sided), zero where none. The mask is depth < inf."""
+    the shading uses there (interpolated, renormalised; with flat shading the triangle's
+    plane normal; flipped on back faces when two-sided), zero where none. The mask is
+    depth < inf."""
     width, height = scene.render.width, scene.render.height
     camera = scene_camera(scene, mesh.view_bounds, mesh.view_points)
     stacked = _stack(mesh)
@@ -323,7 +324,11 @@ def render_reference_aovs(scene: Scene, mesh: Mesh) -> tuple[np.ndarray, np.ndar
     xyw = clip[frags.tri][..., [0, 1, 3]]
     front = np.linalg.det(xyw.transpose(0, 2, 1)) > 0
     P = np.einsum("ki,kij->kj", frags.alpha, stacked.corners[frags.tri])
-    N = _unit(np.einsum("ki,kij->kj", frags.alpha, stacked.normals[frags.tri]))
+    if scene.render.shading == "flat":  # the triangle's plane normal, as flat shading's
+        c = stacked.corners[frags.tri]
+        N = _unit(np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]))
+    else:
+        N = _unit(np.einsum("ki,kij->kj", frags.alpha, stacked.normals[frags.tri]))
     N = np.where((~front & scene.render.two_sided)[:, None], -N, N)
     forward = _unit(np.asarray(camera.target) - np.asarray(camera.position))
     depth = np.full(width * height, np.inf)
