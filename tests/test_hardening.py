@@ -432,3 +432,15 @@ def test_a_crease_angle_over_a_files_own_normals_is_said_to_change_nothing(tmp_p
     assert not any("crease" in note for note in load_mesh(phongview.MeshSource(sphere)).warnings)
     smooth = load_mesh(phongview.MeshSource(sphere, "smooth", 10.0))
     assert not any("crease" in note for note in smooth.warnings)
+
+
+def test_an_obj_may_name_several_material_libraries_on_one_line(tmp_path):
+    from phongview.io.materials import read_mtl_overrides
+
+    (tmp_path / "a.mtl").write_text("newmtl red\nKd 1 0 0\n")
+    (tmp_path / "b.mtl").write_text("newmtl blue\nKd 0 0 1\n")
+    (tmp_path / "with space.mtl").write_text("newmtl green\nKd 0 1 0\n")
+    obj = tmp_path / "m.obj"
+    obj.write_text("mtllib a.mtl b.mtl\nmtllib with space.mtl\nv 0 0 0\n")
+    found = read_mtl_overrides(obj)
+    assert {"red", "blue", "green"} <= set(found)

@@ -167,8 +167,12 @@ def read_mtl_overrides(obj_path: Path, notes: list[str] | None = None
             head = f.read(1 << 20)  # mtllib lines come first in practice
     except OSError:
         return {}
-    names = [m.group(1).decode("utf-8", "replace").strip()
-             for m in re.finditer(rb"^mtllib[ \t]+(.+?)[ \t]*$", head, re.MULTILINE)]
+    names = []
+    for m in re.finditer(rb"^mtllib[ \t]+(.+?)[ \t]*$", head, re.MULTILINE):
+        text = m.group(1).decode("utf-8", "replace").strip()
+        # The format's mtllib lists files, space-separated; a name with a space in it (some
+        # exporters write one) is taken whole where that file is there.
+        names += [text] if (obj_path.parent / text).is_file() else text.split()
     return read_mtl_libraries(obj_path, names, notes)
 
 
