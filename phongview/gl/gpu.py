@@ -183,11 +183,18 @@ def _surface(ctx: moderngl.Context, surface: Surface, centre: np.ndarray, radius
 
 
 def upload(ctx: moderngl.Context, mesh: Mesh, reorder: bool = True) -> GpuMesh:
+    """``mesh``'s GL objects; where one fails (out of memory, a texture the GL refuses),
+    those made before it are released, not left behind."""
     centre, radius = render_space(mesh)
     textures = _textures(ctx, mesh.surfaces)
-    surfaces = [_surface(ctx, s, centre, radius, reorder, t)
-                for s, t in zip(mesh.surfaces, textures, strict=True)]
     distinct = list({id(t): t for t in textures if t is not None}.values())
+    surfaces: list[GpuSurface] = []
+    try:
+        for s, t in zip(mesh.surfaces, textures, strict=True):
+            surfaces.append(_surface(ctx, s, centre, radius, reorder, t))
+    except BaseException:
+        GpuMesh(surfaces, centre, radius, mesh.triangle_count, distinct).release()
+        raise
     return GpuMesh(surfaces, centre, radius, mesh.triangle_count, distinct)
 
 

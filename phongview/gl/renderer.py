@@ -162,8 +162,8 @@ class Renderer:
 
     def upload(self, mesh: Mesh) -> gpu.GpuMesh:
         """GL buffers for ``mesh``, uploaded on first use and kept for the next frames."""
-        key = id(mesh)
-        if key in self._uploads and self._uploads[key][0] is mesh:
+        key = id(mesh)  # the entry keeps the mesh alive: no other mesh can have its id
+        if key in self._uploads:
             self._uploads.move_to_end(key)
             return self._uploads[key][1]
         uploaded = self._upload_new(mesh)

@@ -167,7 +167,7 @@ def read_mtl_overrides(obj_path: Path, notes: list[str] | None = None
             head = f.read(1 << 20)  # mtllib lines come first in practice
     except OSError:
         return {}
-    names = []
+    names: list[str] = []
     for m in re.finditer(rb"^mtllib[ \t]+(.+?)[ \t]*$", head, re.MULTILINE):
         text = m.group(1).decode("utf-8", "replace").strip()
         # The format's mtllib lists files, space-separated; a name with a space in it (some
