@@ -444,3 +444,31 @@ def test_an_obj_may_name_several_material_libraries_on_one_line(tmp_path):
     obj.write_text("mtllib a.mtl b.mtl\nmtllib with space.mtl\nv 0 0 0\n")
     found = read_mtl_overrides(obj)
     assert {"red", "blue", "green"} <= set(found)
+
+
+def test_an_upload_that_fails_midway_releases_what_it_made(gl, monkeypatch):
+    from phongview.gl import gpu
+
+    glb = Path(__file__).parent / "models" / "multinode.glb"  # two surfaces
+    from phongview.io.loading import load_mesh
+
+    mesh = load_mesh(phongview.MeshSource(glb))
+    assert len(mesh.surfaces) >= 2
+    made, released = [], []
+    real_surface, real_release = gpu._surface, gpu.GpuMesh.release
+
+    def second_fails(*args, **kwargs):
+        if made:
+            raise MemoryError("the second surface")
+        made.append(real_surface(*args, **kwargs))
+        return made[-1]
+
+    def release(self):
+        released.extend(self.surfaces)
+        real_release(self)
+
+    monkeypatch.setattr(gpu, "_surface", second_fails)
+    monkeypatch.setattr(gpu.GpuMesh, "release", release)
+    with gl.ctx, pytest.raises(MemoryError):
+        gpu.upload(gl.ctx, mesh)
+    assert made and released == made
