@@ -472,3 +472,29 @@ def test_an_upload_that_fails_midway_releases_what_it_made(gl, monkeypatch):
     with gl.ctx, pytest.raises(MemoryError):
         gpu.upload(gl.ctx, mesh)
     assert made and released == made
+
+
+def test_a_rough_gltf_metal_is_not_black_where_no_highlight_falls(gl, tmp_path):
+    """A material without metallicFactor is a metal by glTF's default: its k_d is 0, and
+    with k_a = k_d its unlit sides had been black. k_a = k_d + metallic k_s: the colour it
+    reflects, lit by the ambient light."""
+    import numpy as np
+    import trimesh
+
+    from phongview.io.loading import load_mesh
+    from phongview.io.materials import pbr_to_phong
+
+    box = trimesh.creation.box()
+    box.visual = trimesh.visual.TextureVisuals(material=trimesh.visual.material.PBRMaterial(
+        baseColorFactor=[255, 0, 0, 255], roughnessFactor=1.0))  # metallic: glTF's 1
+    path = tmp_path / "red.glb"
+    box.export(path)
+    mesh = load_mesh(phongview.MeshSource(path))
+    material = mesh.surfaces[0].material
+    assert material.diffuse == (0.0, 0.0, 0.0) and material.ambient[0] > 0.5  # a metal
+    s = phongview.Scene.from_mesh(path, width=96, height=72, msaa=0)
+    image = gl.render(s, mesh)
+    covered = np.any(image[..., :3] != image[0, 0, :3], axis=-1)
+    assert covered.sum() > 500 and image[..., 0][covered].min() > 20  # no black side
+    dielectric = pbr_to_phong((0.5, 0.2, 0.1), 0.0, 0.5)
+    assert dielectric.ambient == dielectric.diffuse  # as before for non-metals

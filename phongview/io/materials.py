@@ -6,8 +6,9 @@ Mappings (also tabled in the README):
   ``Ns 0`` means k_s = 0: exporters write it for "unset", and alpha = 0 would light every
   pixel with the full k_s (0^0 = 1). A scene's [material] shininess = 0 keeps its meaning.
 - glTF PBR (metallic-roughness): k_d = baseColor * (1 - metallic), k_s = lerp(0.04, baseColor,
-  metallic), k_a = k_d, and alpha the Phong (R.V) exponent whose highlight is as wide as the
-  Blinn-Phong (N.H) lobe 2 / r^4 - 2 that is Beckmann's equivalent for r = roughness
+  metallic), k_a = k_d + metallic * k_s, and alpha the Phong (R.V) exponent whose
+  highlight is as wide as the Blinn-Phong (N.H) lobe 2 / r^4 - 2 that is Beckmann's
+  equivalent for r = roughness
   (``phong_exponent``), kept within [1, 10,000]. baseColorTexture multiplies k_d.
 - Vertex or face colours (PLY, OFF, ...): sRGB 8-bit, decoded to linear, multiply k_d.
 - Anything else: ``scene.DEFAULT_MATERIAL``.
@@ -351,7 +352,12 @@ def pbr_to_phong(base: tuple[float, float, float], metallic: float, roughness: f
         shininess = min(phong_exponent(blinn), MAX_SHININESS)
     # Fully rough gives 0 by the formula, and 0^0 = 1 would spread k_s evenly over every lit
     # pixel; the broadest real lobe, alpha = 1, is what "rough" means.
-    return Material(ambient=tuple(diffuse), diffuse=tuple(diffuse), specular=tuple(specular),
+    # k_a = k_d + metallic k_s: a dielectric's ambient is its diffuse colour, as before; a
+    # metal's, the colour it reflects, since in Phong the ambient light stands in for the
+    # environment a metal mirrors (k_d = k_a = 0 had drawn a rough metal black wherever no
+    # highlight fell).
+    ambient = diffuse + m * specular
+    return Material(ambient=tuple(ambient), diffuse=tuple(diffuse), specular=tuple(specular),
                     shininess=max(shininess, MIN_SHININESS_FROM_ROUGHNESS))
 
 
