@@ -498,3 +498,29 @@ def test_a_rough_gltf_metal_is_not_black_where_no_highlight_falls(gl, tmp_path):
     assert covered.sum() > 500 and image[..., 0][covered].min() > 20  # no black side
     dielectric = pbr_to_phong((0.5, 0.2, 0.1), 0.0, 0.5)
     assert dielectric.ambient == dielectric.diffuse  # as before for non-metals
+
+
+@pytest.mark.parametrize("module, suffix", [("networkx", ".3mf"), ("lxml", ".xaml")])
+def test_a_missing_formats_package_names_the_extra_when_the_reader_drops_its_name(
+        tmp_path, module, suffix):
+    """trimesh re-raises its optional readers' ImportError without ``name``: the message had
+    been "No module named 'networkx'" alone."""
+    from phongview.io import loading
+
+    path = tmp_path / f"a{suffix}"
+    path.write_bytes(b"PK\x03\x04" if suffix == ".3mf" else b"<xml/>")
+
+    def reader(*args, **kwargs):
+        raise ModuleNotFoundError(f"No module named '{module}'")  # no name=
+
+    import trimesh
+
+    monkeypatch = pytest.MonkeyPatch()
+    monkeypatch.setattr(trimesh, "load", reader)
+    monkeypatch.setattr(loading, "check_unpacked_size", lambda *a: None)
+    said = rf"reading a{suffix} needs the module {module} \(pip install 'phongview\[formats\]'\)"
+    try:
+        with pytest.raises(phongview.MeshError, match=said):
+            loading.load_mesh(phongview.MeshSource(path))
+    finally:
+        monkeypatch.undo()

@@ -107,10 +107,11 @@ def _read(path: Path) -> Any:
     except BaseException as exc:
         if isinstance(exc, KeyboardInterrupt):
             raise
-        if isinstance(exc, ImportError) and exc.name:  # trimesh's optional readers
-            extra = " (pip install 'phongview[formats]')" if exc.name.split(".")[0] in \
+        missing = _missing_module(exc) if isinstance(exc, ImportError) else None
+        if missing:  # trimesh's optional readers
+            extra = " (pip install 'phongview[formats]')" if missing.split(".")[0] in \
                 FORMATS_MODULES else ""
-            raise MeshError(f"reading {path.name} needs the module {exc.name}{extra}") from None
+            raise MeshError(f"reading {path.name} needs the module {missing}{extra}") from None
         text = str(exc).strip().splitlines()
         detail = text[0] if text else f"malformed data ({type(exc).__name__} in the reader)"
         if "allow_anywhere" in str(exc):  # trimesh's resolver refused a path: say it plainly
@@ -126,6 +127,15 @@ def _read(path: Path) -> Any:
                       "path is relative to the model's folder)")
         ext = "".join(path.suffixes[-2:]) or path.name
         raise MeshError(f"cannot read {path.name} ({ext} file): {detail}") from None
+
+
+def _missing_module(exc: ImportError) -> str | None:
+    """The module an import failed for: its ``name``, or, where a reader re-raised it without
+    one (trimesh's wrapped optional readers: "No module named 'networkx'"), from its text."""
+    if exc.name:
+        return exc.name
+    found = re.search(r"No module named '([\w.]+)'|import of ([\w.]+) halted", str(exc))
+    return (found.group(1) or found.group(2)) if found else None
 
 
 def load_mesh(source: MeshSource) -> Mesh:
