@@ -161,3 +161,24 @@ def test_batched_draws_give_the_same_image(gl):
             assert np.array_equal(gl.render(s, SPHERE), whole)
     finally:
         gl.batch_triangles = before
+
+
+def test_a_long_mesh_cut_open_by_the_near_plane_is_not_culled(gl):
+    """From the third hardening pass: near is kept at no less than far/10,000, and a closed
+    box 20,000 long seen from 0.5 before its near end is cut open by it. Culled, the inner
+    walls behind the cut (back faces) had vanished; the reference shows them."""
+    lo, hi = np.array([-1.0, -1.0, -20000.0]), np.array([1.0, 1.0, 0.0])
+    import trimesh
+
+    from phongview.io.objects import mesh_from_memory
+
+    t = trimesh.creation.box(bounds=np.array([lo, hi]))
+    box = mesh_from_memory(phongview.MeshSource("box", data=phongview.InMemoryMesh(
+        (t.vertices, t.faces))))
+    assert box.closed
+    s = scene("srgb", size=(96, 72), camera=phongview.Camera(position=(0.2, 0.1, 0.5),
+                                                              target=(0.0, 0.0, -10.0)))
+    ref = render_reference(s, box)
+    image = gl.render(s, box)
+    assert ref.covered.mean() > 0.5  # the inner walls, seen through the cut
+    assert max_error(image, ref.rgba, interior(ref.covered)) <= BOUND_LSB

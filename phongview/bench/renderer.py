@@ -13,7 +13,7 @@ from phongview.gl.renderer import Renderer
 from phongview.gl.uniforms import read_back, write_uniforms
 from phongview.model.transforms import with_world_lights
 from phongview.model.variant import Variant, generic_variant
-from phongview.scene.data import DEFAULT_MATERIAL, DirectionalLight, Light, Material, Scene
+from phongview.scene.data import DEFAULT_MATERIAL, Camera, DirectionalLight, Light, Material, Scene
 
 if TYPE_CHECKING:
     import moderngl
@@ -45,8 +45,9 @@ class BenchRenderer(Renderer):
     def _upload_new(self, mesh: Mesh) -> gpu.GpuMesh:
         return gpu.upload(self.ctx, mesh, self.reorder)
 
-    def _can_cull(self, mesh: Mesh, eye: np.ndarray, uploaded: gpu.GpuMesh) -> bool:
-        return self.cull and super()._can_cull(mesh, eye, uploaded)
+    def _can_cull(self, mesh: Mesh, eye: np.ndarray, uploaded: gpu.GpuMesh,
+                  camera: Camera) -> bool:
+        return self.cull and super()._can_cull(mesh, eye, uploaded, camera)
 
     def _variant(self, scene: Scene, surface: Surface, material: Material, output_srgb: bool,
                  clamp: bool) -> tuple[Variant, tuple[Light, ...]]:
@@ -84,7 +85,7 @@ class BenchRenderer(Renderer):
             self.ctx.viewport = (0, 0, *target.size)
             fbo.clear(0.0, 0.0, 0.0, 1.0, depth=1.0)
             self.ctx.enable(moderngl.DEPTH_TEST)
-            self._set_culling(cull and self._can_cull(mesh, eye, uploaded))
+            self._set_culling(cull and self._can_cull(mesh, eye, uploaded, camera))
             for gpu_surface in uploaded.surfaces:
                 gpu_surface.vao(self.ctx, program).render()
             if target.multisample is not None:

@@ -33,7 +33,12 @@ from phongview.gl.uniforms import (
 from phongview.io.loading import LoadedMeshes
 from phongview.model.color import linear_to_srgb
 from phongview.model.framing import scene_camera
-from phongview.model.transforms import clip_from_world, view_from_world, with_world_lights
+from phongview.model.transforms import (
+    clip_from_world,
+    near_far,
+    view_from_world,
+    with_world_lights,
+)
 from phongview.model.variant import Variant, active_lights, variant_for
 from phongview.scene.data import Camera, Light, Material, Scene
 from phongview.scene.file import as_scene
@@ -62,6 +67,16 @@ def _depth_and_normal(data: bytes, width: int, height: int) -> tuple[np.ndarray,
 #: Target sizes kept: a window's full frame and the reduced ones of its moving frames (each
 #: new size zero-fills its buffers: 13 ms for MSAA at 1280x800 on llvmpipe).
 TARGET_SIZES = 3
+
+
+def _near_cuts(camera: Camera, mesh: Mesh) -> bool:
+    """Whether the near plane may clip the mesh: the nearest corner of its bounds is nearer
+    than the plane."""
+    near, _ = near_far(camera, mesh.view_bounds)
+    lo, hi = mesh.bounds
+    corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                        for z in (lo[2], hi[2])])
+    return bool((-(corners @ view_from_world(camera).T)[:, 2]).min() < near)
 
 
 class Renderer:
@@ -449,7 +464,7 @@ class Renderer:
         ctx.enable(moderngl.DEPTH_TEST)
         clip_from_render, eye, camera = self._frame(scene, mesh, uploaded)
         scene = with_world_lights(scene, camera)  # camera-space lights follow the camera
-        self._set_culling(self._can_cull(mesh, eye, uploaded))
+        self._set_culling(self._can_cull(mesh, eye, uploaded, camera))
         # depth = -z in camera space, from the render-space position: one row for the view
         depth_row = tuple(-(view_from_world(camera) @ uploaded.world_from_render)[2]) \
             if aovs else ()
@@ -500,13 +515,17 @@ class Renderer:
         else:
             self.ctx.disable(moderngl.CULL_FACE)
 
-    def _can_cull(self, mesh: Mesh, eye: np.ndarray, uploaded: gpu.GpuMesh) -> bool:
+    def _can_cull(self, mesh: Mesh, eye: np.ndarray, uploaded: gpu.GpuMesh,
+                  camera: Camera) -> bool:
         """Back faces cannot show on a closed, outward-wound mesh seen from outside its
-        bounds. Deciding costs a linear pass over the edges (cached per mesh): less than
-        what culling saves on the first frame, so one-shot renders cull too."""
+        bounds, unless the near plane cuts it open: near is kept at no less than far/10,000,
+        which for a long model seen from close by is nearer than its near end, and the
+        back faces behind the cut then show (``_near_cuts``). Deciding costs a linear pass
+        over the edges (cached per mesh): less than what culling saves on the first frame,
+        so one-shot renders cull too."""
         lo, hi = (mesh.bounds - uploaded.centre) / uploaded.radius
         outside = bool(np.any(eye < lo) or np.any(eye > hi))
-        return outside and mesh.closed
+        return outside and mesh.closed and not _near_cuts(camera, mesh)
 
     def _bind_lights(self, program: moderngl.Program, lights: tuple[Light, ...],
                      uploaded: gpu.GpuMesh) -> None:
