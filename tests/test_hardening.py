@@ -524,3 +524,22 @@ def test_a_missing_formats_package_names_the_extra_when_the_reader_drops_its_nam
             loading.load_mesh(phongview.MeshSource(path))
     finally:
         monkeypatch.undo()
+
+
+def test_a_scene_file_of_only_a_mesh_gives_the_meshs_own_pixels(gl, tmp_path):
+    """A [mesh]-only scene file had drawn a black background and a brighter ambient than
+    ``phongview render MESH``: what a file leaves out is what a mesh alone gets, so a batch
+    view's camera written into a file with its mesh gives the batch's image."""
+    import numpy as np
+
+    sphere = (Path(__file__).parent / "models" / "sphere.obj").as_posix()
+    only = tmp_path / "only.toml"
+    only.write_text(f'[mesh]\npath = "{sphere}"\n')
+    alone = phongview.Scene.from_mesh(sphere)
+    assert np.array_equal(gl.render(phongview.load_scene(only)), gl.render(alone))
+    camera = phongview.Camera(position=(1.0, 2.0, 3.0), target=(0.0, 0.0, 0.0))
+    with_camera = tmp_path / "cam.toml"
+    with_camera.write_text(f'[mesh]\npath = "{sphere}"\n[camera]\nposition = [1.0, 2.0, 3.0]\n'
+                           'target = [0.0, 0.0, 0.0]\n[render]\nwidth = 200\nheight = 150\n')
+    assert np.array_equal(gl.render(phongview.load_scene(with_camera)),
+                          gl.render(alone.with_settings(camera=camera, width=200, height=150)))

@@ -4,6 +4,7 @@ turned back into text (tomli-w) in the same contract. Writing the file is io's
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import tomllib
 from pathlib import Path
@@ -13,6 +14,8 @@ from phongview.errors import SceneError
 from phongview.scene.data import (
     CAMERA_RIG,
     LIGHT_KEYS,
+    MESH_AMBIENT,
+    MESH_RENDER,
     AmbientLight,
     Camera,
     Framing,
@@ -73,6 +76,15 @@ def parse_scene(data: dict[str, Any], base_dir: Path) -> Scene:
                 if key not in table:
                     raise SceneError(f"{name}.{key}: missing (required in [{name}])")
             parts[name] = cls(**table)
+    # What the file leaves out is what a mesh given alone gets (``Scene.from_mesh``): a scene
+    # file that states only a mesh gives ``phongview render MESH``'s pixels.
+    if "render" not in parts:
+        parts["render"] = RenderSettings(**MESH_RENDER)
+    elif "background" not in data["render"]:
+        parts["render"] = dataclasses.replace(parts["render"],
+                                              background=MESH_RENDER["background"])
+    if "ambient" not in parts:
+        parts["ambient"] = AmbientLight(MESH_AMBIENT)
     if "mesh" in parts:
         mesh: MeshSource = parts["mesh"]
         path = Path(os.path.normpath(base_dir / mesh.path))
