@@ -36,6 +36,16 @@ class ModeResult:
     error: np.ndarray  # (H, W) int: per-pixel max over RGB
 
 
+def error_levels(image: np.ndarray, ref: np.ndarray) -> np.ndarray:
+    """(H, W) int: each pixel's largest difference over RGB, in 8-bit levels."""
+    return np.asarray(np.abs(image[..., :3].astype(int) - ref[..., :3].astype(int)).max(-1))
+
+
+def error_heat(error: np.ndarray) -> np.ndarray:
+    """(H, W) uint8: ``error`` as an image, black where exact, white from ERROR_SCALE up."""
+    return np.asarray(np.clip(error * (255 // ERROR_SCALE), 0, 255).astype(np.uint8))
+
+
 def parse_modes(text: str) -> tuple[str, ...]:
     modes = tuple(m.strip() for m in text.split(",") if m.strip())
     for mode in modes:
@@ -63,7 +73,7 @@ def compare(renderer: Any, scene: Scene, mesh: Mesh, modes: tuple[str, ...]
             start = time.perf_counter()
             renderer.render(s, mesh)
             times.append((time.perf_counter() - start) * 1000)
-        error = np.abs(image[..., :3].astype(int) - ref.rgba[..., :3].astype(int)).max(-1)
+        error = error_levels(image, ref.rgba)
         on = error[covered] if covered.any() else np.zeros(1, int)
         out.append(ModeResult(mode, int(on.max()), float(on.mean()),
                               float(np.percentile(on, 99.9)), statistics.median(times),
@@ -98,8 +108,7 @@ def grid(results: list[ModeResult], background: tuple[int, int, int]) -> np.ndar
         x = k * w
         sheet.paste(Image.fromarray(np.ascontiguousarray(r.image[..., :3])), (x, 0))
         draw.text((x + w / 2, h + label_h / 2), r.mode, fill=ink, font=font, anchor="mm")
-        heat = np.clip(r.error * (255 // ERROR_SCALE), 0, 255).astype(np.uint8)
-        sheet.paste(Image.fromarray(heat), (x, h + label_h))
+        sheet.paste(Image.fromarray(error_heat(r.error)), (x, h + label_h))
         draw.text((x + w / 2, 2 * h + 1.5 * label_h), f"max {r.max_error}, mean "
                   f"{r.mean_error:.2f}", fill=ink, font=font, anchor="mm")
     return np.asarray(sheet)

@@ -10,6 +10,7 @@ the moving frames only drop resolution and MSAA.
 from __future__ import annotations
 
 import dataclasses
+import threading
 
 import numpy as np
 
@@ -56,3 +57,32 @@ def _surface(surface: Surface, faces: int) -> Surface:
     if len(kept) == 0:  # simplified away (a sliver of a surface): keep it whole
         return surface
     return dataclasses.replace(surface, indices=kept)
+
+
+class SimplifiedCopy:
+    """The simplified copy that moving frames draw (the viewer's, the widget's): made once a
+    mesh, on a thread (meshoptimizer and numpy leave the GIL mostly free), while the full
+    mesh is drawn; ``mesh`` is None until it is there, or where the mesh is small enough."""
+
+    def __init__(self) -> None:
+        self.mesh: Mesh | None = None
+        self._of: Mesh | None = None  # the mesh the copy is (being) made of
+
+    def want(self, mesh: Mesh, faces: int) -> bool:
+        """Start the copy of ``mesh`` at about ``faces`` faces where it is over that (once
+        per mesh); whether ``mesh`` is new."""
+        if mesh is self._of:
+            return False
+        self._of, self.mesh = mesh, None
+        if mesh.triangle_count > faces and can_simplify():
+            threading.Thread(target=self._make, args=(mesh, faces), daemon=True).start()
+        return True
+
+    def _make(self, mesh: Mesh, faces: int) -> None:
+        coarse = simplified(mesh, faces)
+        if mesh is self._of:  # not replaced meanwhile
+            self.mesh = coarse
+
+    def drawn(self, mesh: Mesh, simplified_level: bool) -> Mesh:
+        """What a frame draws: the copy at a simplified level once it is made, else ``mesh``."""
+        return self.mesh if simplified_level and self.mesh is not None else mesh

@@ -14,7 +14,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,17 +21,18 @@ from typing import IO, Any
 
 import numpy as np
 
+from phongview.bench.compare import ERROR_SCALE, error_heat, error_levels
 from phongview.geometry.mesh import Mesh
-from phongview.geometry.simplify import can_simplify, simplified
+from phongview.geometry.simplify import SimplifiedCopy
 from phongview.gl.renderer import Renderer
 from phongview.model.levels import FACE_BUDGET, FULL, Level, LevelChooser
 from phongview.scene.data import Scene
 from phongview.scene.terms import term_scene
 
-#: The split view's side that shows the full frame's error against the float64 reference.
+#: The split view's side that shows the full frame's error against the float64 reference
+#: (as ``render --compare`` draws it: ``bench.compare.error_heat``).
 ERROR_SIDE = "error"
-#: Error levels shown white in that image.
-ERROR_SCALE = 16
+__all__ = ["ERROR_SCALE", "ERROR_SIDE", "SETTLE_S", "View3D"]
 #: The camera counts as still once it has not moved for this long (s): a wheel's steps and
 #: a drag's pauses between events are motion, a held button over a still pointer is not.
 SETTLE_S = 0.15
@@ -69,25 +69,14 @@ class View3D:
         self.chooser = LevelChooser()
         self.kept: Kept | None = None
         self.moved_at = -math.inf
-        self.coarse: Mesh | None = None  # the simplified copy of ``mesh``, once made
-        self._mesh: Mesh | None = None
+        self.copy = SimplifiedCopy()  # what moving frames draw of a big mesh
         self._log: IO[str] | None = open(frame_log, "w", buffering=1) if frame_log else None
 
     # -- the mesh and its simplified copy ---------------------------------------------------
     def set_mesh(self, mesh: Mesh) -> None:
-        """A new mesh: its simplified copy is made on a thread (meshoptimizer, numpy: the
-        GIL is mostly free) while the full one is drawn."""
-        if mesh is self._mesh:
-            return
-        self._mesh, self.coarse = mesh, None
-        self.chooser.forget()
-        if mesh.triangle_count > self.face_budget and can_simplify():
-            threading.Thread(target=self._simplify, args=(mesh,), daemon=True).start()
-
-    def _simplify(self, mesh: Mesh) -> None:
-        coarse = simplified(mesh, self.face_budget)
-        if mesh is self._mesh:  # not replaced meanwhile
-            self.coarse = coarse
+        """A new mesh: its simplified copy begins, and what was measured is forgotten."""
+        if self.copy.want(mesh, self.face_budget):
+            self.chooser.forget()
 
     # -- motion -----------------------------------------------------------------------------
     def moved(self) -> None:
@@ -107,7 +96,7 @@ class View3D:
     def level(self, now: float) -> Level:
         if not self.moving(now):
             return FULL
-        self.chooser.simplified = self.coarse is not None
+        self.chooser.simplified = self.copy.mesh is not None
         return self.chooser.moving(now)
 
     def update(self, scene: Scene, mesh: Mesh, split: str | None = None) -> dict[str, Any]:
@@ -168,7 +157,7 @@ class View3D:
                                   time.monotonic())
 
     def _faces(self, level: Level, mesh: Mesh) -> int:
-        return (self.coarse if level.simplified and self.coarse else mesh).triangle_count
+        return self.copy.drawn(mesh, level.simplified).triangle_count
 
     def _draw_scene(self, scene: Scene, mesh: Mesh, level: Level, split: dict[str, float],
                     slot: int = 0) -> tuple[Any, dict[str, Any]]:
@@ -178,7 +167,7 @@ class View3D:
         msaa = r.msaa if level.msaa else 0
         at_level = dataclasses.replace(scene, render=dataclasses.replace(
             r, width=width, height=height, msaa=msaa))
-        drawn_mesh = self.coarse if level.simplified and self.coarse is not None else mesh
+        drawn_mesh = self.copy.drawn(mesh, level.simplified)
         target = self.renderer.target(width, height, msaa, r.color_space == "srgb", slot)
         self.renderer.draw(at_level, drawn_mesh, target, split=split)
         return target, {"width": width, "height": height, "faces": drawn_mesh.triangle_count,
@@ -192,10 +181,7 @@ class View3D:
         from phongview.gl.uniforms import read_back
         from phongview.model.reference import render_reference
 
-        image = read_back(drawn)
-        ref = render_reference(scene, mesh).rgba
-        error = np.abs(image[..., :3].astype(int) - ref[..., :3].astype(int)).max(-1)
-        grey = np.clip(error * (255 // ERROR_SCALE), 0, 255).astype(np.uint8)
+        grey = error_heat(error_levels(read_back(drawn), render_reference(scene, mesh).rgba))
         rgba = np.dstack([grey, grey, grey, np.full_like(grey, 255)])
         w, h = drawn.size
         target = self.renderer.target(w, h, 0, False, slot=1)
