@@ -25,6 +25,7 @@ from typing import Any, cast
 import numpy as np
 
 from phongview.errors import PhongviewError
+from phongview.geometry.simplify import SimplifiedCopy
 from phongview.model.framing import nearest_axis
 from phongview.model.levels import FACE_BUDGET, FULL, LevelChooser
 from phongview.model.orbit import Orbit
@@ -86,6 +87,7 @@ def _linear(text: str) -> tuple[float, float, float]:
 def show(obj: Any, **settings: Any) -> Any:
     """A live view of ``obj`` (anything ``phongview.render`` takes, with its settings)."""
     _libraries()
+    _close_dropped()  # the widgets of views dropped since the last
     from phongview.gl.renderer import Renderer
     from phongview.io.loading import load_mesh
     from phongview.model.framing import scene_camera
@@ -106,16 +108,32 @@ def show(obj: Any, **settings: Any) -> Any:
         raise
 
 
-def _release(renderer: Any, widgets: tuple[Any, ...]) -> None:
-    """What a ``NotebookView`` holds outside Python's memory: its GL context and uploads,
-    and its widgets' comms (their children too: the controls are rebuilt at times)."""
-    try:
-        for widget in widgets:
-            for child in getattr(widget, "children", ()):
-                child.close()
-            widget.close()
-    finally:
-        renderer.release()
+#: The widgets of views dropped without ``close()``, closed by the next ``show()`` or
+#: ``close()``. Closing them in the finalizer itself, which runs inside the view's
+#: deallocation, left CPython 3.11's recursion count off by the depth it ran at: the next
+#: ``ast.parse`` failed ("AST constructor recursion depth mismatch"; the explicit close did
+#: not). The GL context is released there and then.
+_DROPPED: list[tuple[Any, ...]] = []
+
+
+def _close_widgets(widgets: tuple[Any, ...]) -> None:
+    """Close ``widgets`` and their children (the controls are rebuilt at times)."""
+    for widget in widgets:
+        for child in getattr(widget, "children", ()):
+            child.close()
+        widget.close()
+
+
+def _close_dropped() -> None:
+    while _DROPPED:
+        _close_widgets(_DROPPED.pop())
+
+
+def _dropped(renderer: Any, widgets: tuple[Any, ...]) -> None:
+    """A view dropped without ``close()``: its GL context released now, its widgets' comms
+    at the next safe moment (``_DROPPED``)."""
+    _DROPPED.append(widgets)
+    renderer.release()
 
 
 class NotebookView:
@@ -123,9 +141,10 @@ class NotebookView:
     together (``.widget``); the notebook displays it as that widget.
 
     The view owns a ``Renderer``: ``close()`` (or a ``with`` block) releases it and closes
-    the widgets, and so does dropping the last reference to the view (re-running the cell
-    that made it). The widgets reach the view only through a weak reference, since
-    ipywidgets keeps every open widget alive."""
+    the widgets; dropping the last reference to the view (re-running the cell that made it)
+    releases it at once, and its widgets are closed by the next ``show()`` or ``close()``.
+    The widgets reach the view only through a weak reference, since ipywidgets keeps every
+    open widget alive."""
 
     def __init__(self, scene: Scene, mesh: Any, renderer: Any) -> None:
         ipywidgets, jupyter_rfb = _libraries()
@@ -139,8 +158,7 @@ class NotebookView:
         # to the page (encoded, sent: time the render's does not count).
         self._chooser = LevelChooser(first=0.5)
         self.level = FULL  # the level of the last frame drawn mid-drag
-        self._coarse: Any = None  # the simplified mesh, once made
-        self._coarse_for: Any = None  # the mesh it is being made for
+        self._copy = SimplifiedCopy()  # what mid-drag frames draw of a big mesh
         # What the widgets hold of the view (show() releases the renderer if this fails).
         view = self._weak = cast(NotebookView, weakref.proxy(self))
 
@@ -157,13 +175,20 @@ class NotebookView:
         self.probe_text = ipywidgets.HTML("<pre>click the model to probe it</pre>")
         self.widget = ipywidgets.HBox([self.canvas, ipywidgets.VBox([self.controls,
                                                                      self.probe_text])])
-        self._finalizer = weakref.finalize(self, _release, renderer,
+        self._finalizer = weakref.finalize(self, _dropped, renderer,
                                            (self.widget, self.controls, self.canvas,
                                             self.probe_text))
 
     def close(self) -> None:
         """Release the GL context and close the widgets (once; later calls do nothing)."""
-        self._finalizer()
+        held = self._finalizer.detach()
+        if held is not None:
+            _, _, (renderer, widgets), _ = held
+            try:
+                _close_widgets(widgets)
+            finally:
+                renderer.release()
+        _close_dropped()
 
     @property
     def closed(self) -> bool:
@@ -230,13 +255,13 @@ class NotebookView:
         self.frames_drawn += 1
         if self._drag is None:
             return self.snapshot()
-        self._start_simplifying()
+        self._copy.want(self._mesh, FACE_BUDGET)
         now = time.monotonic()
-        self._chooser.simplified = self._coarse is not None
+        self._chooser.simplified = self._copy.mesh is not None
         level = self._chooser.moving(now)
         width, height = level.size(self._scene.render.width, self._scene.render.height)
         moving = self._scene.with_settings(width=width, height=height, msaa=0)
-        mesh = self._coarse if level.simplified and self._coarse is not None else self._mesh
+        mesh = self._copy.drawn(self._mesh, level.simplified)
         start = time.perf_counter()
         image = np.asarray(self._renderer.render(moving, mesh))
         ms = (time.perf_counter() - start) * 1000
@@ -244,23 +269,10 @@ class NotebookView:
         self.level = level
         return image
 
-    def _start_simplifying(self) -> None:
-        """The simplified copy of a mesh over the face budget, made once, on a thread."""
-        from phongview.geometry.simplify import can_simplify, simplified
-
-        mesh = self._mesh
-        if self._coarse_for is mesh or mesh.triangle_count <= FACE_BUDGET or not can_simplify():
-            return
-        self._coarse_for, self._coarse = mesh, None
-
-        def make() -> None:
-            coarse = simplified(mesh, FACE_BUDGET)
-            if self._coarse_for is mesh:
-                self._coarse = coarse
-
-        import threading
-
-        threading.Thread(target=make, daemon=True).start()
+    @property
+    def _coarse(self) -> Any:
+        """The simplified copy of the mesh, once made (None before, or for a small mesh)."""
+        return self._copy.mesh
 
     def probe(self, x: int, y: int) -> Any:
         """The Phong model at the view's pixel (x, y) (``model.probe``, from the float64
