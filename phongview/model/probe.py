@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from phongview.geometry.mesh import Mesh, Surface
+from phongview.geometry.mesh import Mesh
 from phongview.model.framing import scene_camera
 from phongview.model.lobes import blinn_exponent
 from phongview.model.reference import (
@@ -27,8 +27,9 @@ from phongview.model.reference import (
     _stack,
     _unit,
     encode,
+    surface_albedo,
 )
-from phongview.model.texturing import sample_texture, texture_lod
+from phongview.model.texturing import texture_lod
 from phongview.model.transforms import clip_from_world, with_world_lights
 from phongview.model.variant import active_lights
 from phongview.scene.data import Light, Material, Scene
@@ -159,7 +160,7 @@ def probe_reference(scene: Scene, mesh: Mesh, x: int, y: int) -> Probe:
     P = alpha @ surface.positions[corners]
     N = _normal(scene, surface.positions[corners], surface.normals[corners], alpha, front)
     V = _unit((eye - P)[None])[0]
-    albedo = _albedo(surface, alpha, corners, lod)
+    albedo = surface_albedo(surface, alpha[None], corners[None], lod)[0]
     lights = tuple(_light_at(i, light, P, N, V, scene, material, albedo)
                    for i, light in enumerate(scene.lights)
                    if light in active_lights(scene.lights, material))
@@ -187,18 +188,6 @@ def _normal(scene: Scene, corners: np.ndarray, normals: np.ndarray, alpha: np.nd
     else:
         N = np.asarray(_unit((alpha @ normals)[None])[0])
     return -N if (not front and scene.render.two_sided) else N
-
-
-def _albedo(surface: Surface, alpha: np.ndarray, corners: np.ndarray,
-            lod: np.ndarray | None) -> np.ndarray:
-    """The surface's own colour at the fragment (texture times vertex colours)."""
-    albedo = np.ones(3)
-    if surface.texture is not None and surface.uvs is not None:
-        albedo = albedo * sample_texture(surface.texture.image, (alpha @ surface.uvs[corners])[
-            None], surface.texture.wrap_uv, lod)[0]
-    if surface.colors is not None:
-        albedo = albedo * (alpha @ surface.colors[corners])
-    return albedo
 
 
 def _light_at(index: int, light: Light, P: np.ndarray, N: np.ndarray, V: np.ndarray,

@@ -224,14 +224,23 @@ def _shade_surface(scene: Scene, surface: Surface, material: Material, tri: np.n
         N = np.where(flip, -N, N)
         diffuse, specular = light_sums(P, N, V, lights, material.shininess or 0.0,
                                        blinn=shading == "blinn")
-    albedo = np.ones_like(P)  # the texture and vertex colours: they modulate k_d and k_a
+    return combine(scene, material, diffuse, specular,
+                   surface_albedo(surface, alpha, corner_ids, lod))
+
+
+def surface_albedo(surface: Surface, alpha: np.ndarray, corner_ids: np.ndarray,
+                   lod: np.ndarray | None) -> np.ndarray:
+    """(K, 3): the surface's own colour at K fragments (barycentrics ``alpha`` of the
+    triangles' ``corner_ids``): the texture times the vertex colours, which modulate k_d and
+    k_a."""
+    albedo = np.ones((len(alpha), 3))
     if surface.texture is not None and surface.uvs is not None:
         albedo *= sample_texture(surface.texture.image,
                                  np.einsum("ki,kij->kj", alpha, surface.uvs[corner_ids]),
                                  surface.texture.wrap_uv, lod)
     if surface.colors is not None:
         albedo *= np.einsum("ki,kij->kj", alpha, surface.colors[corner_ids])
-    return combine(scene, material, diffuse, specular, albedo)
+    return albedo
 
 
 def combine(scene: Scene, material: Material, diffuse: np.ndarray, specular: np.ndarray,
