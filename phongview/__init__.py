@@ -13,6 +13,7 @@ from phongview.errors import ContextError, MeshError, PhongviewError, SceneError
 from phongview.gl.renderer import Renderer
 from phongview.io.output import save_scene
 from phongview.scene.data import (
+    Aids,
     AmbientLight,
     Camera,
     DirectionalLight,
@@ -28,10 +29,10 @@ from phongview.scene.data import (
 from phongview.scene.file import as_scene, default_scene, load_scene
 
 __all__ = [
-    "AmbientLight", "Camera", "ContextError", "DirectionalLight", "Framing", "Material",
+    "Aids", "AmbientLight", "Camera", "ContextError", "DirectionalLight", "Framing", "Material",
     "MeshError", "MeshSource", "PhongviewError", "PointLight", "RenderSettings", "Renderer",
     "Scene", "SceneError", "load_scene", "render", "save_scene", "as_scene", "default_scene",
-    "InMemoryMesh", "turntable", "render_many", "show", "materials", "probe",
+    "InMemoryMesh", "turntable", "render_many", "show", "materials", "probe", "pick",
 ]
 register_notebook_display()
 __version__ = "0.1.0"
@@ -52,6 +53,10 @@ def __getattr__(name: str) -> object:
         from phongview.api.probe import probe
 
         return probe
+    if name == "pick":
+        from phongview.api.pick import pick
+
+        return pick
     if name == "render_many":
         from phongview.batch.many import render_many
 

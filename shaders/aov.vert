@@ -5,13 +5,16 @@
 #ifndef FLAT
 #define FLAT 0
 #endif
+#ifndef CLIP_PLANE
+#define CLIP_PLANE 0
+#endif
 uniform mat4 u_clip_from_world;
 uniform mat4 u_view_from_world;  // to camera space, in the mesh's own units
 in vec3 a_position;
 in vec3 a_normal;
 out vec3 v_normal;
 out float v_depth;
-#if FLAT
+#if FLAT || CLIP_PLANE
 out vec3 v_position;
 #endif
 
@@ -19,7 +22,7 @@ void main() {
     gl_Position = u_clip_from_world * vec4(a_position, 1.0);
     v_normal = a_normal;
     v_depth = -(u_view_from_world * vec4(a_position, 1.0)).z;  // distance along the view axis
-#if FLAT
+#if FLAT || CLIP_PLANE
     v_position = a_position;
 #endif
 }

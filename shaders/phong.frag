@@ -31,6 +31,17 @@
 #ifndef AOV_OUTPUT
 #define AOV_OUTPUT 0
 #endif
+// The aids (model/aids.py defines both): the triangles' edges mixed in by their coverage,
+// and a section plane whose cut shows the back faces flat in the cap colour.
+#ifndef EDGES
+#define EDGES 0
+#endif
+#ifndef CLIP_PLANE
+#define CLIP_PLANE 0
+#endif
+#ifndef CORNER_ROW
+#define CORNER_ROW 4096
+#endif
 
 #include "phong_lighting.glsl"
 #include "color.glsl"
@@ -58,6 +69,22 @@ in vec3 v_specular_sum;
 in vec3 v_back_diffuse_sum;
 in vec3 v_back_specular_sum;
 #endif
+#endif
+
+#if EDGES
+// Three texels a triangle in draw order: a corner's render-space position, and in w 1 where
+// the edge from it to the next corner is drawn. gl_PrimitiveID counts from each draw's
+// first triangle, u_first_triangle.
+uniform sampler2D u_corners;
+uniform int u_first_triangle;
+uniform mat4 u_clip_from_world;
+uniform vec2 u_target_size;
+uniform float u_edge_width;  // pixels
+uniform vec3 u_edge_color;   // linear, 0..1
+#endif
+#if CLIP_PLANE
+uniform vec4 u_clip_plane;   // in render space: fragments with dot(it, P) < 0 are cut away
+uniform vec3 u_cap_color;    // linear, 0..1
 #endif
 
 layout(location = 0) out vec4 f_color;
@@ -94,7 +121,33 @@ LightSum lighting() {
 #endif
 }
 
-void main() {
+#if EDGES
+float edge_distance() {
+    // To each drawn edge's line through the corners' homogeneous window coordinates (no
+    // division by w: corners behind the camera need no clipping).
+    int first = 3 * (gl_PrimitiveID + u_first_triangle);
+    vec3 h[3];
+    float drawn[3];
+    for (int k = 0; k < 3; ++k) {
+        int i = first + k;
+        vec4 corner = texelFetch(u_corners, ivec2(i % CORNER_ROW, i / CORNER_ROW), 0);
+        vec4 c = u_clip_from_world * vec4(corner.xyz, 1.0);
+        h[k] = vec3((c.x + c.w) * 0.5 * u_target_size.x, (c.y + c.w) * 0.5 * u_target_size.y,
+                    c.w);
+        drawn[k] = corner.w;
+    }
+    vec3 p = vec3(gl_FragCoord.xy, 1.0);
+    float d = 1e30;
+    for (int k = 0; k < 3; ++k) {
+        vec3 line = cross(h[k], h[(k + 1) % 3]);
+        float norm2 = dot(line.xy, line.xy);
+        if (drawn[k] > 0.5 && norm2 > 0.0) d = min(d, abs(dot(line, p)) * inversesqrt(norm2));
+    }
+    return d;
+}
+#endif
+
+vec3 shaded() {
     // The surface's own colour (texture, vertex colours) modulates k_a as well as k_d, so
     // that the unlit side of a textured model shows its texture (three.js's Phong does too).
     vec3 albedo = vec3(1.0);
@@ -118,6 +171,22 @@ void main() {
 #endif
 #if CLAMP_OUTPUT
     color = clamp(color, 0.0, 1.0);  // after the sum, so HDR lights saturate correctly
+#endif
+    return color;
+}
+
+void main() {
+#if CLIP_PLANE
+    if (dot(u_clip_plane, vec4(v_position, 1.0)) < 0.0) discard;
+    vec3 color = gl_FrontFacing ? shaded() : u_cap_color;
+#else
+    vec3 color = shaded();
+#endif
+#if EDGES
+#if CLIP_PLANE
+    if (gl_FrontFacing)
+#endif
+    color = mix(color, u_edge_color, clamp(0.5 * u_edge_width + 0.5 - edge_distance(), 0.0, 1.0));
 #endif
 #if OUTPUT_SRGB
     color = linear_to_srgb(color);

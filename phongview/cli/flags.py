@@ -16,10 +16,13 @@ from phongview.model.views import MAX_VIEWS
 from phongview.scene.data import (
     COLOR_SPACES,
     DEFAULT_CREASE_ANGLE,
+    EDGE_MODES,
+    EDGE_WIDTH_MAX,
     NORMALS_MODES,
     UP_AXIS_NAMES,
     VIEW_NAMES,
     Scene,
+    as_clip,
     as_color,
     as_samples,
     as_shown,
@@ -183,6 +186,44 @@ def pixel(text: str) -> tuple[int, int]:
     return x, y
 
 
+def color(text: str) -> tuple[float, float, float]:
+    """A linear R,G,B colour (the scene's rule: finite, >= 0)."""
+    try:
+        r, g, b = (number(v) for v in text.split(","))
+        return as_color("color", (r, g, b))
+    except SceneError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("color: ")) from None
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected R,G,B such as 0,0,0, got {text!r}") from None
+
+
+def edge_width(text: str) -> float:
+    try:
+        value = number(text)
+    except ValueError:
+        value = math.nan
+    if not 0 < value <= EDGE_WIDTH_MAX:
+        raise argparse.ArgumentTypeError(f"expected pixels above 0, at most {EDGE_WIDTH_MAX:g}, "
+                                         f"got {text!r}")
+    return value
+
+
+def clip_plane(text: str) -> tuple[float, float, float, float] | str:
+    """``--clip``: x, y or z (-x, -y, -z), the plane through the centre, or NX,NY,NZ,D."""
+    try:
+        value: object = text if text.lower() in ("x", "y", "z", "-x", "-y", "-z") else tuple(
+            number(v) for v in text.split(","))
+    except ValueError:
+        value = text
+    try:
+        plane = as_clip("--clip", value)
+    except SceneError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--clip: ").replace(
+            "[NX, NY, NZ, D]", "NX,NY,NZ,D").rsplit(", got ", 1)[0] + f", got {text!r}") from None
+    assert plane is not None
+    return plane
+
+
 def material_name(text: str) -> str:
     """``--material``: a preset's name, the nearest ones named for a mistake."""
     try:
@@ -254,6 +295,23 @@ FLAGS: dict[str, Flag] = {
         "action": "store_true",
         "help": "write the model's sum as one labelled strip, ambient + diffuse + specular = "
                 "total (in linear light), laid out for the image's width"}),
+    "edges": Flag(("--edges",), {
+        "nargs": "?", "const": "all", "choices": EDGE_MODES, "metavar": "all|feature",
+        "help": "draw the triangles' edges over the surface (all, the default), or only the "
+                "feature edges: creases sharper than the crease angle, and the open boundary"}),
+    "edge_width": Flag(("--edge-width",), {"type": edge_width, "metavar": "PX",
+                                           "help": "edge width in pixels (1)"}),
+    "edge_color": Flag(("--edge-color",), {"type": color, "metavar": "R,G,B",
+                                           "help": "edge colour, linear RGB (0,0,0)"}),
+    "grid": Flag(("--grid",), {"action": "store_const", "const": True,
+                               "help": "a ground grid under the model, across the up axis"}),
+    "axes": Flag(("--axes",), {"action": "store_const", "const": True,
+                               "help": "an X/Y/Z axis triad in the lower left corner"}),
+    "clip": Flag(("--clip",), {
+        "type": clip_plane, "metavar": "PLANE",
+        "help": "a section: keep the side N.P + D >= 0 of the plane NX,NY,NZ,D; or x, y or z: "
+                "cut away the model's + half across that axis (-x, -y, -z: the - half); the "
+                "inside shows flat in the cap colour"}),
     "view": Flag(("--view",), {"choices": VIEW_NAMES,
                                "help": "framing direction when there is no camera"}),
     "up": Flag(("--up",), {"type": up_axis_name, "choices": UP_AXIS_NAMES,
@@ -353,7 +411,8 @@ FLAGS: dict[str, Flag] = {
 
 #: The flags that make ``SceneOptions``: the same for render, view and batch.
 SCENE_FLAGS = ("mesh", "scene", "size", "msaa", "color_space", "background", "normals",
-               "crease_angle", "view", "up", "show", "material")
+               "crease_angle", "view", "up", "show", "material", "edges", "edge_width",
+               "edge_color", "grid", "axes", "clip")
 #: What a command may set of a flag for itself.
 OWN_KEYWORDS = frozenset({"help", "default", "required", "metavar"})
 

@@ -107,6 +107,8 @@ class GpuSurface:
     index_buffer: moderngl.Buffer
     texture: moderngl.Texture | None  # owned by the GpuMesh: surfaces may share one
     vaos: dict[int, moderngl.VertexArray] = field(default_factory=dict)
+    #: the edges' corner textures, per (mode, crease angle) (``gl.aids``)
+    aids: dict[Any, moderngl.Texture] = field(default_factory=dict)
 
     @property
     def triangles(self) -> int:
@@ -126,6 +128,8 @@ class GpuSurface:
     def release(self) -> None:
         for vao in self.vaos.values():
             vao.release()
+        for texture in self.aids.values():
+            texture.release()
         for buffer in self.buffers.values():
             buffer.release()
         self.index_buffer.release()

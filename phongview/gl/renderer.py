@@ -20,6 +20,13 @@ import numpy as np
 from phongview.errors import PhongviewError
 from phongview.geometry.mesh import Mesh, Surface
 from phongview.gl import gpu
+from phongview.gl.aids import (
+    clip_uniforms,
+    corner_texture,
+    edge_mode,
+    edge_uniforms,
+    grid_quad,
+)
 from phongview.gl.context import create_headless_context, gl_function, release_headless_context
 from phongview.gl.shaders import name_sources, shader_source
 from phongview.gl.uniforms import (
@@ -153,7 +160,8 @@ class Renderer:
                                             "resolve": ("resolve.vert", "resolve.frag"),
                                             "aov": ("aov.vert", "aov.frag"),
                                             "present": ("resolve.vert", "present.frag"),
-                                            "overlay": ("overlay.vert", "flat_color.frag")}
+                                            "overlay": ("overlay.vert", "flat_color.frag"),
+                                            "grid": ("grid.vert", "grid.frag")}
 
     def _program_for(self, kind: str, defines: dict[str, int]) -> moderngl.Program:
         key = (kind, tuple(sorted(defines.items())))
@@ -297,9 +305,14 @@ class Renderer:
         mesh = self._mesh_for(scene, mesh)
         w, h = scene.render.width, scene.render.height
         target, uploaded = self._float_target(w, h), self.upload(mesh)
+        clipped = scene.aids.clip is not None
         program = self._program_for("aov", {"TWO_SIDED": int(scene.render.two_sided),
-                                            "FLAT": int(scene.render.shading == "flat")})
+                                            "FLAT": int(scene.render.shading == "flat"),
+                                            "CLIP_PLANE": int(clipped)})
         clip_from_render, _, camera = self._frame(scene, mesh, uploaded)
+        if clipped:
+            uniform(program, "u_clip_plane").value = clip_uniforms(scene, mesh,
+                                                                   uploaded)["u_clip_plane"]
         view = view_from_world(camera) @ uploaded.world_from_render
         uniform(program, "u_clip_from_world").write(clip_from_render.T.astype("f4").tobytes())
         uniform(program, "u_view_from_world").write(view.T.astype("f4").tobytes())
@@ -358,8 +371,12 @@ class Renderer:
         if target.aovs is not None:  # as render_aovs clears its own: no normal, depth +inf
             target.aovs.clear(0.0, 0.0, 0.0, float("inf"))
             fbo.use()
+        if scene.aids.grid:  # under the model: drawn first, the model over it
+            self._draw_grid(scene, mesh, uploaded, output_srgb=srgb and encodes)
         self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and encodes, clamp=not linear,
                         aovs=target.aovs is not None)
+        if scene.aids.axes:
+            self._draw_triad(scene, mesh, target.size, srgb and encodes)
         if split is not None:
             self._wait()
             split["mesh_ms"], start = (time.perf_counter() - start) * 1000, time.perf_counter()
@@ -435,6 +452,45 @@ class Renderer:
                 vao.release()
                 buffer.release()
 
+    def _draw_grid(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh,
+                   output_srgb: bool) -> None:
+        """The ground grid (``model.aids``) over the cleared frame, no depth written."""
+        import moderngl
+
+        program = self._program_for("grid", {"OUTPUT_SRGB": int(output_srgb),
+                                             "STRAIGHT_ALPHA": int(scene.render.transparent)})
+        vertices, uniforms = grid_quad(scene, mesh, uploaded)
+        clip_from_render, _, _ = self._frame(scene, mesh, uploaded)
+        uniform(program, "u_clip_from_world").write(clip_from_render.T.astype("f4").tobytes())
+        write_uniforms(program, uniforms)
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        buffer = self.ctx.buffer(vertices.tobytes())
+        vao = self.ctx.vertex_array(program, [(buffer, "3f 2f", "a_position", "a_cell")])
+        try:
+            vao.render(moderngl.TRIANGLES)
+        finally:
+            vao.release()
+            buffer.release()
+
+    def _draw_triad(self, scene: Scene, mesh: Mesh, size: tuple[int, int],
+                    encode: bool) -> None:
+        """The axis triad in the lower left corner (``model.aids.axis_triad``)."""
+        from phongview.model.aids import axis_triad
+
+        camera = scene_camera(scene, mesh.view_bounds, mesh.view_points)
+        lines = []
+        for _, segments, color in axis_triad(camera, *size):
+            ends = np.concatenate([segments, np.zeros((*segments.shape[:2], 1)),
+                                   np.ones((*segments.shape[:2], 1))], axis=2)
+            shown = linear_to_srgb(np.asarray(color)) if encode else np.asarray(color)
+            lines.append((ends, (float(shown[0]), float(shown[1]), float(shown[2]))))
+        width = self.ctx.line_width
+        self.ctx.line_width = max(1.0, min(size) / 400.0)
+        try:
+            self.draw_lines(lines, (0, 0, *size))
+        finally:
+            self.ctx.line_width = width
+
     @staticmethod
     def _clear_color(scene: Scene, shader_encodes: bool) -> tuple[float, float, float]:
         """The background as the target stores it: encoded and quantised like the shader's."""
@@ -464,7 +520,9 @@ class Renderer:
         ctx.enable(moderngl.DEPTH_TEST)
         clip_from_render, eye, camera = self._frame(scene, mesh, uploaded)
         scene = with_world_lights(scene, camera)  # camera-space lights follow the camera
-        self._set_culling(self._can_cull(mesh, eye, uploaded, camera))
+        # A section shows the back faces its cut opens: nothing is culled.
+        self._set_culling(scene.aids.clip is None and self._can_cull(mesh, eye, uploaded,
+                                                                     camera))
         # depth = -z in camera space, from the render-space position: one row for the view
         depth_row = tuple(-(view_from_world(camera) @ uploaded.world_from_render)[2]) \
             if aovs else ()
@@ -484,7 +542,13 @@ class Renderer:
             if gpu_surface.texture is not None and "u_diffuse_map" in program:
                 gpu_surface.texture.use(0)
                 uniform(program, "u_diffuse_map").value = 0
-            self._draw_triangles(gpu_surface.vao(ctx, program), gpu_surface.triangles)
+            if variant.edges:
+                corner_texture(ctx, surface, gpu_surface, uploaded, edge_mode(scene)).use(1)
+                uniform(program, "u_corners").value = 1
+                write_uniforms(program, edge_uniforms(scene, (ctx.viewport[2], ctx.viewport[3])))
+            if variant.clip_plane:
+                write_uniforms(program, clip_uniforms(scene, mesh, uploaded))
+            self._draw_triangles(gpu_surface.vao(ctx, program), gpu_surface.triangles, program)
 
     def _variant(self, scene: Scene, surface: Surface, material: Material, output_srgb: bool,
                  clamp: bool) -> tuple[Variant, tuple[Light, ...]]:
@@ -493,16 +557,22 @@ class Renderer:
         lights = active_lights(scene.lights, material)
         return variant_for(scene, surface, material, lights, output_srgb, clamp), lights
 
-    def _draw_triangles(self, vao: moderngl.VertexArray, triangles: int) -> None:
+    def _draw_triangles(self, vao: moderngl.VertexArray, triangles: int,
+                        program: moderngl.Program) -> None:
         """One draw, or with ``batch_triangles`` set, batches finished one by one (see
-        SOFTWARE_BATCH); the image is the same."""
+        SOFTWARE_BATCH); the image is the same (the edges' u_first_triangle follows)."""
         batch = self.batch_triangles
+        numbered = "u_first_triangle" in program
+        if numbered:
+            uniform(program, "u_first_triangle").value = 0
         if not batch or triangles <= batch:
             vao.render()
             return
         for first in range(0, triangles, batch):
             if first:
                 self.ctx.finish()
+            if numbered:
+                uniform(program, "u_first_triangle").value = first
             vao.render(first=3 * first, vertices=3 * min(batch, triangles - first))
 
     def _set_culling(self, on: bool) -> None:

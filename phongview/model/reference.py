@@ -28,7 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from phongview.geometry.edges import feature_edges
 from phongview.geometry.mesh import Mesh, Surface
+from phongview.model.aids import clip_plane, edge_coverage, edge_distance
 from phongview.model.color import linear_to_srgb
 from phongview.model.framing import scene_camera
 from phongview.model.lobes import blinn_exponent
@@ -36,6 +38,7 @@ from phongview.model.texturing import sample_texture, texture_lod
 from phongview.model.transforms import clip_from_world, with_world_lights
 from phongview.model.variant import active_lights
 from phongview.scene.data import (
+    DEFAULT_CREASE_ANGLE,
     DEFAULT_MATERIAL,
     Camera,
     DirectionalLight,
@@ -131,6 +134,48 @@ def _cover(chunk: np.ndarray, s: int, x0: np.ndarray, y0: np.ndarray, x1: np.nda
     keep = (depth >= -1.0) & (depth <= 1.0)
     pixel = gy[c, iy, ix] * width + gx[c, iy, ix]
     return pixel[keep], depth[keep], tri[keep], alpha[keep]
+
+
+def _kept(frags: _Fragments, stacked: _Stacked, plane: np.ndarray | None) -> _Fragments:
+    """The fragments on the kept side of the section plane (all of them without one)."""
+    if plane is None:
+        return frags
+    P = np.einsum("ki,kij->kj", frags.alpha, stacked.corners[frags.tri])
+    keep = P @ plane[:3] + plane[3] >= 0.0
+    return _Fragments(frags.pixel[keep], frags.depth[keep], frags.tri[keep], frags.alpha[keep])
+
+
+def drawn_edges(scene: Scene, mesh: Mesh) -> np.ndarray:
+    """(T, 3) bool over the stacked triangles: which edges ``aids.edges`` draws (edge k from
+    corner k to corner k + 1)."""
+    crease = DEFAULT_CREASE_ANGLE
+    if scene.mesh is not None and scene.mesh.crease_angle is not None:
+        crease = scene.mesh.crease_angle
+    parts = [feature_edges(s.positions, s.indices, crease) if scene.aids.edges == "feature"
+             else np.full((len(s.indices), 3), scene.aids.edges == "all") for s in mesh.surfaces]
+    return np.concatenate(parts) if parts else np.zeros((0, 3), dtype=bool)
+
+
+def _with_aids(scene: Scene, mesh: Mesh, linear: np.ndarray, frags: _Fragments,
+               clip: np.ndarray, front: np.ndarray, cut: bool) -> None:
+    """The cap (back faces flat in the cap colour, where a section cuts) and the edges'
+    coverage mixed in after the clamp (``model.aids``), into ``linear`` (W H, 3) in place."""
+    width, height = scene.render.width, scene.render.height
+    if cut:
+        linear[frags.pixel[~front]] = np.clip(scene.aids.cap_color, 0.0, 1.0)
+    if scene.aids.edges == "off":
+        return
+    drawn = drawn_edges(scene, mesh)[frags.tri]
+    px = (frags.pixel % width).astype(np.float64) + 0.5
+    py = (frags.pixel // width).astype(np.float64) + 0.5
+    coverage = edge_coverage(edge_distance(clip[frags.tri], drawn, px, py, width, height),
+                             scene.aids.edge_width)
+    if cut:
+        coverage[~front] = 0.0
+    on = coverage > 0
+    pixel, a = frags.pixel[on], coverage[on, None]
+    edge = np.clip(np.asarray(scene.aids.edge_color, dtype=np.float64), 0.0, 1.0)
+    linear[pixel] = np.clip(linear[pixel], 0.0, 1.0) * (1.0 - a) + edge * a
 
 
 def _nearest(frags: _Fragments) -> _Fragments:
@@ -283,7 +328,8 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     scene = with_world_lights(scene, camera)
     stacked = _stack(mesh)
     clip = _clip_corners(stacked, clip_from_world(camera, bounds, width, height))  # (T, 3, 4)
-    frags = _nearest(_rasterise(clip, width, height))
+    plane = clip_plane(scene.aids, bounds)
+    frags = _nearest(_kept(_rasterise(clip, width, height), stacked, plane))
     xyw = clip[frags.tri][..., [0, 1, 3]]
     front = np.linalg.det(xyw.transpose(0, 2, 1)) > 0  # counter-clockwise on screen
     linear = np.empty((width * height, 3))
@@ -301,6 +347,7 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
                               surface.texture.image.shape[1::-1])
         linear[frags.pixel[on]] = _shade_surface(scene, surface, material, local,
                                                  frags.alpha[on], front[on], eye, lod)
+    _with_aids(scene, mesh, linear, frags, clip, front, plane is not None)
     covered = np.zeros(width * height, dtype=bool)
     covered[frags.pixel] = True
     triangle = np.full(width * height, -1, dtype=np.int64)
@@ -329,7 +376,8 @@ def render_reference_aovs(scene: Scene, mesh: Mesh) -> tuple[np.ndarray, np.ndar
     camera = scene_camera(scene, mesh.view_bounds, mesh.view_points)
     stacked = _stack(mesh)
     clip = _clip_corners(stacked, clip_from_world(camera, mesh.view_bounds, width, height))
-    frags = _nearest(_rasterise(clip, width, height))
+    plane = clip_plane(scene.aids, mesh.view_bounds)
+    frags = _nearest(_kept(_rasterise(clip, width, height), stacked, plane))
     xyw = clip[frags.tri][..., [0, 1, 3]]
     front = np.linalg.det(xyw.transpose(0, 2, 1)) > 0
     P = np.einsum("ki,kij->kj", frags.alpha, stacked.corners[frags.tri])

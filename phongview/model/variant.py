@@ -45,6 +45,8 @@ class Variant:
     output_srgb: bool = True     # encode in the shader (else write linear)
     clamp_output: bool = True    # clamp to [0, 1] (off only for float read-back in tests)
     aov_output: bool = False     # also write the AOVs (normal, depth) to a second target
+    edges: bool = False          # the triangles' edges mixed in (model.aids)
+    clip_plane: bool = False     # a section plane, its cut capped (model.aids)
 
     def defines(self) -> dict[str, int]:
         return {
@@ -63,6 +65,8 @@ class Variant:
             "OUTPUT_SRGB": int(self.output_srgb),
             "CLAMP_OUTPUT": int(self.clamp_output),
             "AOV_OUTPUT": int(self.aov_output),
+            "EDGES": int(self.edges),
+            "CLIP_PLANE": int(self.clip_plane),
         }
 
 
@@ -84,6 +88,8 @@ def variant_for(scene: Scene, surface: Surface, material: Material, lights: tupl
         shading=scene.render.shading,
         output_srgb=output_srgb,
         clamp_output=clamp_output,
+        edges=scene.aids.edges != "off",
+        clip_plane=scene.aids.clip is not None,
     )
 
 

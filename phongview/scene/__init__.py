@@ -11,6 +11,7 @@ from phongview.scene.data import (
     SHADING_MODES,
     UP_AXIS_NAMES,
     VIEW_NAMES,
+    Aids,
     AmbientLight,
     Camera,
     DirectionalLight,
@@ -26,7 +27,7 @@ from phongview.scene.file import default_scene, load_scene, parse_scene, scene_t
 
 __all__ = [
     "COLOR_SPACES", "DEFAULT_MATERIAL", "LIGHT_TYPES", "NORMALS_MODES", "SHADING_MODES",
-    "UP_AXIS_NAMES", "VIEW_NAMES", "AmbientLight", "Camera", "DirectionalLight", "Framing",
+    "UP_AXIS_NAMES", "VIEW_NAMES", "Aids", "AmbientLight", "Camera", "DirectionalLight", "Framing",
     "Light", "Material", "MeshSource", "PointLight", "RenderSettings", "Scene", "default_scene",
     "load_scene", "parse_scene", "scene_to_toml",
 ]

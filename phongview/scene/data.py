@@ -398,6 +398,64 @@ class RenderSettings:
         _set(self, "show", as_shown("render.show", self.show))
 
 
+#: off | all (every triangle's edges) | feature (creases sharper than the crease angle, and
+#: the open boundary)
+EDGE_MODES = ("off", "all", "feature")
+#: ``clip = "x"``: the plane through the model's centre across X, cutting away the +X half
+#: (``-x``: the -X half).
+CLIP_AXES = ("x", "y", "z", "-x", "-y", "-z")
+EDGE_WIDTH_MAX = 32.0
+
+
+def as_clip(key: str, value: Any) -> tuple[float, float, float, float] | str | None:
+    """A section plane: None, an axis name (``CLIP_AXES``), or (NX, NY, NZ, D) keeping the
+    side where N.P + D >= 0, N not zero."""
+    if value is None or (isinstance(value, str) and value.lower() in CLIP_AXES):
+        return value.lower() if isinstance(value, str) else None
+    if isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 4:
+        raise SceneError(f"{key}: expected x, y, z (-x, -y, -z) or [NX, NY, NZ, D], got "
+                         f"{_shown(value)}")
+    plane = tuple(as_number(key, v) for v in value)
+    if _norm(plane[:3]) == 0.0:
+        raise SceneError(f"{key}: the plane's normal (NX, NY, NZ) must not be zero, got "
+                         f"{_shown(value)}")
+    return (plane[0], plane[1], plane[2], plane[3])
+
+
+@dataclass(frozen=True, slots=True)
+class Aids:
+    """What is drawn with the shaded model to read it, each off by default (and then not
+    compiled in): the triangles' edges, a ground grid, an axis triad, and a section plane.
+
+    ``edge_width`` is in pixels; colours are linear RGB. ``clip`` keeps the side of the plane
+    where N.P + D >= 0 and shows the cut's inside (back faces) flat in ``cap_color``."""
+
+    edges: str = "off"
+    edge_width: float = 1.0
+    edge_color: Color = (0.0, 0.0, 0.0)
+    grid: bool = False
+    axes: bool = False
+    clip: tuple[float, float, float, float] | str | None = None
+    cap_color: Color = (0.85, 0.3, 0.2)
+
+    def __post_init__(self) -> None:
+        edges: object = self.edges  # edges=True from Python: all of them
+        edges = {True: "all", False: "off"}.get(edges, edges) if isinstance(edges, bool) else edges
+        _set(self, "edges", as_choice("aids.edges", edges, EDGE_MODES))
+        _set(self, "edge_width", as_number("aids.edge_width", self.edge_width, low=0.0,
+                                           high=EDGE_WIDTH_MAX))
+        if self.edge_width <= 0:
+            raise SceneError(f"aids.edge_width: expected pixels above 0, got {self.edge_width:g}")
+        _set(self, "edge_color", as_color("aids.edge_color", self.edge_color))
+        _set(self, "grid", as_bool("aids.grid", self.grid))
+        _set(self, "axes", as_bool("aids.axes", self.axes))
+        _set(self, "clip", as_clip("aids.clip", self.clip))
+        _set(self, "cap_color", as_color("aids.cap_color", self.cap_color))
+
+
+AIDS_KEYS = ("edges", "edge_width", "edge_color", "grid", "axes", "clip", "cap_color")
+
+
 @dataclass(frozen=True, eq=False)
 class InMemoryMesh:
     """A mesh held in Python: a ``trimesh.Trimesh`` or ``trimesh.Scene``, or ``vertices``
@@ -491,9 +549,11 @@ class Scene:
     camera: Camera | None = None  # None: framed automatically on the mesh's bounds
     render: RenderSettings = field(default_factory=RenderSettings)
     framing: Framing = field(default_factory=Framing)
+    aids: Aids = field(default_factory=Aids)
 
     def __post_init__(self) -> None:
         checks = (("mesh", self.mesh, (MeshSource, type(None))),
+                  ("aids", self.aids, Aids),
                   ("material", self.material, Material),
                   ("ambient", self.ambient, AmbientLight),
                   ("camera", self.camera, (Camera, type(None))),
@@ -535,9 +595,10 @@ class Scene:
         """This scene with the common settings changed: ``width``, ``height`` (one alone
         keeps the scene's aspect ratio), ``msaa``,
         ``background``, ``color_space``, ``two_sided``, ``shading`` (render), ``view`` and
-        ``up`` (framing; they replace a camera), ``material`` (a ``Material`` or a dict of
-        its fields, over the file's), ``ambient`` (a colour), ``lights`` and ``camera`` (a
-        ``Camera`` or a dict)."""
+        ``up`` (framing; they replace a camera), the aids (``edges``, ``edge_width``,
+        ``edge_color``, ``grid``, ``axes``, ``clip``, ``cap_color``: ``Aids``),
+        ``material`` (a ``Material`` or a dict of its fields, over the file's), ``ambient``
+        (a colour), ``lights`` and ``camera`` (a ``Camera`` or a dict)."""
         scene = self
         render = {k: settings.pop(k) for k in _RENDER_KEYS if k in settings}
         if isinstance(render.get("background"), str) and render["background"] == "transparent":
@@ -562,6 +623,8 @@ class Scene:
                             if isinstance(camera, dict) else camera)
         if "ambient" in settings:
             scene = replace(scene, ambient=AmbientLight(settings.pop("ambient")))
+        if aids := {k: settings.pop(k) for k in AIDS_KEYS if k in settings}:
+            scene = replace(scene, aids=replace(scene.aids, **aids))
         if "lights" in settings:
             lights = settings.pop("lights")
             if isinstance(lights, dict | str) or not hasattr(lights, "__iter__"):
@@ -570,5 +633,5 @@ class Scene:
                 light_from_table(f"lights[{i}]", light) if isinstance(light, dict) else light
                 for i, light in enumerate(lights)))
         check_keys("", settings, (*_RENDER_KEYS, "view", "up", "material", "ambient", "lights",
-                                  "camera"), "setting", listed=True)
+                                  "camera", *AIDS_KEYS), "setting", listed=True)
         return scene

@@ -12,10 +12,12 @@ from typing import Any
 
 from phongview.errors import SceneError
 from phongview.scene.data import (
+    AIDS_KEYS,
     CAMERA_RIG,
     LIGHT_KEYS,
     MESH_AMBIENT,
     MESH_RENDER,
+    Aids,
     AmbientLight,
     Camera,
     Framing,
@@ -38,6 +40,7 @@ _TABLES: dict[str, tuple[type, tuple[str, ...]]] = {
     "framing": (Framing, ("view", "up")),
     "render": (RenderSettings, ("width", "height", "msaa", "background", "color_space",
                                 "two_sided", "shading", "transparent", "show")),
+    "aids": (Aids, AIDS_KEYS),
 }
 #: ``light_rig = true`` adds the camera rig to the [[light]] tables; ``false`` (or
 #: ``light = []``) leaves a scene without [[light]] unlit but for the ambient term. A scene
@@ -143,10 +146,14 @@ def scene_to_toml(scene: Scene, base_dir: Path) -> str:
         mesh["path"] = Path(os.path.relpath(Path(scene.mesh.path).resolve(),
                                             base_dir.resolve())).as_posix()
         document["mesh"] = mesh
-    for name in ("material", "ambient", "camera", "render", "framing"):
+    for name in ("material", "ambient", "camera", "render", "framing"):  # (aids: below)
         value = getattr(scene, name)
         if value is not None:
             document[name] = _fields(value, _TABLES[name][1])
+    aids = _fields(scene.aids, AIDS_KEYS)
+    document["aids"] = {k: v for k, v in aids.items() if v != _fields(Aids(), AIDS_KEYS).get(k)}
+    if not document["aids"]:  # all off: files stay as they were
+        del document["aids"]
     if document["render"].get("show") == "total":  # the default: files stay as they were
         del document["render"]["show"]
     # Always written, [] included: a file without [[light]] means the camera rig.

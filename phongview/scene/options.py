@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from phongview.errors import UsageError
-from phongview.scene.data import Framing, MeshSource, Scene, material_preset
+from phongview.scene.data import AIDS_KEYS, Framing, MeshSource, Scene, material_preset
 
 Background = tuple[float, float, float] | str  # linear RGB, or "transparent"
 
@@ -39,6 +39,13 @@ class SceneOptions:
     up: str | None = None
     show: str | None = None  # one term of the model alone (``scene.terms``)
     material: str | None = None  # a preset's name (``scene.presets``), over the file's
+    # The aids (``scene.data.Aids``), over the file's [aids]:
+    edges: str | None = None
+    edge_width: float | None = None
+    edge_color: tuple[float, float, float] | None = None
+    grid: bool | None = None
+    axes: bool | None = None
+    clip: tuple[float, float, float, float] | str | None = None
 
     def resolve(self) -> Scene:
         """The scene: the file's (or the bundled default scene, or the mesh alone with its
@@ -73,6 +80,9 @@ class SceneOptions:
         if self.material:
             scene = dataclasses.replace(scene, material=material_preset(self.material,
                                                                         "--material"))
+        if aids := {k: getattr(self, k) for k in AIDS_KEYS
+                    if getattr(self, k, None) is not None}:
+            scene = dataclasses.replace(scene, aids=dataclasses.replace(scene.aids, **aids))
         if self.view or self.up:  # asked for: they replace a scene's own camera, not lose to it
             framing = Framing(view=self.view or scene.framing.view,
                               up=self.up or scene.framing.up)
