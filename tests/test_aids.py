@@ -339,7 +339,7 @@ def test_picks_agree_with_a_ray_cast(needs_gl, clip):
     from phongview.model.pick import pick_at
 
     extent = float(np.linalg.norm(np.subtract(*sphere.view_bounds)))
-    picked = 0
+    picked = caps = 0
     for x, y in [(80, 60), (60, 40), (100, 75), (70, 90), (95, 50), (120, 60)]:
         found = pick_at(s, sphere, x, y, float(depth[y, x]))
         if not np.isfinite(depth[y, x]):
@@ -354,12 +354,18 @@ def test_picks_agree_with_a_ray_cast(needs_gl, clip):
         surface = sphere.surfaces[found.surface]
         a, b, c = surface.positions[surface.indices[found.triangle]]
         n = np.cross(b - a, c - a)
+        if found.on_cap:  # seen through the cut: on the section plane
+            plane = clip_plane(s.aids, sphere.view_bounds)
+            assert abs(np.asarray(found.point) @ plane[:3] + plane[3]) <= 1e-9 * extent
+            caps += 1
+            continue
         assert abs((np.asarray(found.point) - a) @ n) / np.linalg.norm(n) <= 1e-9 * extent
         gaps = np.linalg.norm(surface.positions[surface.indices[found.triangle]]
                               - found.point, axis=1)
         assert found.vertex_distance == pytest.approx(gaps.min())
         picked += 1
-    assert picked >= (4 if clip is None else 3)
+    assert picked >= (4 if clip is None else 2)
+    assert caps == 0 if clip is None else caps >= 1
 
 
 def test_pick_from_python_and_its_measure(needs_gl):

@@ -833,3 +833,69 @@ def test_the_split_views_error_side_is_the_still_frames_error_against_the_refere
     expected = np.abs(drawn[..., :3].astype(int) - ref.rgba[..., :3].astype(int)).max(-1)
     assert np.array_equal(error[..., 0], np.clip(expected * (255 // ERROR_SCALE), 0, 255))
     assert error[..., 0][interior(ref.covered)].max() <= BOUND_LSB * (255 // ERROR_SCALE)
+
+
+def test_the_aids_keys_ctrl_drag_pick_and_measure(needs_gl, display, monkeypatch):
+    """E, G, X and C switch the aids (the still frame is then render()'s image of the view's
+    scene); Ctrl-drag moves the section plane along its normal; a click picks the point on
+    the model; two shift-clicks measure the distance between their points."""
+    import glfw
+
+    from phongview.model.aids import clip_plane
+    from phongview.model.pick import distance
+
+    scene = phongview.Scene.from_mesh(_sphere_arrays())
+    viewer = _viewer_of(display, monkeypatch, scene, size=(900, 600))
+    try:
+        viewer.draw()
+        for key in (glfw.KEY_E, glfw.KEY_G, glfw.KEY_X, glfw.KEY_C):
+            viewer._on_key(viewer.window, key, 0, glfw.PRESS, 0)
+        aids = viewer.scene.aids
+        assert (aids.edges, aids.grid, aids.axes, aids.clip) == ("all", True, True, "x")
+        viewer._on_key(viewer.window, glfw.KEY_E, 0, glfw.PRESS, 0)
+        assert viewer.scene.aids.edges == "feature"
+        from phongview.gl.uniforms import read_back
+        from phongview.ui.view3d import SETTLE_S
+
+        viewer.draw()
+        time.sleep(SETTLE_S)
+        viewer.draw()
+        with viewer.renderer.ctx:
+            shown = read_back(viewer.view.kept.targets[0])
+        with phongview.Renderer() as renderer:
+            expected = renderer.render(viewer.frame_scene(), viewer.mesh)
+        assert np.array_equal(shown, expected), f"{(shown != expected).any(-1).sum()} differ"
+        before = clip_plane(viewer.scene.aids, viewer.mesh.view_bounds)
+        viewer._on_cursor(viewer.window, 600.0, 300.0)
+        viewer._on_button(viewer.window, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, glfw.MOD_CONTROL)
+        viewer._on_cursor(viewer.window, 600.0, 240.0)
+        viewer._on_button(viewer.window, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+        after = clip_plane(viewer.scene.aids, viewer.mesh.view_bounds)
+        assert np.allclose(after[:3], before[:3]) and after[3] > before[3]
+        viewer._on_key(viewer.window, glfw.KEY_C, 0, glfw.PRESS, 0)  # the section off
+        viewer.draw()
+        left = viewer.viewport()[0]
+        centre = (left + (900 - left) / 2, 300.0)
+        viewer._on_cursor(viewer.window, *centre)
+        viewer._on_button(viewer.window, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, 0)
+        viewer._on_button(viewer.window, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE, 0)
+        assert viewer.state.pick and "nearest vertex" in viewer.state.pick[1]
+        for point in (centre, (centre[0] + 40, centre[1] - 30)):
+            viewer._on_cursor(viewer.window, *point)
+            viewer._on_button(viewer.window, glfw.MOUSE_BUTTON_LEFT, glfw.PRESS, glfw.MOD_SHIFT)
+            viewer._on_button(viewer.window, glfw.MOUSE_BUTTON_LEFT, glfw.RELEASE,
+                              glfw.MOD_SHIFT)
+        first, second = viewer.picking.marked
+        assert viewer.state.measure.startswith(f"distance {distance(first, second):.6g}")
+        assert distance(first, second) > 0.1
+        viewer.draw()
+        assert viewer.renderer.ctx.error == "GL_NO_ERROR"
+    finally:
+        viewer.close()
+
+
+def _sphere_arrays():
+    import trimesh
+
+    t = trimesh.creation.icosphere(3)
+    return (np.asarray(t.vertices), np.asarray(t.faces))

@@ -484,12 +484,7 @@ class Renderer:
                                    np.ones((*segments.shape[:2], 1))], axis=2)
             shown = linear_to_srgb(np.asarray(color)) if encode else np.asarray(color)
             lines.append((ends, (float(shown[0]), float(shown[1]), float(shown[2]))))
-        width = self.ctx.line_width
-        self.ctx.line_width = max(1.0, min(size) / 400.0)
-        try:
-            self.draw_lines(lines, (0, 0, *size))
-        finally:
-            self.ctx.line_width = width
+        self.draw_lines(lines, (0, 0, *size))
 
     @staticmethod
     def _clear_color(scene: Scene, shader_encodes: bool) -> tuple[float, float, float]:

@@ -121,10 +121,23 @@ def axis_triad(camera: Camera, width: int, height: int
         tip = origin + d[:2] * TRIAD_ARM * scale * to_ndc
         letter = _letter(label, origin + d[:2] * (TRIAD_ARM + 16.0) * scale * to_ndc,
                          9.0 * scale * to_ndc)
-        arms.append((float(d[2]), label, np.concatenate([[[origin, tip]], letter]),
-                     TRIAD_COLORS[k]))
+        segments = _thick(np.concatenate([[[origin, tip]], letter]), scale, to_ndc)
+        arms.append((float(d[2]), label, segments, TRIAD_COLORS[k]))
     arms.sort(key=lambda arm: arm[0])
     return [(label, segments, color) for _, label, segments, color in arms]
+
+
+def _thick(segments: np.ndarray, scale: float, to_ndc: np.ndarray) -> np.ndarray:
+    """Each segment beside copies a pixel apart across it: lines about 2.5 pixels wide per
+    1000 of the image's shorter side (GL's wide lines are not in every core context)."""
+    copies = max(1, round(2.5 * scale))
+    if copies == 1:
+        return segments
+    along = (segments[:, 1] - segments[:, 0]) / to_ndc
+    across = np.stack([-along[:, 1], along[:, 0]], axis=1)
+    across /= np.maximum(np.linalg.norm(across, axis=1, keepdims=True), 1e-12)
+    offsets = np.arange(copies) - (copies - 1) / 2.0
+    return np.concatenate([segments + (k * across * to_ndc)[:, None, :] for k in offsets])
 
 
 _STROKES = {  # letters as segments in a unit box (-1..1)

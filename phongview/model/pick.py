@@ -37,12 +37,16 @@ class Pick:
     vertex: int            # the triangle's corner nearest the point, in its surface
     vertex_position: Vec
     vertex_distance: float
+    #: the pixel shows the section's cap: ``point`` is where the ray meets the plane, and
+    #: ``triangle`` the back face the cut shows there
+    on_cap: bool = False
 
     def lines(self) -> list[str]:
         def v(values: tuple[float, ...]) -> str:
             return "(" + ", ".join(f"{c:.6g}" for c in values) + ")"
 
-        return [f"pick {self.pixel[0]},{self.pixel[1]}: point {v(self.point)}",
+        cap = " on the section's cap" if self.on_cap else ""
+        return [f"pick {self.pixel[0]},{self.pixel[1]}: point {v(self.point)}{cap}",
                 f"triangle {self.triangle} (surface {self.surface}), nearest vertex "
                 f"{self.vertex} at {v(self.vertex_position)}, {self.vertex_distance:.6g} away"]
 
@@ -104,19 +108,25 @@ def pick_at(scene: Scene, mesh: Mesh, x: int, y: int, depth: float) -> Pick | No
                                  & (guess <= corners.max(axis=1) + tol), axis=1))
     plane = clip_plane(scene.aids, mesh.view_bounds)
     for candidates in (near, np.arange(len(corners))):  # all of them where none is near
-        t, bary = ray_hits(eye, direction, corners[candidates])
+        t, _ = ray_hits(eye, direction, corners[candidates])
         if plane is not None:
             points = eye + np.where(np.isfinite(t), t, 0.0)[:, None] * direction
             t = np.where(points @ plane[:3] + plane[3] >= 0, t, np.inf)
         if np.isfinite(t).any():
             k = int(np.argmin(np.where(np.isfinite(t), np.abs(t - t_depth), np.inf)))
-            return _pick(mesh, (x, y), int(candidates[k]), eye + t[k] * direction,
-                         bary[k], starts)
+            c = corners[candidates[k]]
+            back = float(np.cross(c[1] - c[0], c[2] - c[0]) @ direction) > 0
+            point = eye + t[k] * direction
+            if plane is not None and back:  # seen through the cut: the point on the cap
+                point = eye + float(-(plane[:3] @ eye + plane[3]) / (plane[:3] @ direction)
+                                    ) * direction
+            return _pick(mesh, (x, y), int(candidates[k]), point, starts,
+                         plane is not None and back)
     return None
 
 
 def _pick(mesh: Mesh, pixel: tuple[int, int], triangle: int, point: np.ndarray,
-          bary: np.ndarray, starts: np.ndarray) -> Pick:
+          starts: np.ndarray, on_cap: bool) -> Pick:
     surface = int(np.searchsorted(starts, triangle, side="right") - 1)
     s = mesh.surfaces[surface]
     corners = s.indices[triangle - starts[surface]]
@@ -124,7 +134,7 @@ def _pick(mesh: Mesh, pixel: tuple[int, int], triangle: int, point: np.ndarray,
     nearest = int(np.argmin(gaps))
     vertex = s.positions[corners[nearest]]
     return Pick(pixel, _v(point), triangle, surface, int(corners[nearest]), _v(vertex),
-                float(gaps[nearest]))
+                float(gaps[nearest]), on_cap)
 
 
 def _v(a: np.ndarray) -> Vec:

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from phongview.geometry.mesh import Mesh
+from phongview.model.aids import clip_plane
 from phongview.model.framing import scene_camera
 from phongview.model.lobes import blinn_exponent
 from phongview.model.reference import (
@@ -124,6 +125,11 @@ def _fragment(scene: Scene, mesh: Mesh, x: int, y: int
     covered = (total > 0) & np.all(beta >= 0, axis=1)
     tris, beta, total = tris[covered], beta[covered], total[covered]
     alpha = beta / total[:, None]
+    plane = clip_plane(scene.aids, mesh.view_bounds)
+    if plane is not None:  # the section's cut-away side is no surface
+        P = np.einsum("ki,kij->kj", alpha, stacked.corners[tris])
+        kept = P @ plane[:3] + plane[3] >= 0.0
+        tris, alpha = tris[kept], alpha[kept]
     depth = np.einsum("ki,ki->k", alpha, clip[tris, :, 2]) / np.einsum(
         "ki,ki->k", alpha, clip[tris, :, 3])
     keep = (depth >= -1.0) & (depth <= 1.0)
@@ -147,6 +153,8 @@ def probe_reference(scene: Scene, mesh: Mesh, x: int, y: int) -> Probe:
     camera = scene_camera(scene, mesh.view_bounds, mesh.view_points)
     scene = with_world_lights(scene, camera)
     tri, alpha, front, clip, eye, (index, local) = _fragment(scene, mesh, x, y)
+    if not front and scene.aids.clip is not None:
+        raise NoSurface(f"pixel {x},{y} shows the section's cap (flat, not lit)")
     surface = mesh.surfaces[index]
     material = scene.material.over(surface.material)
     lod = None

@@ -15,10 +15,13 @@ from typing import Any
 import numpy as np
 from imgui_bundle import imgui
 
+from phongview.model.aids import clip_plane, grid_plane
 from phongview.scene.data import (
     COLOR_SPACES,
     DEFAULT_CREASE_ANGLE,
     DEFAULT_MATERIAL,
+    EDGE_MODES,
+    EDGE_WIDTH_MAX,
     LIGHT_SPACES,
     NORMALS_MODES,
     SHADING_MODES,
@@ -30,6 +33,7 @@ from phongview.scene.data import (
     Scene,
     material_preset,
     preset_name,
+    up_axis_name,
 )
 from phongview.scene.presets import PRESETS
 
@@ -54,6 +58,9 @@ class PanelState:
     record_requested: bool = False    # the "record turntable" button was pressed
     probe: list[str] = field(default_factory=list)  # the probed point's lines (model.probe)
     split: str = "off"  # the split view's right side: a shading mode, or off
+    pick: list[str] = field(default_factory=list)  # the picked point's lines (model.pick)
+    measure: str = ""   # the distance between the two shift-clicked points
+    bounds: Any = None  # the model's view bounds: the grid's spacing, the section's plane
     #: Screen rectangles (x0, y0, x1, y1) of the last frame's widgets, by label: for tests
     #: that drive the panel with mouse events, and for nothing else.
     rects: dict[str, tuple[float, float, float, float]] = field(default_factory=dict)
@@ -242,6 +249,51 @@ def _render(scene: Scene, state: PanelState) -> Scene:
     return scene
 
 
+def _aids(scene: Scene, state: PanelState) -> Scene:
+    """Edges, grid, axes and the section plane (keys E, G, X, C; Ctrl-drag moves the plane)."""
+    if not imgui.collapsing_header("Aids", imgui.TreeNodeFlags_.default_open):
+        return scene
+    a = scene.aids
+    changes: dict[str, Any] = {}
+    changed, mode = imgui.combo("edges (E)", EDGE_MODES.index(a.edges), list(EDGE_MODES))
+    _remember(state, "edges")
+    if changed:
+        changes["edges"] = EDGE_MODES[mode]
+    if a.edges != "off":
+        changed, width = imgui.slider_float("edge width", a.edge_width, 0.5, EDGE_WIDTH_MAX,
+                                            "%.1f px")
+        if changed:
+            changes["edge_width"] = max(f32(width), 0.5)
+        changed, color = _color("edge colour", a.edge_color)
+        if changed:
+            changes["edge_color"] = color
+    changed, grid = imgui.checkbox("grid (G)", a.grid)
+    if changed:
+        changes["grid"] = grid
+    if a.grid and state.bounds is not None:
+        spacing = grid_plane(state.bounds, str(up_axis_name(scene.framing.up)))[3]
+        imgui.same_line()
+        imgui.text(f"spacing {spacing:g}")
+    changed, axes = imgui.checkbox("axes (X)", a.axes)
+    if changed:
+        changes["axes"] = axes
+    changed, cut = imgui.checkbox("section (C)", a.clip is not None)
+    _remember(state, "section")
+    if changed:
+        changes["clip"] = "x" if cut else None
+    plane = clip_plane(a, state.bounds) if a.clip is not None and state.bounds is not None \
+        else None
+    if plane is not None:
+        imgui.text_wrapped(f"{plane[0]:.3g} x + {plane[1]:.3g} y + {plane[2]:.3g} z + "
+                           f"{plane[3]:.4g} >= 0  (Ctrl-drag: move)")
+        changed, color = _color("cap colour", a.cap_color)
+        if changed:
+            changes["cap_color"] = color
+    if changes:
+        scene = dataclasses.replace(scene, aids=dataclasses.replace(a, **changes))
+    return scene
+
+
 def shown_choices(scene: Scene) -> list[str]:
     """What the panel's (and the widget's) "show" list offers: the total, each term, and
     each light's share."""
@@ -283,17 +335,20 @@ def draw_panel(scene: Scene, state: PanelState, height: float) -> Scene:
     imgui.push_text_wrap_pos(0.0)
     imgui.text_disabled("Tab: panel  Ctrl+S: save  F12: screenshot  F: frame  R: reset  "
                         "U: up axis  T: turntable  drag: orbit  right/shift-drag: pan  "
-                        "wheel: zoom")
+                        "wheel: zoom  click: probe and pick  shift-click twice: measure")
     imgui.pop_text_wrap_pos()
     if imgui.button("Record turntable (T)"):
         state.record_requested = True
     if state.probe and imgui.collapsing_header("Probe (click the model)",
                                                imgui.TreeNodeFlags_.default_open):
-        for line in state.probe:
+        for line in state.pick + state.probe:
             imgui.text_wrapped(line)
         _remember(state, "probe")
+    if state.measure:
+        imgui.text_wrapped(state.measure)
+        _remember(state, "measure")
     for section in (lambda s: _material(s, state), _ambient, lambda s: _lights(s, state),
-                    lambda s: _render(s, state)):
+                    lambda s: _render(s, state), lambda s: _aids(s, state)):
         scene = section(scene)
     imgui.end()
     return scene

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from phongview.geometry.mesh import Mesh
+from phongview.model.pick import Pick, distance, pick_at
 from phongview.model.probe import NoSurface, Probe, probe_reference
 from phongview.model.transforms import clip_from_world
 from phongview.scene.data import Scene
@@ -84,6 +85,55 @@ class ProbeView:
             if w > 0:
                 out.append((label, (x / w + 1) / 2 * scene.render.width,
                             (1 - y / w) / 2 * scene.render.height))
+        return out
+
+
+#: The measured points' marks and the line between them: linear yellow, written as it is.
+MEASURE_COLOR = (1.0, 0.85, 0.1)
+
+
+class PickView:
+    """The viewer's picks: a click's point (``model.pick``, from the renderer's depth), and
+    the two points that shift-clicks measure."""
+
+    def __init__(self, renderer: Any) -> None:
+        self.renderer = renderer
+        self.marked: list[Pick] = []
+
+    def at(self, scene: Scene, mesh: Mesh, x: int, y: int) -> Pick | None:
+        """The pick at the view's pixel (x, y) of ``scene`` (at the view's size)."""
+        if not (0 <= x < scene.render.width and 0 <= y < scene.render.height):
+            return None
+        depth, _ = self.renderer.render_aovs(scene, mesh)
+        return pick_at(scene, mesh, x, y, float(depth[y, x]))
+
+    def measure(self, scene: Scene, mesh: Mesh, x: int, y: int) -> str:
+        """A shift-click: the first point, or the second and the distance (a third starts
+        again). What the panel says."""
+        found = self.at(scene, mesh, x, y)
+        if found is None:
+            return f"measure: no surface at pixel {x},{y}"
+        self.marked = [found] if len(self.marked) != 1 else [self.marked[0], found]
+        point = ", ".join(f"{c:.6g}" for c in found.point)
+        if len(self.marked) == 1:
+            return f"measure: from ({point}); shift-click a second point"
+        return f"distance {distance(*self.marked):.6g} (to {point})"
+
+    def lines(self, scene: Scene, mesh: Mesh
+              ) -> list[tuple[np.ndarray, tuple[float, float, float]]]:
+        """Each marked point's cross and the line between two, as clip-space segments."""
+        assert scene.camera is not None
+        clip_from = clip_from_world(scene.camera, mesh.view_bounds, scene.render.width,
+                                    scene.render.height)
+        out = []
+        clips = [clip_from @ np.r_[pick.point, 1.0] for pick in self.marked]
+        for c in clips:
+            dx, dy = 6.0 / scene.render.width * c[3], 6.0 / scene.render.height * c[3]
+            cross = np.array([[c - (dx, 0, 0, 0), c + (dx, 0, 0, 0)],
+                              [c - (0, dy, 0, 0), c + (0, dy, 0, 0)]])
+            out.append((cross, MEASURE_COLOR))
+        if len(clips) == 2:
+            out.append((np.array([[clips[0], clips[1]]]), MEASURE_COLOR))
         return out
 
 

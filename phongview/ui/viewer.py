@@ -29,6 +29,7 @@ from phongview.gl.renderer import Renderer
 from phongview.io.loading import load_mesh
 from phongview.io.output import save_scene, write_image
 from phongview.io.surfaces import mesh_stem
+from phongview.model.aids import clip_plane
 from phongview.model.framing import frame_points, nearest_axis, view_axes
 from phongview.model.motion import turntable_cameras
 from phongview.model.orbit import Orbit
@@ -38,7 +39,7 @@ from phongview.scene.file import load_scene
 from phongview.scene.options import SceneOptions
 from phongview.scene.terms import encoding_of
 from phongview.ui.panel import PANEL_WIDTH, PanelState, draw_panel
-from phongview.ui.probing import CLICK_PX, ProbeView, draw_labels
+from phongview.ui.probing import CLICK_PX, PickView, ProbeView, draw_labels
 from phongview.ui.swap import Rect, Swapper
 from phongview.ui.view3d import View3D
 from phongview.ui.window import PANEL_BACKDROP, create_window, title_of, window_size
@@ -49,6 +50,8 @@ FRAMES_AFTER_INPUT = 3
 DIVIDER_PX = 6.0  # a press this near the split view's divider drags it
 SIGNAL_CHECK_S = 0.25  # how often an idle window wakes to see whether a signal came
 QUIT_CONFIRM_S = 5.0  # a second Esc within this many seconds quits with unsaved changes
+#: E cycles the edges: off, every triangle's, the feature edges, off.
+EDGE_CYCLE = {"off": "all", "all": "feature", "feature": "off"}
 RECORD_FRAMES = 72  # a turntable from the viewer: 72 frames, 2.4 s at 30 fps
 class Viewer:
     """One window, one scene. Keys and mouse gestures go through tables, not if-chains."""
@@ -77,6 +80,7 @@ class Viewer:
         mesh = load_mesh(scene.mesh)  # before the window: a bad file fails in one line
         self.window = create_window(title_of(scene), size or window_size(scene, show_panel))
         self.renderer = Renderer(attach_to_current_context())
+        self.picking = PickView(self.renderer)  # picked points; two shift-clicks measured
         self.view = View3D(self.renderer, frame_log)
         self.swapper = Swapper(self.window)
         self.exposed = True  # the whole window is to be shown again (first frame, resize)
@@ -109,6 +113,7 @@ class Viewer:
         self.state.file_material = mesh.surfaces[0].material
         self.state.file_materials = len({surface.material for surface in mesh.surfaces})
         self.state.warnings = mesh.warnings
+        self.state.bounds = mesh.view_bounds
         for note in mesh.warnings:  # as phongview render prints them
             log.warning("%s", note)
         return mesh
@@ -284,7 +289,27 @@ class Viewer:
             (glfw.KEY_T, False): self.record,
             (glfw.KEY_S, True): self.save,
             (glfw.KEY_ESCAPE, False): self.request_quit,
+            (glfw.KEY_E, False): lambda: self._aid(edges=EDGE_CYCLE[self.scene.aids.edges]),
+            (glfw.KEY_G, False): lambda: self._aid(grid=not self.scene.aids.grid),
+            (glfw.KEY_X, False): lambda: self._aid(axes=not self.scene.aids.axes),
+            (glfw.KEY_C, False): lambda: self._aid(
+                clip=None if self.scene.aids.clip is not None else "x"),
         }
+
+    def _aid(self, **change: Any) -> None:
+        """An aid switched by its key (``scene.data.Aids``): a new variant, drawn next."""
+        self._apply(dataclasses.replace(self.scene,
+                                        aids=dataclasses.replace(self.scene.aids, **change)))
+
+    def move_section(self, dy: float) -> None:
+        """Ctrl-drag: the section plane along its normal, the view's height a model extent."""
+        plane = clip_plane(self.scene.aids, self.mesh.view_bounds)
+        if plane is None:
+            return
+        lo, hi = self.mesh.view_bounds
+        _, height = glfw.get_window_size(self.window)
+        plane[3] += dy / max(height, 1) * float(np.linalg.norm(hi - lo))
+        self._aid(clip=tuple(float(v) for v in plane))
 
     # -- input -----------------------------------------------------------------------------
     def _install_callbacks(self) -> None:
@@ -333,9 +358,12 @@ class Viewer:
         self._wake()
         if action == glfw.RELEASE:
             pressed, self.pressed_at = self.pressed_at, None
-            if (self.drag == "orbit" and pressed is not None
-                    and np.hypot(*np.subtract(self.cursor, pressed)) < CLICK_PX):
+            clicked = pressed is not None and bool(
+                np.hypot(*np.subtract(self.cursor, pressed)) < CLICK_PX)
+            if clicked and self.drag == "orbit":
                 self.probe_click(*self.cursor)  # a click, not a drag: probe there
+            elif clicked and self.drag == "pan" and button == glfw.MOUSE_BUTTON_LEFT:
+                self.measure_click(*self.cursor)  # a shift-click: a point to measure
             self.drag = None
             return
         if self._panel_has("want_capture_mouse") or not self._over_view():
@@ -344,6 +372,8 @@ class Viewer:
         pan = button in (glfw.MOUSE_BUTTON_RIGHT, glfw.MOUSE_BUTTON_MIDDLE) or bool(
             mods & glfw.MOD_SHIFT)
         self.drag = "pan" if pan else "orbit"
+        if mods & glfw.MOD_CONTROL and self.scene.aids.clip is not None:
+            self.drag = "section"  # moves the section plane, not the camera
         if self.split() and not pan and abs(self.cursor[0] - self._divider_x()) <= DIVIDER_PX:
             self.drag = "divider"  # the split view's divider, not the camera
 
@@ -361,22 +391,41 @@ class Viewer:
         elif self.drag == "orbit":
             self.camera = self._orbit().rotate(x - x0, y - y0).camera()
             self.view.moved()
+        elif self.drag == "section":
+            self.move_section(y0 - y)
         elif self.drag == "pan":
             _, height = glfw.get_window_size(window)
             self.camera = self._orbit().pan(x - x0, y - y0, max(height, 1)).camera()
             self.view.moved()
 
-    def probe_click(self, x: float, y: float) -> None:
-        """Probe the model under the window pixel (x, y): its numbers in the panel, its
-        vectors over the view (``ui.probing``)."""
-        left, _, width, _ = self.viewport()
+    def _view_pixel(self, x: float, y: float) -> tuple[int, int]:
+        """The view's pixel (row 0 at the top) under the window point (x, y)."""
+        left, _, _, _ = self.viewport()
         fb_w, _ = glfw.get_framebuffer_size(self.window)
         scale = fb_w / max(glfw.get_window_size(self.window)[0], 1)
-        px, py = int((x * scale) - left), int(y * scale)
+        return int((x * scale) - left), int(y * scale)
+
+    def probe_click(self, x: float, y: float) -> None:
+        """Probe and pick the model under the window pixel (x, y): the numbers in the panel
+        (and the pick on stderr), the vectors over the view (``ui.probing``)."""
+        px, py = self._view_pixel(x, y)
         said = self.probing.at(self.frame_scene(), self.mesh, px, py)
         self.state.probe = self.probing.probe.lines() if self.probing.probe else []
+        found = self.picking.at(self.frame_scene(), self.mesh, px, py)
+        self.state.pick = found.lines() if found else []
+        for line in self.state.pick:
+            log.log(SUCCESS, "%s", line)
         self._say(said)
         self.exposed = True  # the arrows are drawn over the whole view
+
+    def measure_click(self, x: float, y: float) -> None:
+        """Shift-click: the second of two points gives their distance, and a line between
+        them over the view."""
+        px, py = self._view_pixel(x, y)
+        said = self.picking.measure(self.frame_scene(), self.mesh, px, py)
+        self.state.measure = said
+        log.log(SUCCESS, "%s", said)
+        self.exposed = True
 
     def split(self) -> str | None:
         """The split view's right side (a shading mode), or None."""
@@ -446,6 +495,9 @@ class Viewer:
             self.view.present(self.viewport(), self.divider)
             if self.probing.probe is not None:  # its vectors, over the shaded model
                 self.renderer.draw_lines(self.probing.lines(self.frame_scene(), self.mesh),
+                                         self.viewport())
+            if self.picking.marked:  # the measured points and the line between them
+                self.renderer.draw_lines(self.picking.lines(self.frame_scene(), self.mesh),
                                          self.viewport())
             ctx.screen.use()
             ctx.viewport = (0, 0, fb_w, fb_h)
