@@ -12,9 +12,23 @@
 #ifndef CLIP_PLANE
 #define CLIP_PLANE 0
 #endif
+// POINTS: a point's round disc, its normal as phong.frag lights it (the sphere's, or the
+// file's, towards the viewer), its depth the point's centre's.
+#ifndef POINTS
+#define POINTS 0
+#endif
+#ifndef POINT_NORMALS
+#define POINT_NORMALS 0
+#endif
+#if POINTS && !POINT_NORMALS
+uniform mat3 u_world_from_view;
+#endif
+#if POINTS && POINT_NORMALS
+uniform vec3 u_eye;
+#endif
 in vec3 v_normal;
 in float v_depth;
-#if FLAT || CLIP_PLANE
+#if FLAT || CLIP_PLANE || POINTS
 in vec3 v_position;
 #endif
 #if CLIP_PLANE
@@ -23,6 +37,18 @@ uniform vec4 u_clip_plane;  // as phong.frag's: the side cut away is no surface
 out vec4 f_aov;
 
 void main() {
+#if POINTS
+    vec2 q = vec2(2.0 * gl_PointCoord.x - 1.0, 1.0 - 2.0 * gl_PointCoord.y);
+    if (dot(q, q) > 1.0) discard;
+#if POINT_NORMALS
+    vec3 n = normalize(v_normal);
+    f_aov = vec4(dot(n, u_eye - v_position) < 0.0 ? -n : n, v_depth);
+#else
+    f_aov = vec4(normalize(u_world_from_view * vec3(q, sqrt(max(1.0 - dot(q, q), 0.0)))),
+                 v_depth);
+#endif
+    return;
+#endif
 #if CLIP_PLANE
     if (dot(u_clip_plane, vec4(v_position, 1.0)) < 0.0) discard;
 #endif

@@ -8,21 +8,30 @@
 #ifndef CLIP_PLANE
 #define CLIP_PLANE 0
 #endif
+#ifndef POINTS
+#define POINTS 0
+#endif
 uniform mat4 u_clip_from_world;
+#if POINTS
+uniform vec3 u_point_size;  // as phong.vert's
+#endif
 uniform mat4 u_view_from_world;  // to camera space, in the mesh's own units
 in vec3 a_position;
 in vec3 a_normal;
 out vec3 v_normal;
 out float v_depth;
-#if FLAT || CLIP_PLANE
+#if FLAT || CLIP_PLANE || POINTS
 out vec3 v_position;
 #endif
 
 void main() {
     gl_Position = u_clip_from_world * vec4(a_position, 1.0);
+#if POINTS
+    gl_PointSize = max(u_point_size.x + u_point_size.y / gl_Position.w, u_point_size.z);
+#endif
     v_normal = a_normal;
     v_depth = -(u_view_from_world * vec4(a_position, 1.0)).z;  // distance along the view axis
-#if FLAT || CLIP_PLANE
+#if FLAT || CLIP_PLANE || POINTS
     v_position = a_position;
 #endif
 }

@@ -39,6 +39,14 @@
 #ifndef CLIP_PLANE
 #define CLIP_PLANE 0
 #endif
+// POINTS: round points, lit by this program: with the file's normal (POINT_NORMALS), or as
+// spheres (the normal from the point's disc, facing the viewer).
+#ifndef POINTS
+#define POINTS 0
+#endif
+#ifndef POINT_NORMALS
+#define POINT_NORMALS 0
+#endif
 #ifndef CORNER_ROW
 #define CORNER_ROW 4096
 #endif
@@ -82,6 +90,9 @@ uniform vec2 u_target_size;
 uniform float u_edge_width;  // pixels
 uniform vec3 u_edge_color;   // linear, 0..1
 #endif
+#if POINTS && !POINT_NORMALS
+uniform mat3 u_world_from_view;  // the camera's right, up and back, in render space
+#endif
 #if CLIP_PLANE
 uniform vec4 u_clip_plane;   // in render space: fragments with dot(it, P) < 0 are cut away
 uniform vec3 u_cap_color;    // linear, 0..1
@@ -95,7 +106,23 @@ layout(location = 1) out vec4 f_aov;
 uniform vec4 u_depth_from_render;  // -(view_from_render's third row): depth = dot(it, P)
 #endif
 
+#if POINTS
+vec2 point_disc() {
+    vec2 q = vec2(2.0 * gl_PointCoord.x - 1.0, 1.0 - 2.0 * gl_PointCoord.y);  // y up
+    if (dot(q, q) > 1.0) discard;  // round points
+    return q;
+}
+#endif
+
 vec3 surface_normal() {
+#if POINTS && !POINT_NORMALS
+    vec2 q = point_disc();
+    return normalize(u_world_from_view * vec3(q, sqrt(max(1.0 - dot(q, q), 0.0))));
+#elif POINTS
+    point_disc();
+    vec3 n = normalize(v_normal);
+    return dot(n, u_eye - v_position) < 0.0 ? -n : n;  // lit on the side that is seen
+#endif
 #if SHADING_FLAT
     // Faces the viewer; flipped on back faces so that it is the winding's normal.
     vec3 N = normalize(cross(dFdx(v_position), dFdy(v_position)));
@@ -192,10 +219,14 @@ void main() {
     color = linear_to_srgb(color);
 #endif
     f_color = vec4(color, 1.0);
-#if AOV_OUTPUT && !SHADING_FLAT
+#if AOV_OUTPUT && (POINTS || !SHADING_FLAT)
+#if POINTS
+    vec3 aov_normal = surface_normal();
+#else
     vec3 aov_normal = normalize(v_normal);
 #if TWO_SIDED
     if (!gl_FrontFacing) aov_normal = -aov_normal;
+#endif
 #endif
     f_aov = vec4(aov_normal, dot(u_depth_from_render, vec4(v_position, 1.0)));
 #endif

@@ -17,7 +17,16 @@
 #define USE_VERTEX_COLOR 0
 #endif
 
+#ifndef POINTS
+#define POINTS 0
+#endif
+
 uniform mat4 u_clip_from_world;
+#if POINTS
+// A point's diameter in pixels: x + y / w (x a fixed size, y its sphere's at w = 1), and at
+// least z.
+uniform vec3 u_point_size;  // (fixed, sphere's at w = 1, the least)
+#endif
 
 in vec3 a_position;
 out vec3 v_position;
@@ -49,6 +58,9 @@ out vec3 v_back_specular_sum;
 void main() {
     gl_Position = u_clip_from_world * vec4(a_position, 1.0);
     v_position = a_position;
+#if POINTS
+    gl_PointSize = max(u_point_size.x + u_point_size.y / gl_Position.w, u_point_size.z);
+#endif
 #if !SHADING_FLAT
     v_normal = a_normal;
 #endif

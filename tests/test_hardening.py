@@ -410,16 +410,16 @@ def test_random_bytes_named_stl_are_not_a_valid_stl(tmp_path):
         load_mesh(phongview.MeshSource(path))
 
 
-def test_a_lines_only_obj_says_lines_not_points(tmp_path):
+def test_a_lines_only_obj_is_lines_and_a_vertices_only_one_a_point_cloud(tmp_path):
     from phongview.io.loading import load_mesh
 
     path = tmp_path / "lines.obj"
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3\n")
-    with pytest.raises(phongview.MeshError, match=r"lines.obj holds only lines \(the OBJ's "
-                                                  r"'l' elements\)"):
-        load_mesh(phongview.MeshSource(path))
+    assert load_mesh(phongview.MeshSource(path)).described() == "2 line segments (lines)"
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n")
-    with pytest.raises(phongview.MeshError, match="only points"):
+    assert load_mesh(phongview.MeshSource(path)).described() == "3 points (a point cloud)"
+    path.write_text("v 0 0 0\nv 1 0 0\nl 1 7\n")
+    with pytest.raises(phongview.MeshError, match="refers to a vertex that does not exist"):
         load_mesh(phongview.MeshSource(path))
 
 

@@ -38,14 +38,14 @@ CORPUS = {
     "trimesh/blue_cube.dae": RENDER,
     "trimesh/cap.zip": RENDER,
     "trimesh/empty.stl": "empty.stl",
-    "trimesh/emptyIO/obj_wireframe.obj": "only lines",  # its l elements (had said "point cloud")
+    "trimesh/emptyIO/obj_wireframe.obj": RENDER,  # its l elements, as lines
     "trimesh/featuretype.STL": RENDER,
     "trimesh/fuze.obj": RENDER,
     "trimesh/fuze.ply": RENDER,
     "trimesh/kinematic.tar.gz": RENDER,
     "trimesh/plane.xaml": RENDER,
-    "trimesh/points_ascii.ply": "point cloud",
-    "trimesh/points_cloudcompare.xyz": "point cloud",
+    "trimesh/points_ascii.ply": RENDER,  # as round points
+    "trimesh/points_cloudcompare.xyz": RENDER,
     "trimesh/pyramids.3mf": RENDER,
     "trimesh/reference.ply": RENDER,
     "trimesh/rgb_cube_with_primitives.gltf": RENDER,

@@ -9,6 +9,7 @@ is on), so it shows what tessellation, interpolation and anti-aliasing each cost
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import math
 import sys
@@ -25,6 +26,7 @@ from phongview.geometry.mesh import Mesh, Surface
 from phongview.gl.renderer import SOFTWARE_BATCH, Renderer
 from phongview.model.reference import render_exact_sphere
 from phongview.scene.data import (
+    Aids,
     AmbientLight,
     Camera,
     DirectionalLight,
@@ -247,6 +249,27 @@ class Bench:
             self.measure("skip", bench_scene(*size, msaa), mesh,
                          note=f"MSAA resolve only when on: msaa {msaa}")
 
+    def aids(self) -> None:
+        """Each viewer aid on against all of them off, in interleaved rounds, on the
+        1.31M-face sphere at 1080p with 4x MSAA: what turning one on costs (off compiles
+        nothing in: the off frame is the plain program's)."""
+        size = (640, 360) if self.quick else (1920, 1080)
+        mesh = self.sphere(5 if self.quick else 8)
+        base = bench_scene(*size, msaa=4)
+        cases = {"all off": Aids(), "edges (all)": Aids(edges="all"),
+                 "edges (feature)": Aids(edges="feature"), "grid": Aids(grid=True),
+                 "axes": Aids(axes=True), "section (x)": Aids(clip="x")}
+        scenes = [dataclasses.replace(base, aids=aids) for aids in cases.values()]
+        draws: list[Callable[[], Any]] = [
+            functools.partial(self.r.render, scene, mesh) for scene in scenes]
+        times = interleaved(draws, self.frames)
+        off = float(np.median(times[0]))
+        for name, ms in zip(cases, times, strict=True):
+            median = float(np.median(ms))
+            self.records.append(Record("aid", "phong", 4, mesh.triangle_count, *size, 1,
+                                       median, float(min(ms)), float(max(ms)),
+                                       note=f"{name}: {median / off:.2f}x all off"))
+
     def _on_off(self, note: str, size: tuple[int, int], mesh: Mesh,
                 on: Callable[[], Any], off: Callable[[], Any]) -> None:
         for name, draw in (("on", on), ("off", off)):
@@ -355,7 +378,7 @@ def render_table(records: list[Record]) -> str:
     return "\n".join(lines)
 
 
-STEPS = ("goal", "accuracy", "scaling", "skips")
+STEPS = ("goal", "accuracy", "scaling", "skips", "aids")
 
 
 def run_bench(quick: bool = False, json_path: str | None = None,

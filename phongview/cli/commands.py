@@ -92,8 +92,8 @@ def load(source: MeshSource) -> Mesh:
 
     start = time.perf_counter()
     mesh = load_mesh(source)
-    log.info("loaded %s: %s triangle%s in %.2f s", source.path, f"{mesh.triangle_count:,}",
-             "" if mesh.triangle_count == 1 else "s", time.perf_counter() - start)
+    log.info("loaded %s: %s in %.2f s", source.path, mesh.described(),
+             time.perf_counter() - start)
     for note in mesh.warnings:
         log.warning("%s", note)
     return mesh

@@ -1,9 +1,14 @@
-"""Triangle geometry ready to draw: plain numpy arrays in world coordinates, no GL, no trimesh.
+"""Geometry ready to draw: plain numpy arrays in world coordinates, no GL, no trimesh.
 
-A ``Mesh`` is a tuple of ``Surface``s, one per material. Arrays:
+A ``Mesh`` is a tuple of ``Surface``s, one per material and kind. Arrays:
 positions (N, 3) float64 world; normals (N, 3) float64 unit; indices (M, 3) uint32 into the
 surface's own vertices, counter-clockwise seen from the front; uvs (N, 2) float32 or None;
 colors (N, 3) float64 linear RGB (multiplies k_d) or None.
+
+A surface's ``kind`` is ``triangles``, or ``points`` (a point cloud: indices (N, 1), one per
+point, drawn as lit round points; normals zero where the file gave none, and the sphere's
+then) or ``lines`` (a line set: indices (M, 2), a segment each, drawn unlit in k_d times the
+vertex colours).
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ OUTLIER_MIN_VERTICES = 101
 
 
 WRAP_MODES = ("repeat", "clamp", "mirror")
+SURFACE_KINDS = ("triangles", "points", "lines")
 
 
 @dataclass(frozen=True, eq=False)
@@ -64,8 +70,13 @@ class Surface:
     distinct_positions: bool = False  # no two vertices share a position (known at load)
     enclosed_volume: float | None = None  # signed, where the normals pass gave it (see is_closed)
     zero_area_faces: int = 0  # faces with no area (corners on one line), counted at load
+    kind: str = "triangles"   # | points | lines (SURFACE_KINDS)
+    #: points: the file gave each point a normal (lit with it; else as a sphere)
+    point_normals: bool = False
 
     def __post_init__(self) -> None:
+        if self.kind not in SURFACE_KINDS:
+            raise ValueError(f"Surface.kind: expected one of {SURFACE_KINDS}, got {self.kind!r}")
         # A material with unset fields is completed here, where the surface is made, not left
         # to fail inside the renderer and the reference (a texture or colours stand for
         # k_d = 1, as the readers resolve them).
@@ -78,11 +89,26 @@ class Surface:
 
     @property
     def triangle_count(self) -> int:
+        return int(self.indices.shape[0]) if self.kind == "triangles" else 0
+
+    @property
+    def element_count(self) -> int:
+        """Its triangles, points or segments."""
         return int(self.indices.shape[0])
+
+    @functools.cached_property
+    def spacing(self) -> float:
+        """A point cloud's typical spacing: the median distance from a point to its nearest
+        neighbour (over a sample of at most 20,000 points), 0 for a single point."""
+        from phongview.geometry.topology import nearest_spacing
+
+        return nearest_spacing(self.positions[self.indices[:, 0]])
 
     @functools.cached_property
     def closed(self) -> bool:
         """Watertight, consistently wound and wound outward (``topology.is_closed``)."""
+        if self.kind != "triangles":
+            return False
         return is_closed(self.positions, self.indices, distinct_positions=self.distinct_positions,
                          enclosed_volume=self.enclosed_volume)
 
@@ -98,6 +124,22 @@ class Mesh:
     @property
     def triangle_count(self) -> int:
         return sum(s.triangle_count for s in self.surfaces)
+
+    @property
+    def triangle_surfaces(self) -> tuple[Surface, ...]:
+        """The surfaces of triangles (what the reference, picks and simplification take)."""
+        return tuple(s for s in self.surfaces if s.kind == "triangles")
+
+    def described(self) -> str:
+        """What it holds, in words: "5,856 triangles", "101 points (a point cloud)"."""
+        parts = []
+        for kind, word, what in (("triangles", "triangle", ""), ("points", "point",
+                                                                  " (a point cloud)"),
+                                 ("lines", "line segment", " (lines)")):
+            count = sum(s.element_count for s in self.surfaces if s.kind == kind)
+            if count:
+                parts.append(f"{count:,} {word}{'' if count == 1 else 's'}{what}")
+        return ", ".join(parts) or "nothing"
 
     @functools.cached_property
     def bounds(self) -> np.ndarray:

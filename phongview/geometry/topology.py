@@ -132,3 +132,19 @@ def is_closed(positions: np.ndarray, indices: np.ndarray, *, distinct_positions:
         return False
     volume = signed_volume(positions, corners) if enclosed_volume is None else enclosed_volume
     return volume > 0.0
+
+
+def nearest_spacing(points: np.ndarray, sample: int = 20_000) -> float:
+    """The median distance from a point to its nearest other point, over an even sample of
+    at most ``sample`` points (their neighbours searched among all of them); 0 for fewer than
+    two distinct points."""
+    from scipy.spatial import cKDTree
+
+    if len(points) < 2:
+        return 0.0
+    tree = cKDTree(points)
+    step = max(1, len(points) // sample)
+    distance, _ = tree.query(points[::step], k=2)
+    gaps = distance[:, 1]
+    gaps = gaps[np.isfinite(gaps) & (gaps > 0)]
+    return float(np.median(gaps)) if len(gaps) else 0.0

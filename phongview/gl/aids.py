@@ -4,7 +4,7 @@ Made only for a scene that has the aid on; the Renderer owns and releases them."
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -36,7 +36,7 @@ def corner_texture(ctx: moderngl.Context, surface: Surface, gpu_surface: GpuSurf
     reordered), three RGBA32F texels a triangle: render-space position, and 1 in w where the
     edge to the next corner is drawn. Kept on the GPU surface per mode."""
     if mode in gpu_surface.aids:
-        return gpu_surface.aids[mode]
+        return cast("moderngl.Texture", gpu_surface.aids[mode])
     indices = np.frombuffer(gpu_surface.index_buffer.read(), dtype=np.uint32).reshape(-1, 3)
     drawn = (feature_edges(surface.positions, indices, mode[1]) if mode[0] == "feature"
              else np.ones(indices.shape, dtype=bool))
@@ -50,6 +50,57 @@ def corner_texture(ctx: moderngl.Context, surface: Surface, gpu_surface: GpuSurf
     texture.filter = (0x2600, 0x2600)  # GL_NEAREST: fetched, never filtered
     gpu_surface.aids[mode] = texture
     return texture
+
+
+#: A point cloud's points, by default: spheres of this many times the cloud's spacing in
+#: radius (its nearest-neighbour median), so that a sampled surface shows no holes.
+POINT_RADIUS_SPACING = 0.75
+#: ... but at most this fraction of the cloud's diagonal (a sparse cloud's few points are not
+#: drawn as balls as large as the cloud), and at least this many pixels across.
+POINT_RADIUS_EXTENT = 0.05
+POINT_MIN_PIXELS = 3.0
+
+
+def point_uniforms(scene: Scene, surface: Surface, camera: Any, height: int) -> dict[str, Any]:
+    """u_point_size (a fixed diameter in pixels, the sphere's at w = 1) and the camera's
+    basis for the spheres' normals."""
+    import math
+
+    from phongview.model.transforms import view_from_world
+
+    if scene.render.point_size > 0:
+        size = (float(scene.render.point_size), 0.0, float(scene.render.point_size))
+    else:
+        lo, hi = surface.positions.min(axis=0), surface.positions.max(axis=0)
+        radius = min(POINT_RADIUS_SPACING * surface.spacing,
+                     POINT_RADIUS_EXTENT * float(np.linalg.norm(hi - lo)))
+        size = (0.0, radius * height / math.tan(math.radians(camera.fov_y) / 2.0),
+                POINT_MIN_PIXELS)
+    rotation = np.ascontiguousarray(view_from_world(camera)[:3, :3], dtype=np.float32)
+    return {"u_point_size": size, "u_world_from_view": rotation.tobytes()}  # (GLSL: R^T)
+
+
+def line_quads(ctx: moderngl.Context, surface: Surface, gpu_surface: GpuSurface,
+               uploaded: GpuMesh) -> moderngl.Buffer:
+    """A line set's segments as 6 vertices each (start, end, corner, colour), in render
+    space, kept on the GPU surface."""
+    if "quads" in gpu_surface.aids:
+        return cast("moderngl.Buffer", gpu_surface.aids["quads"])
+    segments = np.frombuffer(gpu_surface.index_buffer.read(), dtype=np.uint32).reshape(-1, 2)
+    render = ((surface.positions - uploaded.centre) / uploaded.radius).astype(np.float32)
+    colors = (np.ones_like(render) if surface.colors is None
+              else np.asarray(surface.colors, dtype=np.float32))
+    corners = np.array([[0, -1], [1, -1], [1, 1], [0, -1], [1, 1], [0, 1]], dtype=np.float32)
+    count = len(segments)
+    data = np.empty((count, 6, 11), dtype=np.float32)
+    data[..., 0:3] = render[segments[:, 0]][:, None]
+    data[..., 3:6] = render[segments[:, 1]][:, None]
+    data[..., 6:8] = corners
+    ends = np.where(corners[:, 0] > 0.5, 1, 0)
+    data[..., 8:11] = colors[segments[:, ends]]
+    buffer = ctx.buffer(data.tobytes())
+    gpu_surface.aids["quads"] = buffer
+    return buffer
 
 
 def edge_uniforms(scene: Scene, size: tuple[int, int]) -> dict[str, Any]:

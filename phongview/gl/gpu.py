@@ -107,12 +107,17 @@ class GpuSurface:
     index_buffer: moderngl.Buffer
     texture: moderngl.Texture | None  # owned by the GpuMesh: surfaces may share one
     vaos: dict[int, moderngl.VertexArray] = field(default_factory=dict)
-    #: the edges' corner textures, per (mode, crease angle) (``gl.aids``)
-    aids: dict[Any, moderngl.Texture] = field(default_factory=dict)
+    #: what the aids and line sets made for it (``gl.aids``): the edges' corner textures per
+    #: (mode, crease angle), a line set's quads and their vertex arrays; released with it
+    aids: dict[Any, Any] = field(default_factory=dict)
+
+    kind: str = "triangles"  # | points | lines (``Surface.kind``)
 
     @property
     def triangles(self) -> int:
-        return int(self.index_buffer.size) // 12  # uint32 indices, three a triangle
+        """Its elements: triangles, points or segments (uint32 indices, 3, 1 or 2 each)."""
+        return int(self.index_buffer.size) // (4 * {"triangles": 3, "points": 1,
+                                                    "lines": 2}[self.kind])
 
     def vao(self, ctx: moderngl.Context, program: moderngl.Program) -> moderngl.VertexArray:
         """The vertex array binding this surface to ``program`` (cached per program)."""
@@ -183,7 +188,7 @@ def _surface(ctx: moderngl.Context, surface: Surface, centre: np.ndarray, radius
     # Neighbouring triangles drawn together, so shared vertices are shaded once (see locality).
     ordered = spatial_order(surface.positions, surface.indices) if reorder else surface.indices
     index_buffer = ctx.buffer(np.ascontiguousarray(ordered, dtype=np.uint32))
-    return GpuSurface(buffers, index_buffer, texture)
+    return GpuSurface(buffers, index_buffer, texture, kind=surface.kind)
 
 
 def upload(ctx: moderngl.Context, mesh: Mesh, reorder: bool = True) -> GpuMesh:

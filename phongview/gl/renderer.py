@@ -26,6 +26,8 @@ from phongview.gl.aids import (
     edge_mode,
     edge_uniforms,
     grid_quad,
+    line_quads,
+    point_uniforms,
 )
 from phongview.gl.context import create_headless_context, gl_function, release_headless_context
 from phongview.gl.shaders import name_sources, shader_source
@@ -161,7 +163,8 @@ class Renderer:
                                             "aov": ("aov.vert", "aov.frag"),
                                             "present": ("resolve.vert", "present.frag"),
                                             "overlay": ("overlay.vert", "flat_color.frag"),
-                                            "grid": ("grid.vert", "grid.frag")}
+                                            "grid": ("grid.vert", "grid.frag"),
+                                            "lines": ("lines.vert", "lines.frag")}
 
     def _program_for(self, kind: str, defines: dict[str, int]) -> moderngl.Program:
         key = (kind, tuple(sorted(defines.items())))
@@ -306,23 +309,32 @@ class Renderer:
         w, h = scene.render.width, scene.render.height
         target, uploaded = self._float_target(w, h), self.upload(mesh)
         clipped = scene.aids.clip is not None
-        program = self._program_for("aov", {"TWO_SIDED": int(scene.render.two_sided),
-                                            "FLAT": int(scene.render.shading == "flat"),
-                                            "CLIP_PLANE": int(clipped)})
-        clip_from_render, _, camera = self._frame(scene, mesh, uploaded)
-        if clipped:
-            uniform(program, "u_clip_plane").value = clip_uniforms(scene, mesh,
-                                                                   uploaded)["u_clip_plane"]
+        clip_from_render, eye, camera = self._frame(scene, mesh, uploaded)
         view = view_from_world(camera) @ uploaded.world_from_render
-        uniform(program, "u_clip_from_world").write(clip_from_render.T.astype("f4").tobytes())
-        uniform(program, "u_view_from_world").write(view.T.astype("f4").tobytes())
         target.output.use()
         self.ctx.viewport = (0, 0, w, h)
         target.output.clear(0.0, 0.0, 0.0, float("inf"), depth=1.0)
-        self.ctx.enable(moderngl.DEPTH_TEST)
+        self.ctx.enable(moderngl.DEPTH_TEST | moderngl.PROGRAM_POINT_SIZE)
         self._set_culling(False)  # every surface a pixel shows, from either side
-        for gpu_surface in uploaded.surfaces:
-            gpu_surface.vao(self.ctx, program).render()
+        for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
+            if surface.kind == "lines":
+                continue  # a line set has no surface normal: not in the AOVs
+            points = surface.kind == "points"
+            program = self._program_for("aov", {
+                "TWO_SIDED": int(scene.render.two_sided),
+                "FLAT": int(scene.render.shading == "flat" and not points),
+                "CLIP_PLANE": int(clipped), "POINTS": int(points),
+                "POINT_NORMALS": int(points and surface.point_normals)})
+            values: dict[str, Any] = {
+                "u_clip_from_world": clip_from_render.T.astype("f4").tobytes(),
+                "u_view_from_world": view.T.astype("f4").tobytes(), "u_eye": tuple(eye)}
+            if clipped:
+                values["u_clip_plane"] = clip_uniforms(scene, mesh, uploaded)["u_clip_plane"]
+            if points:
+                values.update(point_uniforms(scene, surface, camera, h))
+            write_uniforms(program, values)
+            gpu_surface.vao(self.ctx, program).render(moderngl.POINTS if points
+                                                      else moderngl.TRIANGLES)
         self._wait()
         return _depth_and_normal(target.output.read(components=4, dtype="f4"), w, h)
 
@@ -523,6 +535,10 @@ class Renderer:
             if aovs else ()
         for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
             material = scene.material.over(surface.material)
+            if surface.kind == "lines":
+                self._draw_line_set(scene, surface, gpu_surface, uploaded, material,
+                                    clip_from_render, output_srgb)
+                continue
             variant, lights = self._variant(scene, surface, material, output_srgb, clamp)
             if aovs:
                 variant = dataclasses.replace(variant, aov_output=True)
@@ -543,7 +559,31 @@ class Renderer:
                 write_uniforms(program, edge_uniforms(scene, (ctx.viewport[2], ctx.viewport[3])))
             if variant.clip_plane:
                 write_uniforms(program, clip_uniforms(scene, mesh, uploaded))
+            if variant.points:
+                write_uniforms(program, point_uniforms(scene, surface, camera, ctx.viewport[3]))
+                ctx.enable(moderngl.PROGRAM_POINT_SIZE)
+                gpu_surface.vao(ctx, program).render(moderngl.POINTS)
+                continue
             self._draw_triangles(gpu_surface.vao(ctx, program), gpu_surface.triangles, program)
+
+    def _draw_line_set(self, scene: Scene, surface: Surface, gpu_surface: gpu.GpuSurface,
+                       uploaded: gpu.GpuMesh, material: Material, clip_from_render: np.ndarray,
+                       output_srgb: bool) -> None:
+        """A line set: its segments as quads ``render.line_width`` pixels wide, unlit."""
+        import moderngl
+
+        program = self._program_for("lines", {"OUTPUT_SRGB": int(output_srgb)})
+        buffer = line_quads(self.ctx, surface, gpu_surface, uploaded)
+        key = ("lines", program.glo)
+        if key not in gpu_surface.aids:
+            gpu_surface.aids[key] = self.ctx.vertex_array(program, [
+                (buffer, "3f 3f 2f 3f", "a_start", "a_end", "a_corner", "a_color")])
+        write_uniforms(program, {
+            "u_clip_from_world": clip_from_render.T.astype(np.float32).tobytes(),
+            "u_target_size": (float(self.ctx.viewport[2]), float(self.ctx.viewport[3])),
+            "u_line_width": scene.render.line_width, "u_diffuse": material.diffuse})
+        self.ctx.disable(moderngl.CULL_FACE)
+        gpu_surface.aids[key].render(moderngl.TRIANGLES)
 
     def _variant(self, scene: Scene, surface: Surface, material: Material, output_srgb: bool,
                  clamp: bool) -> tuple[Variant, tuple[Light, ...]]:

@@ -14,6 +14,7 @@ import numpy as np
 from phongview.errors import MeshError
 from phongview.geometry.mesh import Mesh, Texture
 from phongview.io import materials
+from phongview.io.points import cloud_surface, line_surface, obj_line_set, path_line_set
 from phongview.io.surfaces import RawGeometry, build_surface, finish_mesh
 from phongview.scene.data import InMemoryMesh, Material, MeshSource
 
@@ -81,6 +82,9 @@ def mesh_from_trimesh(loaded: Any, source: MeshSource, path: Path,
     for world_from_model, geometry in _instances(loaded):
         all_geometry.append(geometry)
         if not isinstance(geometry, trimesh.Trimesh) or len(geometry.faces) == 0:
+            other = _points_or_lines(geometry, world_from_model, path, notes)
+            if other is not None:
+                surfaces.append(other)
             continue
         raw = RawGeometry(geometry.vertices, geometry.faces, _stored_normals(geometry),
                           materials.from_visual(geometry, path, mtl, wraps, notes,
@@ -89,6 +93,42 @@ def mesh_from_trimesh(loaded: Any, source: MeshSource, path: Path,
         if surface is not None:
             surfaces.append(surface)
     return finish_mesh(surfaces, path, notes, _what(all_geometry, path))
+
+
+def _points_or_lines(geometry: Any, world_from_model: np.ndarray, path: Path,
+                     notes: list[str]) -> Any:
+    """A point cloud's or line set's surface (``io.points``), or None for anything else."""
+    trimesh = trimesh_module()
+    if isinstance(geometry, (trimesh.PointCloud, trimesh.Trimesh)):
+        shape = np.shape(geometry.vertices)
+        if len(shape) != 2 or shape[0] == 0 or shape[1] != 3:
+            return None  # nothing, or not 3D points: the file "holds no triangles"
+        lines = obj_line_set(path) if _has_obj_lines(path) else None
+        if lines is not None:  # trimesh read an OBJ's 'l' elements as bare vertices
+            return line_surface(*lines, None, world_from_model, path, notes)
+        colors = getattr(geometry, "colors", None)
+        if colors is None or not len(colors):
+            colors = getattr(geometry.visual, "vertex_colors", None) if hasattr(
+                geometry, "visual") else None
+        return cloud_surface(geometry.vertices, colors, _ply_normals(geometry),
+                             world_from_model, path, notes)
+    if isinstance(geometry, trimesh.path.Path3D):
+        vertices, segments = path_line_set(geometry)
+        return line_surface(vertices, segments, None, world_from_model, path, notes)
+    return None
+
+
+def _ply_normals(geometry: Any) -> np.ndarray | None:
+    """A PLY point cloud's per-vertex normals (nx, ny, nz), which trimesh reads but does not
+    keep on a PointCloud."""
+    raw: Any = getattr(geometry, "metadata", {}).get("_ply_raw")
+    try:
+        data = raw["vertex"]["data"]
+        normals = np.stack([np.ravel(data[k]) for k in ("nx", "ny", "nz")], axis=1).astype(
+            np.float64)
+    except (TypeError, KeyError, ValueError, IndexError):
+        return None
+    return normals if len(normals) == len(geometry.vertices) else None
 
 
 def _stored_normals(geometry: Any) -> np.ndarray | None:
@@ -105,7 +145,7 @@ def content_version(data: InMemoryMesh) -> object:
     import hashlib
 
     trimesh = trimesh_module()
-    if isinstance(data.obj, (trimesh.Trimesh, trimesh.Scene)):
+    if isinstance(data.obj, (trimesh.parent.Geometry, trimesh.Scene)):
         return hash(data.obj)
     digest = hashlib.blake2b(digest_size=16)
     parts = list(data.obj) if isinstance(data.obj, (tuple, list)) else [data.obj]
@@ -123,8 +163,8 @@ def mesh_from_memory(source: MeshSource) -> Mesh:
     data = source.data
     assert data is not None
     trimesh = trimesh_module()
-    if isinstance(data.obj, (trimesh.Trimesh, trimesh.Scene)):
-        return mesh_from_trimesh(data.obj, source, Path(source.path))
+    if isinstance(data.obj, (trimesh.parent.Geometry, trimesh.Scene)):  # a Trimesh, a
+        return mesh_from_trimesh(data.obj, source, Path(source.path))  # PointCloud, a Path3D
     raw = _raw_arrays(data)
     notes: list[str] = []
     surface = build_surface(raw, np.eye(4), source, Path(source.path), notes)
@@ -151,8 +191,9 @@ def _array(name: str, value: Any, columns: tuple[int, ...], kind: str) -> np.nda
 def _raw_arrays(data: InMemoryMesh) -> RawGeometry:
     """Check and convert a (vertices, faces) pair and its optional arrays."""
     if not isinstance(data.obj, (tuple, list)) or len(data.obj) != 2:
-        raise MeshError("expected a mesh file's path, a trimesh.Trimesh or trimesh.Scene, or "
-                        f"a (vertices, faces) pair of arrays; got {type(data.obj).__name__}")
+        raise MeshError("expected a mesh file's path, a trimesh.Trimesh, PointCloud, Path3D or "
+                        f"Scene, or a (vertices, faces) pair of arrays; got "
+                        f"{type(data.obj).__name__}")
     vertices = _array("vertices", data.obj[0], (3,), "iuf").astype(np.float64)
     faces = _array("faces", data.obj[1], (3,), "iu").astype(np.int64)
     if not np.isfinite(vertices).all():

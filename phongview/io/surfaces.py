@@ -112,8 +112,10 @@ def _check_extent(mesh: Mesh, path: Path) -> int:
         # Stray vertices inflated the surfaces' extents: count against what is framed.
         view = float(np.linalg.norm(view_hi - view_lo))
         flat = sum(int(np.count_nonzero(_doubled_areas(s.positions, s.indices)
-                                        <= ZERO_AREA * view * view)) for s in mesh.surfaces)
-    if extent_full == 0.0 or flat == mesh.triangle_count:
+                                        <= ZERO_AREA * view * view))
+                   for s in mesh.triangle_surfaces)
+    others = any(s.kind != "triangles" for s in mesh.surfaces)  # points or lines draw
+    if extent_full == 0.0 or (flat == mesh.triangle_count and not others):
         raise MeshError(f"{path.name}: no face with non-zero area (all {mesh.triangle_count} "
                         "faces have their corners at one point or on one line)")
     return flat

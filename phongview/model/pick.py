@@ -100,8 +100,9 @@ def pick_at(scene: Scene, mesh: Mesh, x: int, y: int, depth: float) -> Pick | No
     forward = forward / np.linalg.norm(forward)
     t_depth = depth / float(direction @ forward)
     guess = eye + t_depth * direction
-    starts = np.cumsum([0] + [s.triangle_count for s in mesh.surfaces])
-    corners = np.concatenate([s.positions[s.indices] for s in mesh.surfaces])
+    starts = np.cumsum([0] + [s.triangle_count for s in mesh.surfaces])  # (none: points)
+    corners = np.concatenate([np.zeros((0, 3, 3))] + [s.positions[s.indices]
+                                                      for s in mesh.triangle_surfaces])
     lo, hi = mesh.view_bounds
     tol = PICK_TOLERANCE * float(np.linalg.norm(hi - lo)) + 1e-300
     near = np.flatnonzero(np.all((corners.min(axis=1) - tol <= guess)
@@ -127,7 +128,7 @@ def pick_at(scene: Scene, mesh: Mesh, x: int, y: int, depth: float) -> Pick | No
 
 def _pick(mesh: Mesh, pixel: tuple[int, int], triangle: int, point: np.ndarray,
           starts: np.ndarray, on_cap: bool) -> Pick:
-    surface = int(np.searchsorted(starts, triangle, side="right") - 1)
+    surface = int(np.searchsorted(starts, triangle, side="right") - 1)  # the one that has it
     s = mesh.surfaces[surface]
     corners = s.indices[triangle - starts[surface]]
     gaps = np.linalg.norm(s.positions[corners] - point, axis=1)

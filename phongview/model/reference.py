@@ -152,7 +152,8 @@ def drawn_edges(scene: Scene, mesh: Mesh) -> np.ndarray:
     if scene.mesh is not None and scene.mesh.crease_angle is not None:
         crease = scene.mesh.crease_angle
     parts = [feature_edges(s.positions, s.indices, crease) if scene.aids.edges == "feature"
-             else np.full((len(s.indices), 3), scene.aids.edges == "all") for s in mesh.surfaces]
+             else np.full((len(s.indices), 3), scene.aids.edges == "all")
+             for s in mesh.triangle_surfaces]
     return np.concatenate(parts) if parts else np.zeros((0, 3), dtype=bool)
 
 
@@ -237,8 +238,13 @@ class _Stacked:
 
 
 def _stack(mesh: Mesh) -> _Stacked:
-    corners, normals, surface, local = [], [], [], []
+    """The triangle surfaces' triangles (a point cloud's or line set's are not defined here:
+    the GL's round points and lines have no reference yet)."""
+    corners, normals, surface, local = [np.zeros((0, 3, 3))], [np.zeros((0, 3, 3))], [
+        np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
     for i, s in enumerate(mesh.surfaces):
+        if s.kind != "triangles":
+            continue
         corners.append(s.positions[s.indices])
         normals.append(s.normals[s.indices])
         surface.append(np.full(len(s.indices), i))

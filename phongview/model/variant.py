@@ -47,6 +47,8 @@ class Variant:
     aov_output: bool = False     # also write the AOVs (normal, depth) to a second target
     edges: bool = False          # the triangles' edges mixed in (model.aids)
     clip_plane: bool = False     # a section plane, its cut capped (model.aids)
+    points: bool = False         # a point cloud's round points (geometry.mesh)
+    point_normals: bool = False  # lit with the file's normals, not as spheres
 
     def defines(self) -> dict[str, int]:
         return {
@@ -67,6 +69,8 @@ class Variant:
             "AOV_OUTPUT": int(self.aov_output),
             "EDGES": int(self.edges),
             "CLIP_PLANE": int(self.clip_plane),
+            "POINTS": int(self.points),
+            "POINT_NORMALS": int(self.point_normals),
         }
 
 
@@ -76,6 +80,7 @@ def variant_for(scene: Scene, surface: Surface, material: Material, lights: tupl
     ``lights`` is ``active_lights(scene.lights, material)``, which the caller binds too."""
     kd, ks = material.diffuse or (0, 0, 0), material.specular or (0, 0, 0)
     directional, point = _light_counts(lights)
+    points = surface.kind == "points"
     return Variant(
         directional_lights=directional,
         point_lights=point,
@@ -85,11 +90,15 @@ def variant_for(scene: Scene, surface: Surface, material: Material, lights: tupl
         texture=surface.texture is not None and surface.uvs is not None,
         vertex_colors=surface.colors is not None,
         two_sided=scene.render.two_sided,
-        shading=scene.render.shading,
+        # A point is lit per fragment (its normal is its disc's): Phong's lobe or Blinn's.
+        shading=scene.render.shading if not points or scene.render.shading == "blinn"
+        else "phong",
         output_srgb=output_srgb,
         clamp_output=clamp_output,
-        edges=scene.aids.edges != "off",
+        edges=scene.aids.edges != "off" and not points,
         clip_plane=scene.aids.clip is not None,
+        points=points,
+        point_normals=points and surface.point_normals,
     )
 
 

@@ -369,6 +369,10 @@ class Camera:
                              f"got {list(up)}")
 
 
+EDGE_WIDTH_MAX = 32.0
+POINT_SIZE_MAX = 256.0  # pixels: what GL implementations draw at the least (llvmpipe: 255)
+
+
 @dataclass(frozen=True, slots=True)
 class RenderSettings:
     """How the image is made: its size, samples, background, encoding and shading."""
@@ -384,6 +388,9 @@ class RenderSettings:
     #: total | ambient | diffuse | specular | light:N: one term of the model alone, in
     #: linear light (``scene.terms``)
     show: str = "total"
+    #: a point cloud's points: a diameter in pixels, or 0: spheres sized by its spacing
+    point_size: float = 0.0
+    line_width: float = 1.0                 # a line set's, in pixels
 
     def __post_init__(self) -> None:
         _set(self, "width", as_number("render.width", self.width, low=1, high=16384, integer=True))
@@ -396,6 +403,13 @@ class RenderSettings:
         _set(self, "shading", as_choice("render.shading", self.shading, SHADING_MODES))
         _set(self, "transparent", as_bool("render.transparent", self.transparent))
         _set(self, "show", as_shown("render.show", self.show))
+        _set(self, "point_size", as_number("render.point_size", self.point_size, low=0.0,
+                                           high=POINT_SIZE_MAX))
+        _set(self, "line_width", as_number("render.line_width", self.line_width, low=0.0,
+                                           high=EDGE_WIDTH_MAX))
+        if self.line_width <= 0:
+            raise SceneError(f"render.line_width: expected pixels above 0, got "
+                             f"{self.line_width:g}")
 
 
 #: off | all (every triangle's edges) | feature (creases sharper than the crease angle, and
@@ -404,7 +418,6 @@ EDGE_MODES = ("off", "all", "feature")
 #: ``clip = "x"``: the plane through the model's centre across X, cutting away the +X half
 #: (``-x``: the -X half).
 CLIP_AXES = ("x", "y", "z", "-x", "-y", "-z")
-EDGE_WIDTH_MAX = 32.0
 
 
 def as_clip(key: str, value: Any) -> tuple[float, float, float, float] | str | None:
@@ -519,7 +532,7 @@ MESH_RENDER: dict[str, Any] = {"width": 800, "height": 600, "msaa": 4,
                                "background": (0.05, 0.05, 0.06), "color_space": "srgb",
                                "two_sided": True}
 _RENDER_KEYS = ("width", "height", "msaa", "background", "color_space", "two_sided", "shading",
-                "transparent", "show")
+                "transparent", "show", "point_size", "line_width")
 _ARRAY_KEYS = ("normals", "colors", "uvs", "texture")
 
 

@@ -39,7 +39,8 @@ _TABLES: dict[str, tuple[type, tuple[str, ...]]] = {
     "camera": (Camera, ("position", "target", "up", "fov_y")),
     "framing": (Framing, ("view", "up")),
     "render": (RenderSettings, ("width", "height", "msaa", "background", "color_space",
-                                "two_sided", "shading", "transparent", "show")),
+                                "two_sided", "shading", "transparent", "show", "point_size",
+                                "line_width")),
     "aids": (Aids, AIDS_KEYS),
 }
 #: ``light_rig = true`` adds the camera rig to the [[light]] tables; ``false`` (or
@@ -49,7 +50,7 @@ _TOP_KEYS = (*_TABLES, "light", "light_rig")
 _REQUIRED = {"mesh": ("path",)}
 #: Extensions of mesh files (what a scene file is not), for a clear message on a mix-up.
 MESH_SUFFIXES = frozenset({".obj", ".stl", ".ply", ".off", ".glb", ".gltf", ".dae", ".zae",
-                           ".3mf", ".3dxml", ".xaml", ".bz2", ".gz", ".zip"})
+                           ".3mf", ".3dxml", ".xaml", ".xyz", ".bz2", ".gz", ".zip"})
 #: Compressed single files (rock.obj.bz2), and archives' outer layer (scene.tar.gz).
 COMPRESSED = frozenset({".gz", ".bz2"})
 
@@ -154,8 +155,9 @@ def scene_to_toml(scene: Scene, base_dir: Path) -> str:
     document["aids"] = {k: v for k, v in aids.items() if v != _fields(Aids(), AIDS_KEYS).get(k)}
     if not document["aids"]:  # all off: files stay as they were
         del document["aids"]
-    if document["render"].get("show") == "total":  # the default: files stay as they were
-        del document["render"]["show"]
+    for key, default in (("show", "total"), ("point_size", 0.0), ("line_width", 1.0)):
+        if document["render"].get(key) == default:  # the default: files stay as they were
+            del document["render"][key]
     # Always written, [] included: a file without [[light]] means the camera rig.
     document["light"] = [_fields(light, LIGHT_KEYS[light.type][1]) for light in scene.lights]
     return tomli_w.dumps(document)

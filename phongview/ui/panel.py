@@ -50,6 +50,7 @@ class PanelState:
     view_ms: float = 0.0  # the 3D view's last drawn frame
     level: str = "full"   # what the 3D view shows (model.levels.Level.describe)
     triangles: int = 0
+    described: str = ""  # what the mesh holds (Mesh.described): triangles, points, lines
     message: str = ""
     file_material: Material = field(default_factory=lambda: DEFAULT_MATERIAL)
     file_materials: int = 1  # distinct materials in the mesh: the panel shows the first
@@ -325,7 +326,7 @@ def draw_panel(scene: Scene, state: PanelState, height: float) -> Scene:
     imgui.begin("phongview", None, imgui.WindowFlags_.no_move | imgui.WindowFlags_.no_resize
                 | imgui.WindowFlags_.no_collapse)
     lights_on = sum(light.enabled for light in scene.lights)
-    imgui.text(f"{state.triangles:,} triangles  {lights_on} lights")
+    imgui.text(f"{state.described or f'{state.triangles:,} triangles'}  {lights_on} lights")
     imgui.text(f"view: {state.level}, {state.view_ms:.1f} ms")
     _remember(state, "status")
     if state.message:

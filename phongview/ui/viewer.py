@@ -110,6 +110,7 @@ class Viewer:
         assert scene.mesh is not None
         mesh = mesh or self.renderer.meshes.get(scene.mesh)
         self.state.triangles = mesh.triangle_count
+        self.state.described = mesh.described()
         self.state.file_material = mesh.surfaces[0].material
         self.state.file_materials = len({surface.material for surface in mesh.surfaces})
         self.state.warnings = mesh.warnings
