@@ -390,3 +390,33 @@ def _sphere_arrays():
 
 
 SPHERE_FILE_FREE = _sphere_arrays()
+
+
+def test_the_aids_flags(needs_gl, tmp_path):
+    from phongview.cli.flags import scene_options
+    from phongview.cli.main import build_parser
+
+    args = build_parser().parse_args(["render", "m.obj", "--edges", "--edge-width", "2",
+                                      "--edge-color", "1,0,0", "--grid", "--axes",
+                                      "--clip", "0,0,1,-0.5"])
+    options = scene_options(args)
+    assert (options.edges, options.edge_width, options.edge_color, options.grid,
+            options.axes, options.clip) == ("all", 2.0, (1.0, 0.0, 0.0), True, True,
+                                            (0.0, 0.0, 1.0, -0.5))
+    assert scene_options(build_parser().parse_args(["render", "--edges", "feature", "--clip",
+                                                    "-y"])).clip == "-y"
+    import subprocess
+    import sys
+
+    for bad, said in ((["--clip", "0,0,0,1"], "must not be zero"), (["--clip", "w"], "--clip"),
+                      (["--edges", "some"], "--edges"), (["--edge-width", "0"], "width")):
+        proc = subprocess.run([sys.executable, "-m", "phongview", "render", *bad, "-o",
+                               str(tmp_path / "x.png")], capture_output=True, text=True,
+                              timeout=60)
+        assert proc.returncode != 0 and said in proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    out = tmp_path / "aids.png"
+    proc = subprocess.run([sys.executable, "-m", "phongview", "render", "--edges", "feature",
+                           "--grid", "--axes", "--clip", "x", "--size", "160x120", "-o",
+                           str(out)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and out.is_file(), proc.stderr

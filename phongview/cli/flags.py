@@ -19,6 +19,7 @@ from phongview.scene.data import (
     EDGE_MODES,
     EDGE_WIDTH_MAX,
     NORMALS_MODES,
+    POINT_SIZE_MAX,
     UP_AXIS_NAMES,
     VIEW_NAMES,
     Scene,
@@ -197,15 +198,22 @@ def color(text: str) -> tuple[float, float, float]:
         raise argparse.ArgumentTypeError(f"expected R,G,B such as 0,0,0, got {text!r}") from None
 
 
-def edge_width(text: str) -> float:
-    try:
-        value = number(text)
-    except ValueError:
-        value = math.nan
-    if not 0 < value <= EDGE_WIDTH_MAX:
-        raise argparse.ArgumentTypeError(f"expected pixels above 0, at most {EDGE_WIDTH_MAX:g}, "
-                                         f"got {text!r}")
-    return value
+def positive_pixels(what: str, most: float) -> Callable[[str], float]:
+    """An argparse type: a number of pixels above 0 and at most ``most``."""
+    def parse(text: str) -> float:
+        try:
+            value = number(text)
+        except ValueError:
+            value = math.nan
+        if not 0 < value <= most:
+            raise argparse.ArgumentTypeError(f"expected a {what} in pixels above 0, at most "
+                                             f"{most:g}, got {text!r}")
+        return value
+
+    return parse
+
+
+edge_width = positive_pixels("width", EDGE_WIDTH_MAX)
 
 
 def clip_plane(text: str) -> tuple[float, float, float, float] | str:
@@ -312,6 +320,14 @@ FLAGS: dict[str, Flag] = {
         "help": "a section: keep the side N.P + D >= 0 of the plane NX,NY,NZ,D; or x, y or z: "
                 "cut away the model's + half across that axis (-x, -y, -z: the - half); the "
                 "inside shows flat in the cap colour"}),
+    "point_size": Flag(("--point-size",), {
+        "type": positive_pixels("point size", POINT_SIZE_MAX), "metavar": "PX",
+        "help": "a point cloud's points this many pixels across (default: spheres sized by "
+                "the cloud's spacing)"}),
+    "line_width": Flag(("--line-width",), {"type": positive_pixels("line width",
+                                                                   EDGE_WIDTH_MAX),
+                                           "metavar": "PX",
+                                           "help": "a line set's lines, in pixels (1)"}),
     "view": Flag(("--view",), {"choices": VIEW_NAMES,
                                "help": "framing direction when there is no camera"}),
     "up": Flag(("--up",), {"type": up_axis_name, "choices": UP_AXIS_NAMES,
@@ -412,7 +428,7 @@ FLAGS: dict[str, Flag] = {
 #: The flags that make ``SceneOptions``: the same for render, view and batch.
 SCENE_FLAGS = ("mesh", "scene", "size", "msaa", "color_space", "background", "normals",
                "crease_angle", "view", "up", "show", "material", "edges", "edge_width",
-               "edge_color", "grid", "axes", "clip")
+               "edge_color", "grid", "axes", "clip", "point_size", "line_width")
 #: What a command may set of a flag for itself.
 OWN_KEYWORDS = frozenset({"help", "default", "required", "metavar"})
 

@@ -39,6 +39,8 @@ class SceneOptions:
     up: str | None = None
     show: str | None = None  # one term of the model alone (``scene.terms``)
     material: str | None = None  # a preset's name (``scene.presets``), over the file's
+    point_size: float | None = None  # pixels (RenderSettings)
+    line_width: float | None = None
     # The aids (``scene.data.Aids``), over the file's [aids]:
     edges: str | None = None
     edge_width: float | None = None
@@ -101,6 +103,9 @@ class SceneOptions:
             render["color_space"] = self.color_space
         if self.show:
             render["show"] = self.show
+        for key in ("point_size", "line_width"):
+            if getattr(self, key) is not None:
+                render[key] = getattr(self, key)
         if self.background == "transparent":
             render["transparent"] = True
         elif self.background is not None:
