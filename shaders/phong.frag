@@ -94,7 +94,6 @@ uniform vec3 u_edge_color;   // linear, 0..1
 uniform mat3 u_world_from_view;  // the camera's right, up and back, in render space
 #endif
 #if CLIP_PLANE
-uniform vec4 u_clip_plane;   // in render space: fragments with dot(it, P) < 0 are cut away
 uniform vec3 u_cap_color;    // linear, 0..1
 #endif
 
@@ -204,7 +203,8 @@ vec3 shaded() {
 
 void main() {
 #if CLIP_PLANE
-    if (dot(u_clip_plane, vec4(v_position, 1.0)) < 0.0) discard;
+    // The cut-away side was clipped in phong.vert (gl_ClipDistance): a back face here is
+    // the cut's inside.
     vec3 color = gl_FrontFacing ? shaded() : u_cap_color;
 #else
     vec3 color = shaded();

@@ -20,8 +20,16 @@
 #ifndef POINTS
 #define POINTS 0
 #endif
+#ifndef CLIP_PLANE
+#define CLIP_PLANE 0
+#endif
 
 uniform mat4 u_clip_from_world;
+#if CLIP_PLANE
+// The section plane, in render space: the GL clips the triangles at it before they are
+// rasterised (no fragment of the cut-away side is shaded, and the depth test stays early).
+uniform vec4 u_clip_plane;
+#endif
 #if POINTS
 // A point's diameter in pixels: x + y / w (x a fixed size, y its sphere's at w = 1), and at
 // least z.
@@ -58,6 +66,9 @@ out vec3 v_back_specular_sum;
 void main() {
     gl_Position = u_clip_from_world * vec4(a_position, 1.0);
     v_position = a_position;
+#if CLIP_PLANE
+    gl_ClipDistance[0] = dot(u_clip_plane, vec4(a_position, 1.0));
+#endif
 #if POINTS
     gl_PointSize = max(u_point_size.x + u_point_size.y / gl_Position.w, u_point_size.z);
 #endif

@@ -64,6 +64,7 @@ MESH_CACHE_SIZE = 4
 # this many triangles before binning the next keeps one (peak 411 -> 353 MiB) but gives up the
 # overlap (5-17% of that frame): what a one-shot render wants, not a viewer or a batch.
 SOFTWARE_BATCH = 1 << 19
+GL_CLIP_DISTANCE0 = 0x3000
 
 
 def _depth_and_normal(data: bytes, width: int, height: int) -> tuple[np.ndarray, np.ndarray]:
@@ -533,38 +534,54 @@ class Renderer:
         # depth = -z in camera space, from the render-space position: one row for the view
         depth_row = tuple(-(view_from_world(camera) @ uploaded.world_from_render)[2]) \
             if aovs else ()
-        for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
-            material = scene.material.over(surface.material)
-            if surface.kind == "lines":
-                self._draw_line_set(scene, surface, gpu_surface, uploaded, material,
-                                    clip_from_render, output_srgb)
-                continue
-            variant, lights = self._variant(scene, surface, material, output_srgb, clamp)
-            if aovs:
-                variant = dataclasses.replace(variant, aov_output=True)
-            if len(lights) > self.max_lights:
-                raise PhongviewError(f"{len(lights)} lights are more than this OpenGL's "
-                                     f"limit of {self.max_lights}")
-            program = self.program(variant)
-            write_uniforms(program, surface_uniforms(material, scene, clip_from_render, eye))
-            if aovs:
-                uniform(program, "u_depth_from_render").value = depth_row
-            self._bind_lights(program, lights, uploaded)
-            if gpu_surface.texture is not None and "u_diffuse_map" in program:
-                gpu_surface.texture.use(0)
-                uniform(program, "u_diffuse_map").value = 0
-            if variant.edges:
-                corner_texture(ctx, surface, gpu_surface, uploaded, edge_mode(scene)).use(1)
-                uniform(program, "u_corners").value = 1
-                write_uniforms(program, edge_uniforms(scene, (ctx.viewport[2], ctx.viewport[3])))
-            if variant.clip_plane:
-                write_uniforms(program, clip_uniforms(scene, mesh, uploaded))
-            if variant.points:
-                write_uniforms(program, point_uniforms(scene, surface, camera, ctx.viewport[3]))
-                ctx.enable(moderngl.PROGRAM_POINT_SIZE)
-                gpu_surface.vao(ctx, program).render(moderngl.POINTS)
-                continue
-            self._draw_triangles(gpu_surface.vao(ctx, program), gpu_surface.triangles, program)
+        try:
+            for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
+                self._draw_surface(scene, mesh, surface, gpu_surface, uploaded, output_srgb,
+                                   clamp, aovs, clip_from_render, eye, camera, depth_row)
+        finally:
+            ctx.disable_direct(GL_CLIP_DISTANCE0)
+
+    def _draw_surface(self, scene: Scene, mesh: Mesh, surface: Surface,
+                      gpu_surface: gpu.GpuSurface, uploaded: gpu.GpuMesh, output_srgb: bool,
+                      clamp: bool, aovs: bool, clip_from_render: np.ndarray, eye: np.ndarray,
+                      camera: Camera, depth_row: tuple[float, ...]) -> None:
+        """One surface: its program variant, uniforms and draw (triangles, points, lines)."""
+        import moderngl
+
+        ctx = self.ctx
+        material = scene.material.over(surface.material)
+        if surface.kind == "lines":
+            ctx.disable_direct(GL_CLIP_DISTANCE0)  # its program writes no clip distance
+            self._draw_line_set(scene, surface, gpu_surface, uploaded, material,
+                                clip_from_render, output_srgb)
+            return
+        variant, lights = self._variant(scene, surface, material, output_srgb, clamp)
+        if aovs:
+            variant = dataclasses.replace(variant, aov_output=True)
+        if len(lights) > self.max_lights:
+            raise PhongviewError(f"{len(lights)} lights are more than this OpenGL's "
+                                 f"limit of {self.max_lights}")
+        program = self.program(variant)
+        write_uniforms(program, surface_uniforms(material, scene, clip_from_render, eye))
+        if aovs:
+            uniform(program, "u_depth_from_render").value = depth_row
+        self._bind_lights(program, lights, uploaded)
+        if gpu_surface.texture is not None and "u_diffuse_map" in program:
+            gpu_surface.texture.use(0)
+            uniform(program, "u_diffuse_map").value = 0
+        if variant.edges:
+            corner_texture(ctx, surface, gpu_surface, uploaded, edge_mode(scene)).use(1)
+            uniform(program, "u_corners").value = 1
+            write_uniforms(program, edge_uniforms(scene, (ctx.viewport[2], ctx.viewport[3])))
+        if variant.clip_plane:
+            write_uniforms(program, clip_uniforms(scene, mesh, uploaded))
+            ctx.enable_direct(GL_CLIP_DISTANCE0)
+        if variant.points:
+            write_uniforms(program, point_uniforms(scene, surface, camera, ctx.viewport[3]))
+            ctx.enable(moderngl.PROGRAM_POINT_SIZE)
+            gpu_surface.vao(ctx, program).render(moderngl.POINTS)
+            return
+        self._draw_triangles(gpu_surface.vao(ctx, program), gpu_surface.triangles, program)
 
     def _draw_line_set(self, scene: Scene, surface: Surface, gpu_surface: gpu.GpuSurface,
                        uploaded: gpu.GpuMesh, material: Material, clip_from_render: np.ndarray,
