@@ -37,7 +37,6 @@ def _write_ply_points(path: Path, points: np.ndarray, colors: np.ndarray | None 
 
 
 def test_a_cloud_of_a_spheres_vertices_fills_its_silhouette_within_the_point_radius(needs_gl):
-    from phongview.gl.aids import POINT_RADIUS_SPACING
 
     sphere = _sphere()
     settings = {"width": 240, "height": 180, "msaa": 0, "view": "front"}
@@ -57,7 +56,7 @@ def test_a_cloud_of_a_spheres_vertices_fills_its_silhouette_within_the_point_rad
     outside = distance_transform_edt(~covered)
     camera = phongview.model.framing.scene_camera(cloud, cloud_mesh.view_bounds)
     distance = np.linalg.norm(camera.position)
-    radius_px = POINT_RADIUS_SPACING * cloud_mesh.surfaces[0].spacing * 180 / (
+    radius_px = cloud_mesh.surfaces[0].point_radius * 180 / (
         2 * np.tan(np.radians(camera.fov_y) / 2) * (distance - 1.0))
     assert outside[mask].max() <= radius_px + 1.5
     assert np.allclose(np.linalg.norm(normal[mask], axis=1), 1.0, atol=1e-3)

@@ -29,6 +29,13 @@ OUTLIER_MIN_VERTICES = 101
 
 WRAP_MODES = ("repeat", "clamp", "mirror")
 SURFACE_KINDS = ("triangles", "points", "lines")
+#: A point cloud's spheres: this many times its spacing in radius, at most this fraction of
+#: its diagonal (``Surface.point_radius``).
+POINT_RADIUS_SPACING = 0.75
+POINT_RADIUS_EXTENT = 0.05
+#: Clouds of up to this many points are framed with their spheres (each point's six extreme
+#: points), not just their centres: on larger ones a sphere is a speck of the whole.
+FRAMED_SPHERES = 100_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,6 +110,16 @@ class Surface:
         from phongview.geometry.topology import nearest_spacing
 
         return nearest_spacing(self.positions[self.indices[:, 0]])
+
+    @functools.cached_property
+    def point_radius(self) -> float:
+        """A point cloud's points, drawn as spheres: ``POINT_RADIUS_SPACING`` times its
+        spacing, so that a sampled surface shows no holes, but at most
+        ``POINT_RADIUS_EXTENT`` of its diagonal (a sparse cloud's few points are not balls
+        as large as the cloud)."""
+        lo, hi = extent(self.positions)
+        return min(POINT_RADIUS_SPACING * self.spacing,
+                   POINT_RADIUS_EXTENT * float(np.linalg.norm(hi - lo)))
 
     @functools.cached_property
     def closed(self) -> bool:
@@ -182,6 +199,10 @@ class Mesh:
             drawn = _drawn(surface)
             if trimmed:
                 drawn = drawn[np.all((drawn >= lo) & (drawn <= hi), axis=1)]
+            if surface.kind == "points" and len(drawn) <= FRAMED_SPHERES:
+                r = surface.point_radius
+                drawn = np.concatenate([drawn + offset for offset in np.r_[np.eye(3),
+                                                                          -np.eye(3)] * r])
             parts.append(drawn)
         return np.concatenate(parts)
 

@@ -52,12 +52,7 @@ def corner_texture(ctx: moderngl.Context, surface: Surface, gpu_surface: GpuSurf
     return texture
 
 
-#: A point cloud's points, by default: spheres of this many times the cloud's spacing in
-#: radius (its nearest-neighbour median), so that a sampled surface shows no holes.
-POINT_RADIUS_SPACING = 0.75
-#: ... but at most this fraction of the cloud's diagonal (a sparse cloud's few points are not
-#: drawn as balls as large as the cloud), and at least this many pixels across.
-POINT_RADIUS_EXTENT = 0.05
+#: A point cloud's spheres (``Surface.point_radius``) are at least this many pixels across.
 POINT_MIN_PIXELS = 3.0
 
 
@@ -71,10 +66,7 @@ def point_uniforms(scene: Scene, surface: Surface, camera: Any, height: int) -> 
     if scene.render.point_size > 0:
         size = (float(scene.render.point_size), 0.0, float(scene.render.point_size))
     else:
-        lo, hi = surface.positions.min(axis=0), surface.positions.max(axis=0)
-        radius = min(POINT_RADIUS_SPACING * surface.spacing,
-                     POINT_RADIUS_EXTENT * float(np.linalg.norm(hi - lo)))
-        size = (0.0, radius * height / math.tan(math.radians(camera.fov_y) / 2.0),
+        size = (0.0, surface.point_radius * height / math.tan(math.radians(camera.fov_y) / 2.0),
                 POINT_MIN_PIXELS)
     rotation = np.ascontiguousarray(view_from_world(camera)[:3, :3], dtype=np.float32)
     return {"u_point_size": size, "u_world_from_view": rotation.tobytes()}  # (GLSL: R^T)
