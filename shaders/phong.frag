@@ -94,7 +94,9 @@ uniform vec3 u_edge_color;   // linear, 0..1
 uniform mat3 u_world_from_view;  // the camera's right, up and back, in render space
 #endif
 #if CLIP_PLANE
-uniform vec3 u_cap_color;    // linear, 0..1
+uniform vec4 u_clip_plane;   // in render space: phong.vert clipped where dot(it, P) < 0
+uniform vec3 u_cap_color;    // linear, 0..1: the cap's k_a and k_d (its k_s is 0)
+uniform vec3 u_ambient_light;  // i_a
 #endif
 
 layout(location = 0) out vec4 f_color;
@@ -201,11 +203,24 @@ vec3 shaded() {
     return color;
 }
 
+#if CLIP_PLANE
+vec3 cap_shaded() {
+    // The cap: the plane itself where the view ray meets it, facing the cut-away side
+    // (N = -n), matte, lit as any surface is.
+    vec3 to_fragment = v_position - u_eye;
+    float t = -dot(u_clip_plane, vec4(u_eye, 1.0)) / dot(u_clip_plane.xyz, to_fragment);
+    vec3 P = u_eye + t * to_fragment;
+    vec3 N = -normalize(u_clip_plane.xyz);
+    LightSum sum = sum_lights(P, N, normalize(u_eye - P));
+    return clamp(u_cap_color * (u_ambient_light + sum.diffuse), 0.0, 1.0);
+}
+#endif
+
 void main() {
 #if CLIP_PLANE
     // The cut-away side was clipped in phong.vert (gl_ClipDistance): a back face here is
     // the cut's inside.
-    vec3 color = gl_FrontFacing ? shaded() : u_cap_color;
+    vec3 color = gl_FrontFacing ? shaded() : cap_shaded();
 #else
     vec3 color = shaded();
 #endif

@@ -140,8 +140,12 @@ def test_clipped_sphere_matches_the_reference_away_from_the_cut(gl):
     sphere = shapes.icosphere(4, material=MATERIAL)
     image = gl.render(s, sphere)
     ref = render_reference(s, sphere)
-    cap = (ref.linear == (0.1, 0.6, 0.9)).all(axis=-1)
+    other = render_reference(_with_aids(s, clip=s.aids.clip, cap_color=(0.9, 0.6, 0.1)),
+                             sphere)
+    cap = (ref.linear != other.linear).any(axis=-1)  # what the cap colour changes
     assert cap.sum() > 2000  # the cut shows the inside
+    shades = np.unique(np.round(ref.linear[cap], 4), axis=0)
+    assert len(shades) > 10  # lit, not flat
     mask = interior(ref.covered) & (interior(cap) | interior(ref.covered & ~cap))
     error = max_error(image, ref.rgba, mask)
     if error > BOUND_LSB:

@@ -102,13 +102,15 @@ def edge_uniforms(scene: Scene, size: tuple[int, int]) -> dict[str, Any]:
 
 
 def clip_uniforms(scene: Scene, mesh: Mesh, uploaded: GpuMesh) -> dict[str, Any]:
-    """The section plane in render space (P_world = centre + radius P_render), and the cap."""
+    """The section plane in render space (P_world = centre + radius P_render), and the cap's
+    colour and ambient light."""
     plane = clip_plane(scene.aids, mesh.view_bounds)
     assert plane is not None
     normal, offset = plane[:3], plane[3]
     render_plane = np.r_[normal * uploaded.radius, float(normal @ uploaded.centre) + offset]
     return {"u_clip_plane": tuple(float(v) for v in render_plane),
-            "u_cap_color": tuple(float(c) for c in np.clip(scene.aids.cap_color, 0, 1))}
+            "u_cap_color": tuple(float(c) for c in np.clip(scene.aids.cap_color, 0, 1)),
+            "u_ambient_light": tuple(float(c) for c in scene.ambient.color)}
 
 
 def grid_quad(scene: Scene, mesh: Mesh, uploaded: GpuMesh) -> tuple[np.ndarray, dict[str, Any]]:

@@ -10,8 +10,9 @@ the clamp, by the box filter's coverage of a line ``width`` pixels wide:
 hidden where its triangle is.
 
 Section. The plane N.P + D >= 0 keeps its side: fragments on the other side are dropped
-before the depth test, and a back face that the cut shows is drawn flat in the cap colour
-(the inside of a closed mesh: its cut face, seen through the cut).
+before the depth test, and where a back face shows through the cut (the inside of a closed
+mesh) the cap is drawn: the plane itself where the pixel's ray meets it, facing the cut-away
+side, matte in the cap colour (k_a = k_d, k_s = 0) and lit by the scene's lights.
 """
 
 from __future__ import annotations

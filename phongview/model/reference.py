@@ -157,13 +157,40 @@ def drawn_edges(scene: Scene, mesh: Mesh) -> np.ndarray:
     return np.concatenate(parts) if parts else np.zeros((0, 3), dtype=bool)
 
 
+def _caps(scene: Scene, mesh: Mesh, linear: np.ndarray, frags: _Fragments, front: np.ndarray,
+          eye: np.ndarray) -> None:
+    """Where a back face shows through the cut: the cap, the plane where the pixel's ray
+    meets it, N = -n (facing the cut-away side), k_a = k_d = the cap colour, k_s = 0, lit by
+    the lights of the surface behind it."""
+    plane = clip_plane(scene.aids, mesh.view_bounds)
+    assert plane is not None
+    stacked = _stack(mesh)
+    back = ~front
+    P_back = np.einsum("ki,kij->kj", frags.alpha[back], stacked.corners[frags.tri[back]])
+    ray = P_back - eye
+    t = -(plane[:3] @ eye + plane[3]) / (ray @ plane[:3])
+    P = eye + t[:, None] * ray
+    N = np.broadcast_to(-plane[:3], P.shape)
+    cap = np.clip(np.asarray(scene.aids.cap_color, dtype=np.float64), 0.0, 1.0)
+    colour = np.empty_like(P)
+    surface_of = stacked.surface[frags.tri[back]]
+    for i in np.unique(surface_of):
+        on = surface_of == i
+        material = scene.material.over(mesh.surfaces[i].material)
+        lights = active_lights(scene.lights, material)
+        diffuse, _ = light_sums(P[on], N[on], _unit(eye - P[on]), lights,
+                                material.shininess or 0.0)
+        colour[on] = np.clip(cap * (np.asarray(scene.ambient.color) + diffuse), 0.0, 1.0)
+    linear[frags.pixel[back]] = colour
+
+
 def _with_aids(scene: Scene, mesh: Mesh, linear: np.ndarray, frags: _Fragments,
-               clip: np.ndarray, front: np.ndarray, cut: bool) -> None:
-    """The cap (back faces flat in the cap colour, where a section cuts) and the edges'
-    coverage mixed in after the clamp (``model.aids``), into ``linear`` (W H, 3) in place."""
+               clip: np.ndarray, front: np.ndarray, cut: bool, eye: np.ndarray) -> None:
+    """The cap (``_caps``, where a section cuts) and the edges' coverage mixed in after the
+    clamp (``model.aids``), into ``linear`` (W H, 3) in place."""
     width, height = scene.render.width, scene.render.height
     if cut:
-        linear[frags.pixel[~front]] = np.clip(scene.aids.cap_color, 0.0, 1.0)
+        _caps(scene, mesh, linear, frags, front, eye)
     if scene.aids.edges == "off":
         return
     drawn = drawn_edges(scene, mesh)[frags.tri]
@@ -353,7 +380,7 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
                               surface.texture.image.shape[1::-1])
         linear[frags.pixel[on]] = _shade_surface(scene, surface, material, local,
                                                  frags.alpha[on], front[on], eye, lod)
-    _with_aids(scene, mesh, linear, frags, clip, front, plane is not None)
+    _with_aids(scene, mesh, linear, frags, clip, front, plane is not None, eye)
     covered = np.zeros(width * height, dtype=bool)
     covered[frags.pixel] = True
     triangle = np.full(width * height, -1, dtype=np.int64)
