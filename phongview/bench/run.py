@@ -250,25 +250,33 @@ class Bench:
                          note=f"MSAA resolve only when on: msaa {msaa}")
 
     def aids(self) -> None:
-        """Each viewer aid on against all of them off, in interleaved rounds, on the
-        1.31M-face sphere at 1080p with 4x MSAA: what turning one on costs (off compiles
-        nothing in: the off frame is the plain program's)."""
+        """Each viewer aid on against all of them off, in interleaved rounds, at 1080p with
+        4x MSAA: on the 1.31M-face sphere and on the cow. What turning one on costs (off
+        compiles nothing in: the off frame is the plain program's)."""
+        from phongview.io.loading import load_mesh
+        from phongview.resources import asset_dir
+
         size = (640, 360) if self.quick else (1920, 1080)
-        mesh = self.sphere(5 if self.quick else 8)
-        base = bench_scene(*size, msaa=4)
+        cow = Scene.from_mesh(str(asset_dir() / "cow.obj"), width=size[0], height=size[1],
+                              msaa=4)
+        assert cow.mesh is not None
+        models = [("sphere", bench_scene(*size, msaa=4), self.sphere(5 if self.quick else 8)),
+                  ("cow", cow, load_mesh(cow.mesh))]
         cases = {"all off": Aids(), "edges (all)": Aids(edges="all"),
                  "edges (feature)": Aids(edges="feature"), "grid": Aids(grid=True),
                  "axes": Aids(axes=True), "section (x)": Aids(clip="x")}
-        scenes = [dataclasses.replace(base, aids=aids) for aids in cases.values()]
-        draws: list[Callable[[], Any]] = [
-            functools.partial(self.r.render, scene, mesh) for scene in scenes]
-        times = interleaved(draws, self.frames)
-        off = float(np.median(times[0]))
-        for name, ms in zip(cases, times, strict=True):
-            median = float(np.median(ms))
-            self.records.append(Record("aid", "phong", 4, mesh.triangle_count, *size, 1,
-                                       median, float(min(ms)), float(max(ms)),
-                                       note=f"{name}: {median / off:.2f}x all off"))
+        for model, base, mesh in models:
+            scenes = [dataclasses.replace(base, aids=aids) for aids in cases.values()]
+            draws: list[Callable[[], Any]] = [
+                functools.partial(self.r.render, scene, mesh) for scene in scenes]
+            times = interleaved(draws, self.frames)
+            off = float(np.median(times[0]))
+            for name, ms in zip(cases, times, strict=True):
+                median = float(np.median(ms))
+                self.records.append(Record(
+                    "aid", "phong", 4, mesh.triangle_count, *size, len(base.lights), median,
+                    float(min(ms)), float(max(ms)),
+                    note=f"{model}, {name}: {median / off:.2f}x all off"))
 
     def _on_off(self, note: str, size: tuple[int, int], mesh: Mesh,
                 on: Callable[[], Any], off: Callable[[], Any]) -> None:
