@@ -47,6 +47,9 @@
 #ifndef POINT_NORMALS
 #define POINT_NORMALS 0
 #endif
+#ifndef PREMULTIPLIED_LIGHTS
+#define PREMULTIPLIED_LIGHTS 0
+#endif
 #ifndef CORNER_ROW
 #define CORNER_ROW 4096
 #endif
@@ -191,10 +194,14 @@ vec3 shaded() {
 #if USE_AMBIENT
     color += u_ambient_term * albedo;
 #endif
-#if USE_DIFFUSE
+#if USE_DIFFUSE && PREMULTIPLIED_LIGHTS
+    color += albedo * sum.diffuse;  // the block's colours are k_d i_d and k_s i_s
+#elif USE_DIFFUSE
     color += k_d * sum.diffuse;
 #endif
-#if USE_SPECULAR
+#if USE_SPECULAR && PREMULTIPLIED_LIGHTS
+    color += sum.specular;
+#elif USE_SPECULAR
     color += u_specular * sum.specular;
 #endif
 #if CLAMP_OUTPUT

@@ -26,11 +26,16 @@
 #ifndef SPECULAR_BLINN
 #define SPECULAR_BLINN 0
 #endif
+// alpha = 0: the lobe's power is 0^0 = 1 everywhere (GLSL leaves pow(0, 0) undefined), a
+// variant of its own so that other exponents pay for no test.
+#ifndef SHININESS_ZERO
+#define SHININESS_ZERO 0
+#endif
 
 struct DirectionalLight {
     vec4 to_light;  // xyz = L = -normalize(direction)
-    vec4 diffuse;   // rgb = i_d
-    vec4 specular;  // rgb = i_s
+    vec4 diffuse;   // rgb = i_d (k_d i_d with PREMULTIPLIED_LIGHTS)
+    vec4 specular;  // rgb = i_s (k_s i_s with PREMULTIPLIED_LIGHTS)
 };
 
 struct PointLight {
@@ -57,9 +62,12 @@ struct LightSum {
 };
 
 float phong_power(float r_dot_v, float alpha) {
-    // GLSL leaves pow(0, y <= 0) undefined; the model defines 0^0 = 1.
-    if (alpha == 0.0) return 1.0;
-    return r_dot_v > 0.0 ? pow(r_dot_v, alpha) : 0.0;
+    // r_dot_v is clamped at 0, and pow(0, alpha > 0) is 0.
+#if SHININESS_ZERO
+    return 1.0;
+#else
+    return pow(r_dot_v, alpha);
+#endif
 }
 
 void add_light(inout LightSum sum, vec3 N, vec3 L, vec3 V, vec3 i_d, vec3 i_s) {

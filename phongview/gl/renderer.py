@@ -565,7 +565,8 @@ class Renderer:
         write_uniforms(program, surface_uniforms(material, scene, clip_from_render, eye))
         if aovs:
             uniform(program, "u_depth_from_render").value = depth_row
-        self._bind_lights(program, lights, uploaded)
+        self._bind_lights(program, lights, uploaded,
+                          material if variant.premultiplied_lights else None)
         if gpu_surface.texture is not None and "u_diffuse_map" in program:
             gpu_surface.texture.use(0)
             uniform(program, "u_diffuse_map").value = 0
@@ -650,10 +651,10 @@ class Renderer:
         return outside and mesh.closed and not _near_cuts(camera, mesh)
 
     def _bind_lights(self, program: moderngl.Program, lights: tuple[Light, ...],
-                     uploaded: gpu.GpuMesh) -> None:
+                     uploaded: gpu.GpuMesh, premultiplied_by: Material | None = None) -> None:
         if "Lights" not in program:
             return
-        block = light_block(lights, uploaded.centre, uploaded.radius)
+        block = light_block(lights, uploaded.centre, uploaded.radius, premultiplied_by)
         if self._light_buffer.size < len(block):
             self._light_buffer.release()
             self._light_buffer = self.ctx.buffer(reserve=len(block))

@@ -17,8 +17,13 @@ if TYPE_CHECKING:
 LIGHT_BYTES = 48  # std140: three vec4 per light
 
 
-def light_block(lights: tuple[Light, ...], centre: np.ndarray, radius: float) -> bytes:
-    """The ``Lights`` uniform block: directional lights, then point lights, then one vec4."""
+def light_block(lights: tuple[Light, ...], centre: np.ndarray, radius: float,
+                material: Material | None = None) -> bytes:
+    """The ``Lights`` uniform block: directional lights, then point lights, then one vec4.
+    With ``material`` (the PREMULTIPLIED_LIGHTS variant), each light's colours are k_d i_d
+    and k_s i_s, multiplied here once instead of in every fragment."""
+    kd = np.asarray(material.diffuse if material else (1.0, 1.0, 1.0), dtype=np.float64)
+    ks = np.asarray(material.specular if material else (1.0, 1.0, 1.0), dtype=np.float64)
     rows = []
     for light in sorted(lights, key=lambda li: not isinstance(li, DirectionalLight)):
         if isinstance(light, DirectionalLight):
@@ -26,7 +31,7 @@ def light_block(lights: tuple[Light, ...], centre: np.ndarray, radius: float) ->
             where = -d / np.linalg.norm(d)
         else:
             where = (np.asarray(light.position, dtype=np.float64) - centre) / radius
-        rows += [(*where, 0.0), (*light.diffuse, 0.0), (*light.specular, 0.0)]
+        rows += [(*where, 0.0), (*(kd * light.diffuse), 0.0), (*(ks * light.specular), 0.0)]
     rows.append((0.0, 0.0, 0.0, 0.0))
     return np.asarray(rows, dtype=np.float32).tobytes()
 

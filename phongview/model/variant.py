@@ -47,6 +47,10 @@ class Variant:
     aov_output: bool = False     # also write the AOVs (normal, depth) to a second target
     edges: bool = False          # the triangles' edges mixed in (model.aids)
     clip_plane: bool = False     # a section plane, its cut capped (model.aids)
+    #: the Lights block holds k_d i_d and k_s i_s (not with a section: its cap is lit with
+    #: the lights' own colours)
+    premultiplied_lights: bool = True
+    shininess_zero: bool = False  # alpha = 0: the lobe's power is 0^0 = 1 everywhere
     points: bool = False         # a point cloud's round points (geometry.mesh)
     point_normals: bool = False  # lit with the file's normals, not as spheres
 
@@ -69,6 +73,8 @@ class Variant:
             "AOV_OUTPUT": int(self.aov_output),
             "EDGES": int(self.edges),
             "CLIP_PLANE": int(self.clip_plane),
+            "PREMULTIPLIED_LIGHTS": int(self.premultiplied_lights),
+            "SHININESS_ZERO": int(self.shininess_zero),
             "POINTS": int(self.points),
             "POINT_NORMALS": int(self.point_normals),
         }
@@ -97,6 +103,8 @@ def variant_for(scene: Scene, surface: Surface, material: Material, lights: tupl
         clamp_output=clamp_output,
         edges=scene.aids.edges != "off" and not points,
         clip_plane=scene.aids.clip is not None,
+        premultiplied_lights=scene.aids.clip is None,
+        shininess_zero=(material.shininess or 0.0) == 0.0,
         points=points,
         point_normals=points and surface.point_normals,
     )
