@@ -47,6 +47,27 @@
 #ifndef POINT_NORMALS
 #define POINT_NORMALS 0
 #endif
+// Transparency (model.reference defines it; gl.transparency draws it): the fragment's alpha
+// is the opacity, times the texture's alpha (TEXTURE_ALPHA) and the vertex colours'
+// (VERTEX_ALPHA). ALPHA_MASK cuts out below the cutoff; ALPHA_BLEND surfaces are drawn in
+// TRANSPARENCY_PASS 1 (a depth-peeling layer: premultiplied linear colour, the fragments in
+// front of the opaque layer and behind the last layer peeled), 2 (weighted blended: the
+// weighted premultiplied sum) or 3 (weighted blended: the revealage's factor).
+#ifndef ALPHA_MASK
+#define ALPHA_MASK 0
+#endif
+#ifndef ALPHA_BLEND
+#define ALPHA_BLEND 0
+#endif
+#ifndef TEXTURE_ALPHA
+#define TEXTURE_ALPHA 0
+#endif
+#ifndef VERTEX_ALPHA
+#define VERTEX_ALPHA 0
+#endif
+#ifndef TRANSPARENCY_PASS
+#define TRANSPARENCY_PASS 0
+#endif
 #ifndef PREMULTIPLIED_LIGHTS
 #define PREMULTIPLIED_LIGHTS 0
 #endif
@@ -92,6 +113,25 @@ uniform mat4 u_clip_from_world;
 uniform vec2 u_target_size;
 uniform float u_edge_width;  // pixels
 uniform vec3 u_edge_color;   // linear, 0..1
+#endif
+#if ALPHA_MASK || ALPHA_BLEND
+uniform float u_opacity;
+#endif
+#if ALPHA_MASK
+uniform float u_alpha_cutoff;
+#endif
+#if VERTEX_ALPHA
+in float v_alpha;
+#endif
+#if TRANSPARENCY_PASS >= 1
+uniform sampler2D u_opaque_depth;  // the opaque layer's depth: nothing behind it is seen
+#endif
+#if TRANSPARENCY_PASS == 1
+// The last layer peeled: only what is behind it is next. Its depth as the layer wrote it
+// (f_peeled, float32), not as the depth buffer rounds it (24 bits: a fragment would find
+// itself behind its own rounded depth and be peeled again).
+uniform sampler2D u_peeled_depth;
+layout(location = 1) out vec4 f_peeled;
 #endif
 #if POINTS && !POINT_NORMALS
 uniform mat3 u_world_from_view;  // the camera's right, up and back, in render space
@@ -178,6 +218,19 @@ float edge_distance() {
 }
 #endif
 
+#if ALPHA_MASK || ALPHA_BLEND
+float surface_alpha() {
+    float a = u_opacity;
+#if TEXTURE_ALPHA
+    a *= texture(u_diffuse_map, v_uv).a;
+#endif
+#if VERTEX_ALPHA
+    a *= v_alpha;
+#endif
+    return a;
+}
+#endif
+
 vec3 shaded() {
     // The surface's own colour (texture, vertex colours) modulates k_a as well as k_d, so
     // that the unlit side of a textured model shows its texture (three.js's Phong does too).
@@ -224,6 +277,16 @@ vec3 cap_shaded() {
 #endif
 
 void main() {
+#if ALPHA_MASK
+    if (surface_alpha() < u_alpha_cutoff) discard;  // a cut-out: no surface here
+#endif
+#if TRANSPARENCY_PASS >= 1
+    ivec2 texel = ivec2(gl_FragCoord.xy);
+    if (gl_FragCoord.z >= texelFetch(u_opaque_depth, texel, 0).r) discard;
+#endif
+#if TRANSPARENCY_PASS == 1
+    if (gl_FragCoord.z <= texelFetch(u_peeled_depth, texel, 0).r) discard;
+#endif
 #if CLIP_PLANE
     // The cut-away side was clipped in phong.vert (gl_ClipDistance): a back face here is
     // the cut's inside.
@@ -237,10 +300,24 @@ void main() {
 #endif
     color = mix(color, u_edge_color, clamp(0.5 * u_edge_width + 0.5 - edge_distance(), 0.0, 1.0));
 #endif
+#if ALPHA_BLEND && TRANSPARENCY_PASS == 1
+    float a = surface_alpha();
+    f_color = vec4(color * a, a);  // premultiplied, linear: a layer of the peel
+    f_peeled = vec4(gl_FragCoord.z);
+#elif ALPHA_BLEND && TRANSPARENCY_PASS == 2
+    float a = surface_alpha();
+    // McGuire and Bavoil's weight (JCGT 2013, eq. 10's form in window depth): nearer
+    // layers count for more, so the estimate leans towards what is in front.
+    float w = a * clamp(3e3 * pow(1.0 - gl_FragCoord.z, 3.0), 1e-2, 3e3);
+    f_color = vec4(color * a, a) * w;
+#elif ALPHA_BLEND && TRANSPARENCY_PASS == 3
+    f_color = vec4(surface_alpha());  // the revealage: the target's times (1 - a)
+#else
 #if OUTPUT_SRGB
     color = linear_to_srgb(color);
 #endif
     f_color = vec4(color, 1.0);
+#endif
 #if AOV_OUTPUT && (POINTS || !SHADING_FLAT)
 #if POINTS
     vec3 aov_normal = surface_normal();

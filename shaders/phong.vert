@@ -51,6 +51,13 @@ out vec2 v_uv;
 in vec3 a_color;
 out vec3 v_color;
 #endif
+#ifndef VERTEX_ALPHA
+#define VERTEX_ALPHA 0
+#endif
+#if VERTEX_ALPHA
+in float a_alpha;
+out float v_alpha;
+#endif
 
 #if SHADING_GOURAUD
 #include "phong_lighting.glsl"
@@ -80,6 +87,9 @@ void main() {
 #endif
 #if USE_VERTEX_COLOR
     v_color = a_color;
+#endif
+#if VERTEX_ALPHA
+    v_alpha = a_alpha;
 #endif
 #if SHADING_GOURAUD
     vec3 N = normalize(a_normal);

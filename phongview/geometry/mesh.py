@@ -78,6 +78,10 @@ class Surface:
     enclosed_volume: float | None = None  # signed, where the normals pass gave it (see is_closed)
     zero_area_faces: int = 0  # faces with no area (corners on one line), counted at load
     kind: str = "triangles"   # | points | lines (SURFACE_KINDS)
+    #: (N,) float64 0..1: the vertex colours' alpha, multiplying the opacity (None: all 1)
+    alphas: np.ndarray | None = None
+    #: the texture's alpha multiplies the opacity (a glTF material's blend or mask mode)
+    texture_alpha: bool = False
     #: points: the file gave each point a normal (lit with it; else as a sphere)
     point_normals: bool = False
 

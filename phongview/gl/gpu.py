@@ -123,7 +123,8 @@ class GpuSurface:
         """The vertex array binding this surface to ``program`` (cached per program)."""
         key = program.glo
         if key not in self.vaos:
-            layouts = {"a_position": "3f", "a_normal": "3f", "a_uv": "2f", "a_color": "3f"}
+            layouts = {"a_position": "3f", "a_normal": "3f", "a_uv": "2f", "a_color": "3f",
+                       "a_alpha": "1f"}
             content = [(self.buffers[name], layouts[name], name) for name in layouts
                        if name in program and name in self.buffers]
             self.vaos[key] = ctx.vertex_array(program, content, self.index_buffer,
@@ -181,6 +182,7 @@ def _surface(ctx: moderngl.Context, surface: Surface, centre: np.ndarray, radius
         "a_normal": surface.normals,
         "a_uv": surface.uvs,
         "a_color": surface.colors,
+        "a_alpha": surface.alphas,
     }
     # Arrays go to the GL as buffers (no bytes copies): the peak memory of a big mesh counts.
     buffers = {name: ctx.buffer(np.ascontiguousarray(a, dtype=np.float32))

@@ -31,6 +31,7 @@ from phongview.gl.aids import (
 )
 from phongview.gl.context import create_headless_context, gl_function, release_headless_context
 from phongview.gl.shaders import name_sources, shader_source
+from phongview.gl.transparency import PeelTargets, blended, create_peel_targets, draw_transparent
 from phongview.gl.uniforms import (
     LIGHT_BYTES,
     light_block,
@@ -48,7 +49,7 @@ from phongview.model.transforms import (
     view_from_world,
     with_world_lights,
 )
-from phongview.model.variant import Variant, active_lights, variant_for
+from phongview.model.variant import Variant, active_lights, alpha_mode, variant_for
 from phongview.scene.data import Camera, Light, Material, Scene
 from phongview.scene.file import as_scene
 from phongview.scene.terms import term_scene
@@ -165,7 +166,8 @@ class Renderer:
                                             "present": ("resolve.vert", "present.frag"),
                                             "overlay": ("overlay.vert", "flat_color.frag"),
                                             "grid": ("grid.vert", "grid.frag"),
-                                            "lines": ("lines.vert", "lines.frag")}
+                                            "lines": ("lines.vert", "lines.frag"),
+                                            "composite": ("resolve.vert", "composite.frag")}
 
     def _program_for(self, kind: str, defines: dict[str, int]) -> moderngl.Program:
         key = (kind, tuple(sorted(defines.items())))
@@ -289,7 +291,8 @@ class Renderer:
             scene = as_scene(scene, **settings)
         scene = term_scene(scene)
         with self.ctx:
-            if self.supported_samples(scene.render.msaa) > 1 or scene.render.shading == "flat":
+            if (self.supported_samples(scene.render.msaa) > 1 or scene.render.shading == "flat"
+                or blended(scene, self._mesh_for(scene, mesh))):
                 return (self._render(scene, mesh), *self._aovs(scene, mesh))
             w, h = scene.render.width, scene.render.height
             key = (w, h, 1, "aov")
@@ -384,8 +387,17 @@ class Renderer:
         if target.aovs is not None:  # as render_aovs clears its own: no normal, depth +inf
             target.aovs.clear(0.0, 0.0, 0.0, float("inf"))
             fbo.use()
+        if blended(scene, mesh) and target.aovs is None:
+            # Transparent surfaces: composited in linear float images, into target.output.
+            draw_transparent(self, scene, mesh, uploaded, target, srgb and encodes)
+            if scene.aids.axes:
+                self._draw_triad(scene, mesh, target.size, srgb and encodes)
+            if split is not None:
+                self._wait()
+                split["mesh_ms"], split["resolve_ms"] = (time.perf_counter() - start) * 1000, 0.0
+            return
         if scene.aids.grid:  # under the model: drawn first, the model over it
-            self._draw_grid(scene, mesh, uploaded, output_srgb=srgb and encodes)
+            self.draw_grid(scene, mesh, uploaded, output_srgb=srgb and encodes)
         self._draw_mesh(scene, mesh, uploaded, output_srgb=srgb and encodes, clamp=not linear,
                         aovs=target.aovs is not None)
         if scene.aids.axes:
@@ -465,8 +477,8 @@ class Renderer:
                 vao.release()
                 buffer.release()
 
-    def _draw_grid(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh,
-                   output_srgb: bool) -> None:
+    def draw_grid(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh,
+                  output_srgb: bool) -> None:
         """The ground grid (``model.aids``) over the cleared frame, no depth written."""
         import moderngl
 
@@ -520,31 +532,72 @@ class Renderer:
         eye = (np.asarray(camera.position) - uploaded.centre) / uploaded.radius
         return clip_from_render, eye, camera
 
+    def draw_layer(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh, which: str,
+                   pass_number: int = 0,
+                   depths: tuple[moderngl.Texture, moderngl.Texture] | None = None) -> None:
+        """The transparent path's draws (``gl.transparency``), in linear light: the opaque
+        layer (``which`` "opaque": every surface that is not blended), or the blended
+        surfaces in transparency pass ``pass_number`` with the opaque layer's and the last
+        peeled layer's ``depths``."""
+        self._draw_mesh(scene, mesh, uploaded, output_srgb=False, which=which,
+                        pass_number=pass_number, depths=depths)
+
+    def peel_targets(self, size: tuple[int, int]) -> PeelTargets:
+        """The transparent path's float images of that size, kept as targets are."""
+        key = (*size, 1, "peel")
+        if key not in self._targets:
+            self._targets[key] = create_peel_targets(self.ctx, size)  # type: ignore[assignment]
+        return self._targets[key]  # type: ignore[return-value]
+
+    def composite_program(self, defines: dict[str, int]) -> moderngl.Program:
+        return self._program_for("composite", defines)
+
+    def fullscreen_vao(self, program: moderngl.Program) -> moderngl.VertexArray:
+        """A vertex array with no attributes (the full-screen triangle is made in
+        resolve.vert), kept per program."""
+        if program.glo not in self._resolve_vaos:
+            self._resolve_vaos[program.glo] = self.ctx.vertex_array(program, [])
+        return self._resolve_vaos[program.glo]
+
     def _draw_mesh(self, scene: Scene, mesh: Mesh, uploaded: gpu.GpuMesh,
-                   output_srgb: bool, clamp: bool = True, aovs: bool = False) -> None:
+                   output_srgb: bool, clamp: bool = True, aovs: bool = False,
+                   which: str = "all", pass_number: int = 0,
+                   depths: tuple[moderngl.Texture, moderngl.Texture] | None = None) -> None:
         ctx = self.ctx
         import moderngl
 
-        ctx.enable(moderngl.DEPTH_TEST)
+        if pass_number >= 2:  # weighted blended: every fragment counts, none is kept
+            ctx.disable(moderngl.DEPTH_TEST)
+        else:
+            ctx.enable(moderngl.DEPTH_TEST)
         clip_from_render, eye, camera = self._frame(scene, mesh, uploaded)
         scene = with_world_lights(scene, camera)  # camera-space lights follow the camera
-        # A section shows the back faces its cut opens: nothing is culled.
-        self._set_culling(scene.aids.clip is None and self._can_cull(mesh, eye, uploaded,
-                                                                     camera))
+        # A section shows the back faces its cut opens, and a blended surface its own back
+        # faces: nothing is culled.
+        self._set_culling(scene.aids.clip is None and which != "blend"
+                          and self._can_cull(mesh, eye, uploaded, camera))
+        if depths is not None:
+            for unit, texture in zip((2, 3), depths, strict=True):
+                texture.use(unit)
         # depth = -z in camera space, from the render-space position: one row for the view
         depth_row = tuple(-(view_from_world(camera) @ uploaded.world_from_render)[2]) \
             if aovs else ()
         try:
             for surface, gpu_surface in zip(mesh.surfaces, uploaded.surfaces, strict=True):
+                mode = alpha_mode(surface, scene.material.over(surface.material))
+                if (which == "opaque" and mode == "blend") or (which == "blend"
+                                                              and mode != "blend"):
+                    continue
                 self._draw_surface(scene, mesh, surface, gpu_surface, uploaded, output_srgb,
-                                   clamp, aovs, clip_from_render, eye, camera, depth_row)
+                                   clamp, aovs, clip_from_render, eye, camera, depth_row,
+                                   pass_number)
         finally:
             ctx.disable_direct(GL_CLIP_DISTANCE0)
 
     def _draw_surface(self, scene: Scene, mesh: Mesh, surface: Surface,
                       gpu_surface: gpu.GpuSurface, uploaded: gpu.GpuMesh, output_srgb: bool,
                       clamp: bool, aovs: bool, clip_from_render: np.ndarray, eye: np.ndarray,
-                      camera: Camera, depth_row: tuple[float, ...]) -> None:
+                      camera: Camera, depth_row: tuple[float, ...], pass_number: int) -> None:
         """One surface: its program variant, uniforms and draw (triangles, points, lines)."""
         import moderngl
 
@@ -558,6 +611,8 @@ class Renderer:
         variant, lights = self._variant(scene, surface, material, output_srgb, clamp)
         if aovs:
             variant = dataclasses.replace(variant, aov_output=True)
+        if variant.alpha == "blend":
+            variant = dataclasses.replace(variant, transparency_pass=pass_number)
         if len(lights) > self.max_lights:
             raise PhongviewError(f"{len(lights)} lights are more than this OpenGL's "
                                  f"limit of {self.max_lights}")
@@ -570,6 +625,9 @@ class Renderer:
         if gpu_surface.texture is not None and "u_diffuse_map" in program:
             gpu_surface.texture.use(0)
             uniform(program, "u_diffuse_map").value = 0
+        write_uniforms(program, {"u_opacity": material.opacity if material.opacity is not None
+                                 else 1.0, "u_alpha_cutoff": material.alpha_cutoff or 0.0,
+                                 "u_opaque_depth": 2, "u_peeled_depth": 3})
         if variant.edges:
             corner_texture(ctx, surface, gpu_surface, uploaded, edge_mode(scene)).use(1)
             uniform(program, "u_corners").value = 1

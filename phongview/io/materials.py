@@ -16,6 +16,7 @@ Mappings (also tabled in the README):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import struct
@@ -79,6 +80,19 @@ def parse_mtl(text: str, notes: list[str] | None = None, name: str = "MTL"
                 current[_MTL_KEYS[head]] = tuple(max(v, 0.0) for v in values[:3])
             elif len(values) == 1:  # "Kd 0.5" means grey
                 current[_MTL_KEYS[head]] = (max(values[0], 0.0),) * 3
+        elif current is not None and head in ("d", "tr"):
+            values = [float(v) for v in _FLOAT.findall(rest)]
+            if not values or not math.isfinite(values[0]):
+                _note(notes, f"{name}: {parts[0]} {rest}: not a number; opaque")
+                continue
+            value = min(max(values[0], 0.0), 1.0)
+            if head == "d":  # dissolve: the opacity (d wins over Tr where both are written)
+                current["opacity"] = value
+                current["dissolve"] = True
+            elif not current.get("dissolve"):  # Tr: the transparency, 1 - d
+                # ... except "Tr 1", which exporters write for opaque (fuze.obj's MTL does):
+                # taken literally, the surface would not be there at all.
+                current["opacity"] = 1.0 - value if value < 1.0 else 1.0
         elif current is not None and head == "map_kd":
             current["wrap"] = "clamp" if re.search(r"-clamp\s+on", rest) else "repeat"
             current["map"] = _map_file(rest)
@@ -322,7 +336,7 @@ def _simple(material: Any, mtl: dict[str, dict[str, Any]]) -> Material:
                     shininess=getattr(material, "_glossiness", None))
 
 
-_MATERIAL_KEYS = ("ambient", "diffuse", "specular", "shininess")
+_MATERIAL_KEYS = ("ambient", "diffuse", "specular", "shininess", "opacity")
 
 
 def mtl_material(mtl: dict[str, dict[str, Any]], name: str) -> Material:
@@ -384,7 +398,30 @@ def _pbr(material: Any, metallic_map_missing: bool = False) -> Material:
     if mr is not None:  # glTF: roughness in G, metallic in B, multiplying the factors
         roughness *= _texture_mean(mr, 1)
         metallic *= _texture_mean(mr, 2)
-    return pbr_to_phong(base, metallic, roughness)
+    return dataclasses.replace(pbr_to_phong(base, metallic, roughness), **_gltf_alpha(material))
+
+
+def _gltf_alpha(material: Any) -> dict[str, Any]:
+    """glTF's alphaMode: OPAQUE ignores alpha; BLEND composites with baseColorFactor's alpha
+    (times the texture's and the vertex colours'); MASK cuts out below alphaCutoff (0.5)."""
+    mode = str(getattr(material, "alphaMode", None) or "OPAQUE").upper()
+    if mode == "OPAQUE":
+        return {}
+    factor = np.asarray(getattr(material, "baseColorFactor", None) or [255] * 4).ravel()
+    alpha = 1.0
+    if factor.size >= 4 and np.isfinite(factor[3]):
+        alpha = float(factor[3]) / (255.0 if factor.dtype.kind in "ui" else 1.0)
+    alpha = min(max(alpha, 0.0), 1.0)
+    if mode == "MASK":
+        cutoff = getattr(material, "alphaCutoff", None)
+        cutoff = 0.5 if cutoff is None or not math.isfinite(float(cutoff)) else float(cutoff)
+        return {"opacity": alpha, "alpha_cutoff": min(max(cutoff, 0.0), 1.0)}
+    return {"opacity": alpha}
+
+
+def _uses_alpha(material: Any) -> bool:
+    """Whether a glTF material's alphaMode makes the texture's alpha count."""
+    return str(getattr(material, "alphaMode", None) or "OPAQUE").upper() in ("BLEND", "MASK")
 
 
 @dataclass(frozen=True)
@@ -396,6 +433,8 @@ class Look:
     uvs: np.ndarray | None = None    # (N, 2) float32
     colors: np.ndarray | None = None  # (N, 3) linear, per vertex
     face_colors: np.ndarray | None = None  # (F, 3) linear, per face (the caller unshares)
+    alphas: np.ndarray | None = None  # (N,) the vertex colours' alpha, 0..1, where not all 1
+    texture_alpha: bool = False  # the texture's alpha multiplies the opacity (glTF blend, mask)
 
 
 LookFactory = Callable[[np.ndarray | None], Look]
@@ -406,9 +445,14 @@ def plain_look() -> Look:
     return Look(_resolved(Material(), False))
 
 
-def vertex_color_look(rgb8: np.ndarray) -> Look:
-    """(N, 3) uint8 sRGB vertex colours: decoded to linear, multiplying k_d = 1."""
-    return Look(_resolved(Material(), True), colors=srgb_to_linear(np.asarray(rgb8) / 255.0))
+def vertex_color_look(rgb8: np.ndarray, alpha8: np.ndarray | None = None) -> Look:
+    """(N, 3) uint8 sRGB vertex colours: decoded to linear, multiplying k_d = 1; with
+    ``alpha8`` (N,) uint8, their alpha (kept where any is below 255)."""
+    alphas = None
+    if alpha8 is not None and np.any(np.asarray(alpha8) < 255):
+        alphas = np.asarray(alpha8, dtype=np.float64) / 255.0
+    return Look(_resolved(Material(), True), colors=srgb_to_linear(np.asarray(rgb8) / 255.0),
+                alphas=alphas)
 
 
 def _texture_file(model: Path, name: str, wrap: str, notes: list[str]) -> Texture | None:
@@ -466,7 +510,8 @@ def from_visual(geometry: Any, path: Path, mtl: dict[str, dict[str, Any]],
     if kind == "texture":
         return _textured(geometry, visual, path, mtl, wraps, notes, missing)
     if kind == "vertex" and not _placeholder(visual.vertex_colors):  # type: ignore[union-attr]
-        return vertex_color_look(np.asarray(visual.vertex_colors)[:, :3])  # type: ignore[union-attr]
+        rgba = np.asarray(visual.vertex_colors)  # type: ignore[union-attr]
+        return vertex_color_look(rgba[:, :3], rgba[:, 3] if rgba.shape[1] > 3 else None)
     if kind == "face" and not _placeholder(visual.face_colors):  # type: ignore[union-attr]
         colors = srgb_to_linear(np.asarray(visual.face_colors)[:, :3] / 255.0)  # type: ignore[union-attr]
         return Look(_resolved(_simple(None, mtl), True), face_colors=colors)
@@ -522,4 +567,5 @@ def _textured(geometry: Any, visual: Any, path: Path, mtl: dict[str, dict[str, A
             notes.append(missing_texture_note(path, named))
         return Look(_resolved(phong, False))
     uvs = np.nan_to_num(np.asarray(uv, dtype=np.float32))
-    return Look(_resolved(phong, True), texture, uvs)
+    return Look(_resolved(phong, True), texture, uvs,
+                texture_alpha=is_pbr and _uses_alpha(material))

@@ -220,9 +220,10 @@ def _look(data: InMemoryMesh, count: int) -> materials.Look:
     floats 0..1) and a texture with UVs."""
     if data.colors is not None:
         colors = _per_vertex("colors", data.colors, (3, 4), count)
-        rgb8 = colors[:, :3] if colors.dtype.kind in "iu" else np.round(
-            np.clip(colors[:, :3], 0.0, 1.0) * 255.0)
-        look = materials.vertex_color_look(rgb8.astype(np.uint8))
+        rgba8 = colors if colors.dtype.kind in "iu" else np.round(
+            np.clip(colors, 0.0, 1.0) * 255.0)
+        look = materials.vertex_color_look(rgba8[:, :3].astype(np.uint8), rgba8[:, 3].astype(
+            np.uint8) if rgba8.shape[1] == 4 else None)
     else:
         look = materials.plain_look()
     if (data.uvs is None) != (data.texture is None):
@@ -238,5 +239,7 @@ def _look(data: InMemoryMesh, count: int) -> materials.Look:
             image = np.concatenate([image, np.full(image.shape[:2] + (1,), 255, np.uint8)], 2)
         material = look.material if data.colors is not None else Material(
             diffuse=(1.0, 1.0, 1.0)).over(look.material)
-        look = materials.Look(material, Texture(np.ascontiguousarray(image)), uvs, look.colors)
+        look = materials.Look(material, Texture(np.ascontiguousarray(image)), uvs, look.colors,
+                              alphas=look.alphas,
+                              texture_alpha=bool(np.any(image[..., 3] < 255)))
     return look

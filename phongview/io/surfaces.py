@@ -156,13 +156,14 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
         return None
     look = raw.look
     file_normals = _world_normals(raw.normals, vertices, world_from_model[:3, :3])
-    uvs, colors = look.uvs, look.colors
+    uvs, colors, alphas = look.uvs, look.colors, look.alphas
     if look.face_colors is not None and len(look.face_colors) == np.shape(raw.faces)[0]:
         # One colour per face: unshare the vertices so each corner carries its face's colour.
         colors = np.repeat(look.face_colors[kept], 3, axis=0)
         corner = faces.ravel()
         vertices, faces = vertices[corner], np.arange(len(corner)).reshape(-1, 3)
         uvs = None if uvs is None else uvs[corner]
+        alphas = None if alphas is None else alphas[corner]
         file_normals = None if file_normals is None else file_normals[corner]
     linear = world_from_model[:3, :3]
     if np.array_equal(world_from_model, np.eye(4)):
@@ -175,7 +176,8 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
     if np.linalg.det(linear) < 0:
         faces = faces[:, ::-1]  # a mirroring transform flips the winding
     group = None
-    if uvs is None and colors is None and file_normals is None and source.normals != "flat":
+    if (uvs is None and colors is None and alphas is None and file_normals is None
+            and source.normals != "flat"):
         positions, faces = _merged(positions, faces)
         group = np.arange(len(positions))  # every position now distinct
     if (source.normals == "auto" and source.crease_angle is not None
@@ -200,6 +202,8 @@ def build_surface(raw: RawGeometry, world_from_model: np.ndarray, source: MeshSo
     return Surface(positions=remap(positions), normals=normals, indices=indices,
                    material=look.material, uvs=None if uvs is None else remap(uvs),
                    colors=None if colors is None else remap(colors), texture=look.texture,
+                   alphas=None if alphas is None else remap(alphas),
+                   texture_alpha=look.texture_alpha and look.texture is not None,
                    distinct_positions=group is not None and identity, enclosed_volume=volume,
                    zero_area_faces=int(np.count_nonzero(doubled <= ZERO_AREA * size * size)))
 

@@ -22,6 +22,7 @@ from phongview.model.aids import clip_plane
 from phongview.model.framing import scene_camera
 from phongview.model.lobes import blinn_exponent
 from phongview.model.reference import (
+    EDGE_TOLERANCE,
     _clip_corners,
     _light_dirs,
     _shade_surface,
@@ -122,7 +123,7 @@ def _fragment(scene: Scene, mesh: Mesh, x: int, y: int
     tris = np.flatnonzero(usable)
     beta = np.einsum("tij,j->ti", np.linalg.inv(xyw[tris]), ndc)
     total = beta.sum(axis=1)
-    covered = (total > 0) & np.all(beta >= 0, axis=1)
+    covered = (total > 0) & np.all(beta >= -EDGE_TOLERANCE * total[:, None], axis=1)
     tris, beta, total = tris[covered], beta[covered], total[covered]
     alpha = beta / total[:, None]
     plane = clip_plane(scene.aids, mesh.view_bounds)

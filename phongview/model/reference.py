@@ -36,7 +36,7 @@ from phongview.model.framing import scene_camera
 from phongview.model.lobes import blinn_exponent
 from phongview.model.texturing import sample_texture, texture_lod
 from phongview.model.transforms import clip_from_world, with_world_lights
-from phongview.model.variant import active_lights
+from phongview.model.variant import active_lights, alpha_mode
 from phongview.scene.data import (
     DEFAULT_CREASE_ANGLE,
     DEFAULT_MATERIAL,
@@ -48,6 +48,10 @@ from phongview.scene.data import (
 )
 from phongview.scene.terms import term_scene
 
+#: A pixel centre on an edge is covered by both triangles beside it (inclusively) up to this
+#: fraction of the barycentric sum: exactly on the edge, rounding had left it to neither (a
+#: crack the GL's tie-breaking rule never has).
+EDGE_TOLERANCE = 1e-12
 #: Candidate pixels evaluated per numpy batch (memory ~ 200 bytes each).
 BATCH_PIXELS = 1 << 21
 
@@ -124,7 +128,8 @@ def _cover(chunk: np.ndarray, s: int, x0: np.ndarray, y0: np.ndarray, x1: np.nda
     beta = (m[:, None, None, :, 0] * ndc_x[..., None] + m[:, None, None, :, 1] * ndc_y[..., None]
             + m[:, None, None, :, 2])  # (C, s, s, 3)
     total = beta.sum(axis=-1)
-    covered = inside_box & (total > 0) & np.all(beta >= 0, axis=-1)
+    covered = inside_box & (total > 0) & np.all(beta >= -EDGE_TOLERANCE * total[..., None],
+                                                axis=-1)
     c, iy, ix = np.nonzero(covered)
     alpha = beta[c, iy, ix] / total[c, iy, ix, None]
     tri = chunk[c]
@@ -188,11 +193,20 @@ def _with_aids(scene: Scene, mesh: Mesh, linear: np.ndarray, frags: _Fragments,
                clip: np.ndarray, front: np.ndarray, cut: bool, eye: np.ndarray) -> None:
     """The cap (``_caps``, where a section cuts) and the edges' coverage mixed in after the
     clamp (``model.aids``), into ``linear`` (W H, 3) in place."""
-    width, height = scene.render.width, scene.render.height
     if cut:
         _caps(scene, mesh, linear, frags, front, eye)
     if scene.aids.edges == "off":
         return
+    colour = linear[frags.pixel]
+    _edge_mix(scene, mesh, colour, frags, clip, front, cut)
+    linear[frags.pixel] = colour
+
+
+def _edge_mix(scene: Scene, mesh: Mesh, colour: np.ndarray, frags: _Fragments,
+              clip: np.ndarray, front: np.ndarray, cut: bool) -> None:
+    """The edges' coverage mixed into the fragments' ``colour`` (K, 3) in place, after the
+    clamp (not on a section's cap)."""
+    width, height = scene.render.width, scene.render.height
     drawn = drawn_edges(scene, mesh)[frags.tri]
     px = (frags.pixel % width).astype(np.float64) + 0.5
     py = (frags.pixel // width).astype(np.float64) + 0.5
@@ -201,13 +215,15 @@ def _with_aids(scene: Scene, mesh: Mesh, linear: np.ndarray, frags: _Fragments,
     if cut:
         coverage[~front] = 0.0
     on = coverage > 0
-    pixel, a = frags.pixel[on], coverage[on, None]
+    a = coverage[on, None]
     edge = np.clip(np.asarray(scene.aids.edge_color, dtype=np.float64), 0.0, 1.0)
-    linear[pixel] = np.clip(linear[pixel], 0.0, 1.0) * (1.0 - a) + edge * a
+    colour[on] = np.clip(colour[on], 0.0, 1.0) * (1.0 - a) + edge * a
 
 
 def _nearest(frags: _Fragments) -> _Fragments:
     """The fragment with the least depth at each pixel (the depth test, LESS)."""
+    if len(frags.pixel) == 0:
+        return frags
     order = np.lexsort((frags.depth, frags.pixel))
     pixel = frags.pixel[order]
     first = np.r_[True, pixel[1:] != pixel[:-1]]
@@ -351,9 +367,84 @@ def encode(linear: np.ndarray, color_space: str) -> np.ndarray:
     return np.asarray(np.round(c * 255.0).astype(np.uint8))
 
 
+def fragment_alpha(surface: Surface, material: Material, corner_ids: np.ndarray,
+                   bary: np.ndarray, lod: np.ndarray | None) -> np.ndarray:
+    """(K,) the alpha of K fragments: the opacity, times the texture's alpha (where the
+    surface's file says it counts) and the interpolated vertex colours' alpha."""
+    a = np.full(len(bary), material.opacity if material.opacity is not None else 1.0)
+    if surface.texture_alpha and surface.texture is not None and surface.uvs is not None:
+        uv = np.einsum("ki,kij->kj", bary, surface.uvs[corner_ids])
+        a *= sample_texture(surface.texture.image, uv, surface.texture.wrap_uv, lod,
+                            alpha=True)[:, 3]
+    if surface.alphas is not None:
+        a *= np.einsum("ki,ki->k", bary, surface.alphas[corner_ids])
+    return a
+
+
+def _select(frags: _Fragments, keep: np.ndarray) -> _Fragments:
+    return _Fragments(frags.pixel[keep], frags.depth[keep], frags.tri[keep], frags.alpha[keep])
+
+
+class _Frame:
+    """What shading a set of fragments needs: the scene (world lights), mesh, clip corners,
+    eye and the stacked triangles."""
+
+    def __init__(self, scene: Scene, mesh: Mesh, stacked: _Stacked, clip: np.ndarray,
+                 eye: np.ndarray) -> None:
+        self.scene, self.mesh, self.stacked, self.clip, self.eye = scene, mesh, stacked, clip, eye
+        self.width, self.height = scene.render.width, scene.render.height
+        self.modes = [alpha_mode(s, scene.material.over(s.material)) for s in mesh.surfaces]
+
+    def lod(self, surface: Surface, frags: _Fragments, local: np.ndarray) -> np.ndarray | None:
+        if surface.texture is None or surface.uvs is None:
+            return None
+        return texture_lod(self.clip[frags.tri], surface.uvs[surface.indices[local]],
+                           frags.pixel % self.width, frags.pixel // self.width, self.width,
+                           self.height, surface.texture.image.shape[1::-1])
+
+    def alphas(self, frags: _Fragments) -> np.ndarray:
+        """(K,) each fragment's alpha (1 on opaque surfaces)."""
+        out = np.ones(len(frags.pixel))
+        surface_of = self.stacked.surface[frags.tri]
+        for i in np.unique(surface_of):
+            if self.modes[i] == "opaque":
+                continue
+            on = surface_of == i
+            sub = _select(frags, on)
+            surface = self.mesh.surfaces[i]
+            local = self.stacked.local[sub.tri]
+            out[on] = fragment_alpha(surface, self.scene.material.over(surface.material),
+                                     surface.indices[local], sub.alpha,
+                                     self.lod(surface, sub, local))
+        return out
+
+    def shade(self, frags: _Fragments) -> tuple[np.ndarray, np.ndarray]:
+        """((K, 3) linear colours, (K,) front facing) of fragments of any surfaces."""
+        xyw = self.clip[frags.tri][..., [0, 1, 3]]
+        front = np.linalg.det(xyw.transpose(0, 2, 1)) > 0  # counter-clockwise on screen
+        colour = np.zeros((len(frags.pixel), 3))
+        surface_of = self.stacked.surface[frags.tri]
+        for i in np.unique(surface_of):
+            on = surface_of == i
+            sub = _select(frags, on)
+            surface = self.mesh.surfaces[i]
+            local = self.stacked.local[sub.tri]
+            colour[on] = _shade_surface(self.scene, surface,
+                                        self.scene.material.over(surface.material), local,
+                                        sub.alpha, front[on], self.eye,
+                                        self.lod(surface, sub, local))
+        return colour, front
+
+
 def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     """Render ``scene`` with ``mesh`` in float64. Slow but exact; MSAA is not modelled.
-    ``render.show`` other than ``total`` renders that term alone (``scene.terms``)."""
+    ``render.show`` other than ``total`` renders that term alone (``scene.terms``).
+
+    Transparency: a cut-out (mask) surface's fragments below its cutoff are not there; the
+    nearest fragment of the other opaque surfaces is the opaque layer (or the background);
+    every blended fragment in front of it is gathered, sorted by depth and composited front
+    to back in linear light (premultiplied "over", each layer clamped as it is shaded), the
+    opaque layer last. With a transparent background the coverage is the alpha."""
     scene = term_scene(scene)
     width, height = scene.render.width, scene.render.height
     bounds = mesh.view_bounds
@@ -362,40 +453,88 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     stacked = _stack(mesh)
     clip = _clip_corners(stacked, clip_from_world(camera, bounds, width, height))  # (T, 3, 4)
     plane = clip_plane(scene.aids, bounds)
-    frags = _nearest(_kept(_rasterise(clip, width, height), stacked, plane))
-    xyw = clip[frags.tri][..., [0, 1, 3]]
-    front = np.linalg.det(xyw.transpose(0, 2, 1)) > 0  # counter-clockwise on screen
+    eye = np.asarray(camera.position, dtype=np.float64)
+    frame = _Frame(scene, mesh, stacked, clip, eye)
+    every = _kept(_rasterise(clip, width, height), stacked, plane)
+    modes = np.array([*frame.modes, "opaque"])  # (the last: no surface, for empty arrays)
+    mode_of = modes[stacked.surface[every.tri]]
+    if (mode_of == "mask").any():  # a cut-out's fragments below its cutoff are no surface
+        cutoff = np.array([scene.material.over(s.material).alpha_cutoff or 0.0
+                           for s in mesh.surfaces])[stacked.surface[every.tri]]
+        every = _select(every, (mode_of != "mask") | (frame.alphas(every) >= cutoff))
+        mode_of = modes[stacked.surface[every.tri]]
+    blended = mode_of == "blend"
+    frags = _nearest(_select(every, ~blended))
     linear = np.empty((width * height, 3))
     linear[:] = np.asarray(scene.render.background)
-    eye = np.asarray(camera.position, dtype=np.float64)
-    for i, surface in enumerate(mesh.surfaces):
-        on = stacked.surface[frags.tri] == i
-        material = scene.material.over(surface.material)
-        local = stacked.local[frags.tri[on]]
-        lod = None
-        if surface.texture is not None and surface.uvs is not None:
-            pixel = frags.pixel[on]
-            lod = texture_lod(clip[frags.tri[on]], surface.uvs[surface.indices[local]],
-                              pixel % width, pixel // width, width, height,
-                              surface.texture.image.shape[1::-1])
-        linear[frags.pixel[on]] = _shade_surface(scene, surface, material, local,
-                                                 frags.alpha[on], front[on], eye, lod)
+    colour, front = frame.shade(frags)
+    linear[frags.pixel] = colour
     _with_aids(scene, mesh, linear, frags, clip, front, plane is not None, eye)
     covered = np.zeros(width * height, dtype=bool)
     covered[frags.pixel] = True
+    coverage = covered.astype(np.float64)
+    if blended.any():
+        linear, coverage = _composite(frame, _select(every, blended), frags, linear, coverage)
     triangle = np.full(width * height, -1, dtype=np.int64)
     triangle[frags.pixel] = frags.tri
     linear = linear.reshape(height, width, 3)[::-1]
-    rgb = encode(linear, scene.render.color_space)
+    coverage = coverage.reshape(height, width)[::-1]
     alpha = np.full((height, width, 1), 255, np.uint8)
-    if scene.render.transparent:  # coverage in alpha, nothing of the background's colour
-        covered_top = covered.reshape(height, width)[::-1]
-        alpha[..., 0] = np.where(covered_top, 255, 0)
-        rgb[~covered_top] = 0
+    if scene.render.transparent:  # coverage in alpha, the covered colour unblended (straight)
+        alpha[..., 0] = np.round(np.clip(coverage, 0.0, 1.0) * 255.0).astype(np.uint8)
+    rgb = encode(linear, scene.render.color_space)
+    if scene.render.transparent:
+        rgb[coverage <= 0] = 0
     rgba = np.concatenate([rgb, alpha], axis=2)
     return ReferenceImage(np.ascontiguousarray(rgba), np.ascontiguousarray(linear),
-                          covered.reshape(height, width)[::-1].copy(),
-                          triangle.reshape(height, width)[::-1].copy())
+                          (coverage > 0).copy(), triangle.reshape(height, width)[::-1].copy())
+
+
+def _once(frags: _Fragments, stacked: _Stacked) -> _Fragments:
+    """Each surface once at a pixel and depth: a pixel centre on the edge two of a surface's
+    triangles share is covered by both here (inclusively), where the GL's tie-breaking rule
+    gives it to one; as layers, both would count."""
+    if len(frags.pixel) == 0:
+        return frags
+    key = np.stack([frags.pixel, stacked.surface[frags.tri],
+                    np.round(frags.depth * 2.0**40)], axis=1)  # equal to 2^-40 of the range
+    _, first = np.unique(key, axis=0, return_index=True)
+    return _select(frags, np.sort(first))
+
+
+def _composite(frame: _Frame, layers: _Fragments, opaque: _Fragments, linear: np.ndarray,
+               coverage: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The blended ``layers`` in front of the ``opaque`` layer, composited front to back over
+    ``linear`` (the opaque layer's colours or the background, (W H, 3)): (the result, its
+    coverage (W H,)). With a transparent background the result is the straight colour of
+    what covers the pixel."""
+    depth = np.full(len(linear), np.inf)
+    depth[opaque.pixel] = opaque.depth
+    layers = _once(_select(layers, layers.depth < depth[layers.pixel]), frame.stacked)
+    colour, front = frame.shade(layers)
+    colour = np.clip(colour, 0.0, 1.0)
+    a = frame.alphas(layers)
+    if frame.scene.aids.edges != "off":  # the edges of a blended surface, as on any other
+        _edge_mix(frame.scene, frame.mesh, colour, layers, frame.clip, front,
+                  frame.scene.aids.clip is not None)
+    order = np.lexsort((layers.depth, layers.pixel))
+    pixel, colour, a = layers.pixel[order], colour[order], a[order]
+    first = np.r_[True, pixel[1:] != pixel[:-1]]
+    start = np.maximum.accumulate(np.where(first, np.arange(len(pixel)), 0))
+    rank = np.arange(len(pixel)) - start
+    transmit = np.ones(len(linear))
+    premultiplied = np.zeros_like(linear)
+    for r in range(int(rank.max()) + 1 if len(rank) else 0):
+        at = rank == r  # at most one fragment a pixel at each rank
+        p = pixel[at]
+        premultiplied[p] += transmit[p, None] * a[at, None] * colour[at]
+        transmit[p] *= 1.0 - a[at]
+    base = np.clip(linear, 0.0, 1.0)
+    if frame.scene.render.transparent:
+        cover = 1.0 - transmit * (1.0 - coverage)
+        total = premultiplied + (transmit * coverage)[:, None] * base
+        return total / np.where(cover > 0, cover, 1.0)[:, None], cover
+    return premultiplied + transmit[:, None] * base, np.ones(len(linear))
 
 
 def render_reference_aovs(scene: Scene, mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:

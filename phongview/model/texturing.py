@@ -25,7 +25,7 @@ def _wrapped(index: np.ndarray, size: int, mode: str) -> np.ndarray:
 
 
 def _bilinear(linear: np.ndarray, uv: np.ndarray, wrap: tuple[str, str]) -> np.ndarray:
-    """(K, 2) uv -> (K, 3): bilinear on one level, (h, w, 3) linear with row 0 at v = 0."""
+    """(K, 2) uv -> (K, C): bilinear on one level, (h, w, C) linear with row 0 at v = 0."""
     h, w = linear.shape[:2]
     x = uv[:, 0] * w - 0.5
     y = uv[:, 1] * h - 0.5
@@ -39,19 +39,34 @@ def _bilinear(linear: np.ndarray, uv: np.ndarray, wrap: tuple[str, str]) -> np.n
     return np.asarray(top * (1 - ty) + bottom * ty)
 
 
+def _linear(level: np.ndarray) -> np.ndarray:
+    """An (h, w, 4) uint8 level as (h, w, 4) float64: RGB decoded from sRGB, alpha as it is
+    (SRGB8_ALPHA8 stores alpha linear)."""
+    return np.concatenate([srgb_to_linear(level[..., :3] / 255.0), level[..., 3:] / 255.0],
+                          axis=2)
+
+
 def _levels(image: np.ndarray) -> list[np.ndarray]:
-    """Every level, decoded to linear RGB, in GL row order (as they are uploaded)."""
+    """Every level, decoded to linear RGB and alpha, in GL row order (as they are
+    uploaded)."""
     level0 = np.ascontiguousarray(image[::-1])  # row 0 is v = 0
-    return [srgb_to_linear(level[..., :3] / 255.0) for level in [level0, *mip_levels(level0)]]
+    return [_linear(level) for level in [level0, *mip_levels(level0)]]
 
 
 def sample_texture(image: np.ndarray, uv: np.ndarray,
                    wrap: tuple[str, str] = ("repeat", "repeat"),
-                   lod: np.ndarray | None = None) -> np.ndarray:
+                   lod: np.ndarray | None = None, alpha: bool = False) -> np.ndarray:
     """(K, 2) uv -> (K, 3) linear colour of the (H, W, 4) uint8 sRGB ``image`` (row 0 at
-    the top). ``lod`` (K,) is lambda per sample; None samples level 0 (magnification)."""
+    the top), or with ``alpha`` (K, 4), its alpha last. ``lod`` (K,) is lambda per sample;
+    None samples level 0 (magnification)."""
+    out = _sampled(image, uv, wrap, lod)
+    return out if alpha else np.ascontiguousarray(out[:, :3])
+
+
+def _sampled(image: np.ndarray, uv: np.ndarray, wrap: tuple[str, str],
+             lod: np.ndarray | None) -> np.ndarray:
     levels = _levels(image) if lod is not None and np.any(lod > 0) else [
-        srgb_to_linear(image[::-1, :, :3] / 255.0)]
+        _linear(np.ascontiguousarray(image[::-1]))]
     out = _bilinear(levels[0], uv, wrap)
     if lod is None or len(levels) == 1:
         return out
@@ -61,7 +76,7 @@ def sample_texture(image: np.ndarray, uv: np.ndarray,
     d1 = np.floor(lam).astype(np.int64)
     frac = np.where(d1 >= top, 0.0, lam - d1)[:, None]
     d2 = np.minimum(d1 + 1, top)
-    picked = np.zeros((len(minified), 3))
+    picked = np.zeros((len(minified), 4))
     for level in np.unique(np.r_[d1, d2]):
         for which, weight in ((d1, 1.0 - frac), (d2, frac)):
             at = which == level

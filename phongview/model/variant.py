@@ -17,6 +17,18 @@ def _nonzero(*colors: tuple[float, float, float]) -> bool:
     return any(c > 0.0 for color in colors for c in color)
 
 
+def alpha_mode(surface: Surface, material: Material) -> str:
+    """How a surface's alpha (the material's opacity, times the texture's alpha where the
+    file says so and the vertex colours' alpha) is used: ``opaque`` (there is none below 1),
+    ``mask`` (a cut-out at ``alpha_cutoff``) or ``blend`` (composited over what is behind).
+    Point clouds and line sets are opaque."""
+    varies = surface.alphas is not None or surface.texture_alpha
+    below_one = (material.opacity if material.opacity is not None else 1.0) < 1.0
+    if surface.kind != "triangles" or not (varies or below_one):
+        return "opaque"
+    return "mask" if material.alpha_cutoff is not None else "blend"
+
+
 def active_lights(lights: tuple[Light, ...], material: Material) -> tuple[Light, ...]:
     """The enabled lights that can add light with this material (no zero-colour lights)."""
     kd, ks = material.diffuse or (0, 0, 0), material.specular or (0, 0, 0)
@@ -51,6 +63,12 @@ class Variant:
     #: the lights' own colours)
     premultiplied_lights: bool = True
     shininess_zero: bool = False  # alpha = 0: the lobe's power is 0^0 = 1 everywhere
+    alpha: str = "opaque"        # opaque | mask | blend (alpha_mode)
+    texture_alpha: bool = False  # the texture's alpha multiplies the opacity
+    vertex_alpha: bool = False   # the vertex colours' alpha does
+    #: a blended surface's pass: 0 none, 1 a depth-peeling layer, 2 weighted blended
+    #: accumulation, 3 weighted blended revealage (gl.transparency)
+    transparency_pass: int = 0
     points: bool = False         # a point cloud's round points (geometry.mesh)
     point_normals: bool = False  # lit with the file's normals, not as spheres
 
@@ -75,6 +93,11 @@ class Variant:
             "CLIP_PLANE": int(self.clip_plane),
             "PREMULTIPLIED_LIGHTS": int(self.premultiplied_lights),
             "SHININESS_ZERO": int(self.shininess_zero),
+            "ALPHA_MASK": int(self.alpha == "mask"),
+            "ALPHA_BLEND": int(self.alpha == "blend"),
+            "TEXTURE_ALPHA": int(self.texture_alpha),
+            "VERTEX_ALPHA": int(self.vertex_alpha),
+            "TRANSPARENCY_PASS": self.transparency_pass,
             "POINTS": int(self.points),
             "POINT_NORMALS": int(self.point_normals),
         }
@@ -105,6 +128,10 @@ def variant_for(scene: Scene, surface: Surface, material: Material, lights: tupl
         clip_plane=scene.aids.clip is not None,
         premultiplied_lights=scene.aids.clip is None,
         shininess_zero=(material.shininess or 0.0) == 0.0,
+        alpha=(mode := alpha_mode(surface, material)),
+        texture_alpha=mode != "opaque" and surface.texture_alpha and surface.texture is not None
+        and surface.uvs is not None,
+        vertex_alpha=mode != "opaque" and surface.alphas is not None,
         points=points,
         point_normals=points and surface.point_normals,
     )

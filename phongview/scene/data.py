@@ -163,6 +163,9 @@ def _norm(v: tuple[float, ...]) -> float:
     return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
 
 
+MATERIAL_KEYS = ("ambient", "diffuse", "specular", "shininess", "opacity", "alpha_cutoff")
+
+
 @dataclass(frozen=True, slots=True)
 class Material:
     """Phong coefficients. ``None`` means "the mesh file's own value" (else the default)."""
@@ -171,6 +174,11 @@ class Material:
     diffuse: Color | None = None   # k_d
     specular: Color | None = None  # k_s
     shininess: float | None = None  # alpha, >= 0
+    #: 0..1, times the texture's alpha (where the file says it is one) and the vertex
+    #: colours' alpha: below 1 the surface is composited over what is behind it
+    opacity: float | None = None
+    #: a cut-out (glTF's MASK): opaque where the alpha is at least this, nothing below it
+    alpha_cutoff: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("ambient", "diffuse", "specular"):
@@ -179,11 +187,15 @@ class Material:
                 _set(self, name, as_color(f"material.{name}", value))
         if self.shininess is not None:
             _set(self, "shininess", as_number("material.shininess", self.shininess, low=0.0))
+        for name in ("opacity", "alpha_cutoff"):
+            if getattr(self, name) is not None:
+                _set(self, name, as_number(f"material.{name}", getattr(self, name),
+                                           low=0.0, high=1.0))
 
     def over(self, base: Material) -> Material:
         """This material's given values, falling back to ``base`` for the rest."""
         return Material(*(getattr(base, n) if getattr(self, n) is None else getattr(self, n)
-                          for n in ("ambient", "diffuse", "specular", "shininess")))
+                          for n in MATERIAL_KEYS))
 
 
 def material_preset(name: str, key: str = "material", **overrides: Any) -> Material:
@@ -209,7 +221,7 @@ def preset_name(material: Material) -> str | None:
 
 #: What a mesh without a material of its own is lit with.
 DEFAULT_MATERIAL = Material(ambient=(0.1, 0.1, 0.1), diffuse=(0.7, 0.7, 0.7),
-                            specular=(0.3, 0.3, 0.3), shininess=32.0)
+                            specular=(0.3, 0.3, 0.3), shininess=32.0, opacity=1.0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -371,6 +383,10 @@ class Camera:
 
 EDGE_WIDTH_MAX = 32.0
 POINT_SIZE_MAX = 256.0  # pixels: what GL implementations draw at the least (llvmpipe: 255)
+TRANSPARENCY_MODES = ("exact", "fast")
+MAX_LAYERS = 64
+#: render.samples' most: 1024 passes of a frame (the reference's definition uses 256)
+SAMPLES_MAX = 1024
 
 
 @dataclass(frozen=True, slots=True)
@@ -391,6 +407,12 @@ class RenderSettings:
     #: a point cloud's points: a diameter in pixels, or 0: spheres sized by its spacing
     point_size: float = 0.0
     line_width: float = 1.0                 # a line set's, in pixels
+    #: transparent surfaces: exact (depth peeling, order-independent, as the reference
+    #: composites) | fast (weighted blended, one pass)
+    transparency: str = "exact"
+    max_layers: int = 8                     # depth peeling's most layers
+    #: jittered passes a pixel, accumulated in linear light (1: one at the pixel's centre)
+    samples: int = 1
 
     def __post_init__(self) -> None:
         _set(self, "width", as_number("render.width", self.width, low=1, high=16384, integer=True))
@@ -410,6 +432,12 @@ class RenderSettings:
         if self.line_width <= 0:
             raise SceneError(f"render.line_width: expected pixels above 0, got "
                              f"{self.line_width:g}")
+        _set(self, "transparency", as_choice("render.transparency", self.transparency,
+                                             TRANSPARENCY_MODES))
+        _set(self, "max_layers", as_number("render.max_layers", self.max_layers, low=1,
+                                           high=MAX_LAYERS, integer=True))
+        _set(self, "samples", as_number("render.samples", self.samples, low=1,
+                                        high=SAMPLES_MAX, integer=True))
 
 
 #: off | all (every triangle's edges) | feature (creases sharper than the crease angle, and
@@ -532,7 +560,8 @@ MESH_RENDER: dict[str, Any] = {"width": 800, "height": 600, "msaa": 4,
                                "background": (0.05, 0.05, 0.06), "color_space": "srgb",
                                "two_sided": True}
 _RENDER_KEYS = ("width", "height", "msaa", "background", "color_space", "two_sided", "shading",
-                "transparent", "show", "point_size", "line_width")
+                "transparent", "show", "point_size", "line_width", "transparency", "max_layers",
+                "samples")
 _ARRAY_KEYS = ("normals", "colors", "uvs", "texture")
 
 

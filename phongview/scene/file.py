@@ -15,6 +15,7 @@ from phongview.scene.data import (
     AIDS_KEYS,
     CAMERA_RIG,
     LIGHT_KEYS,
+    MATERIAL_KEYS,
     MESH_AMBIENT,
     MESH_RENDER,
     Aids,
@@ -34,13 +35,13 @@ from phongview.scene.data import (
 # table -> (constructor, keys it accepts)
 _TABLES: dict[str, tuple[type, tuple[str, ...]]] = {
     "mesh": (MeshSource, ("path", "normals", "crease_angle")),
-    "material": (Material, ("ambient", "diffuse", "specular", "shininess")),
+    "material": (Material, MATERIAL_KEYS),
     "ambient": (AmbientLight, ("color",)),
     "camera": (Camera, ("position", "target", "up", "fov_y")),
     "framing": (Framing, ("view", "up")),
     "render": (RenderSettings, ("width", "height", "msaa", "background", "color_space",
                                 "two_sided", "shading", "transparent", "show", "point_size",
-                                "line_width")),
+                                "line_width", "transparency", "max_layers", "samples")),
     "aids": (Aids, AIDS_KEYS),
 }
 #: ``light_rig = true`` adds the camera rig to the [[light]] tables; ``false`` (or
@@ -155,7 +156,8 @@ def scene_to_toml(scene: Scene, base_dir: Path) -> str:
     document["aids"] = {k: v for k, v in aids.items() if v != _fields(Aids(), AIDS_KEYS).get(k)}
     if not document["aids"]:  # all off: files stay as they were
         del document["aids"]
-    for key, default in (("show", "total"), ("point_size", 0.0), ("line_width", 1.0)):
+    for key, default in (("show", "total"), ("point_size", 0.0), ("line_width", 1.0),
+                         ("transparency", "exact"), ("max_layers", 8), ("samples", 1)):
         if document["render"].get(key) == default:  # the default: files stay as they were
             del document["render"][key]
     # Always written, [] included: a file without [[light]] means the camera rig.
