@@ -407,7 +407,8 @@ def _gltf_alpha(material: Any) -> dict[str, Any]:
     mode = str(getattr(material, "alphaMode", None) or "OPAQUE").upper()
     if mode == "OPAQUE":
         return {}
-    factor = np.asarray(getattr(material, "baseColorFactor", None) or [255] * 4).ravel()
+    given = getattr(material, "baseColorFactor", None)
+    factor = np.asarray([255] * 4 if given is None else given).ravel()
     alpha = 1.0
     if factor.size >= 4 and np.isfinite(factor[3]):
         alpha = float(factor[3]) / (255.0 if factor.dtype.kind in "ui" else 1.0)

@@ -474,7 +474,9 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     covered[frags.pixel] = True
     coverage = covered.astype(np.float64)
     if blended.any():
-        linear, coverage = _composite(frame, _select(every, blended), frags, linear, coverage)
+        layers = _select(every, blended)
+        linear, coverage = _composite(frame, layers, frags, linear, coverage)
+        covered[layers.pixel] = True  # (in front of the opaque layer or not: it is there)
     triangle = np.full(width * height, -1, dtype=np.int64)
     triangle[frags.pixel] = frags.tri
     linear = linear.reshape(height, width, 3)[::-1]
@@ -487,7 +489,8 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
         rgb[coverage <= 0] = 0
     rgba = np.concatenate([rgb, alpha], axis=2)
     return ReferenceImage(np.ascontiguousarray(rgba), np.ascontiguousarray(linear),
-                          (coverage > 0).copy(), triangle.reshape(height, width)[::-1].copy())
+                          covered.reshape(height, width)[::-1].copy(),
+                          triangle.reshape(height, width)[::-1].copy())
 
 
 def _once(frags: _Fragments, stacked: _Stacked) -> _Fragments:
@@ -496,10 +499,12 @@ def _once(frags: _Fragments, stacked: _Stacked) -> _Fragments:
     gives it to one; as layers, both would count."""
     if len(frags.pixel) == 0:
         return frags
-    key = np.stack([frags.pixel, stacked.surface[frags.tri],
-                    np.round(frags.depth * 2.0**40)], axis=1)  # equal to 2^-40 of the range
-    _, first = np.unique(key, axis=0, return_index=True)
-    return _select(frags, np.sort(first))
+    surface = stacked.surface[frags.tri]
+    order = np.lexsort((frags.depth, surface, frags.pixel))
+    p, s, d = frags.pixel[order], surface[order], frags.depth[order]
+    again = np.r_[False, (p[1:] == p[:-1]) & (s[1:] == s[:-1])
+                  & (np.abs(d[1:] - d[:-1]) <= 1e-9)]  # the same point, up to rounding
+    return _select(frags, np.sort(order[~again]))
 
 
 def _composite(frame: _Frame, layers: _Fragments, opaque: _Fragments, linear: np.ndarray,
