@@ -18,8 +18,11 @@ from phongview.scene.data import (
     DEFAULT_CREASE_ANGLE,
     EDGE_MODES,
     EDGE_WIDTH_MAX,
+    MAX_LAYERS,
     NORMALS_MODES,
     POINT_SIZE_MAX,
+    SAMPLES_MAX,
+    TRANSPARENCY_MODES,
     UP_AXIS_NAMES,
     VIEW_NAMES,
     Scene,
@@ -328,6 +331,17 @@ FLAGS: dict[str, Flag] = {
                                                                    EDGE_WIDTH_MAX),
                                            "metavar": "PX",
                                            "help": "a line set's lines, in pixels (1)"}),
+    "samples": Flag(("--samples",), {
+        "type": whole("samples", SAMPLES_MAX), "metavar": "N",
+        "help": "anti-aliasing: N jittered passes a pixel (a scrambled Sobol pattern), "
+                "averaged in linear light, on top of MSAA where it is on (1)"}),
+    "transparency": Flag(("--transparency",), {
+        "choices": TRANSPARENCY_MODES,
+        "help": "transparent surfaces: exact (depth peeling, as the reference composites; "
+                "the default) or fast (weighted blended, one pass)"}),
+    "max_layers": Flag(("--max-layers",), {
+        "type": whole("layers", MAX_LAYERS), "metavar": "N",
+        "help": "depth peeling's most transparent layers (8): more are left out, and said"}),
     "view": Flag(("--view",), {"choices": VIEW_NAMES,
                                "help": "framing direction when there is no camera"}),
     "up": Flag(("--up",), {"type": up_axis_name, "choices": UP_AXIS_NAMES,
@@ -428,7 +442,8 @@ FLAGS: dict[str, Flag] = {
 #: The flags that make ``SceneOptions``: the same for render, view and batch.
 SCENE_FLAGS = ("mesh", "scene", "size", "msaa", "color_space", "background", "normals",
                "crease_angle", "view", "up", "show", "material", "edges", "edge_width",
-               "edge_color", "grid", "axes", "clip", "point_size", "line_width")
+               "edge_color", "grid", "axes", "clip", "point_size", "line_width", "samples",
+               "transparency", "max_layers")
 #: What a command may set of a flag for itself.
 OWN_KEYWORDS = frozenset({"help", "default", "required", "metavar"})
 

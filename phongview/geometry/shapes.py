@@ -70,3 +70,25 @@ def uv_sphere(rings: int, radius: float = 1.0, material: Material = DEFAULT_MATE
     b, c, d = a + cols, a + cols + 1, a + 1
     faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.uint32)
     return Mesh((Surface(unit * radius, unit.copy(), faces, material),), name="uv_sphere")
+
+
+def comb(teeth: int = 8, tooth_width: float = 0.04, pitch: float = 0.1, length: float = 1.0,
+         material: Material = DEFAULT_MATERIAL) -> Mesh:
+    """A thin-feature test mesh: ``teeth`` flat bars ``tooth_width`` wide, ``pitch`` apart,
+    ``length`` long, in the z = 0 plane facing +Z, joined by a spine along their top."""
+    quads = []
+    left = -pitch * (teeth - 1) / 2.0
+    for k in range(teeth):
+        x = left + k * pitch
+        quads.append((x - tooth_width / 2, x + tooth_width / 2, -length / 2, length / 2))
+    quads.append((left - tooth_width / 2, -left + tooth_width / 2, length / 2,
+                  length / 2 + tooth_width))
+    positions: list[tuple[float, float, float]] = []
+    faces: list[tuple[int, int, int]] = []
+    for x0, x1, y0, y1 in quads:
+        base = len(positions)
+        positions += [(x0, y0, 0.0), (x1, y0, 0.0), (x1, y1, 0.0), (x0, y1, 0.0)]
+        faces += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
+    p = np.asarray(positions, dtype=np.float64)
+    n = np.tile([0.0, 0.0, 1.0], (len(p), 1))
+    return Mesh((Surface(p, n, np.asarray(faces, dtype=np.uint32), material),), name="comb")

@@ -41,8 +41,9 @@ from phongview.gl.uniforms import (
     write_uniforms,
 )
 from phongview.io.loading import LoadedMeshes
-from phongview.model.color import linear_to_srgb
+from phongview.model.color import linear_to_srgb, srgb_to_linear
 from phongview.model.framing import scene_camera
+from phongview.model.sampling import jitter_matrix, passes_offsets
 from phongview.model.transforms import (
     clip_from_world,
     near_far,
@@ -60,6 +61,8 @@ if TYPE_CHECKING:
 log = logging.getLogger("phongview")
 
 MESH_CACHE_SIZE = 4
+#: 8-bit sRGB to linear, for averaging render.samples' passes in linear light.
+_DECODE = srgb_to_linear(np.arange(256) / 255.0)
 # llvmpipe bins triangles into scenes and double-buffers them, binning one while rasterising
 # the other: a 1.31M-face 4x MSAA frame held two at once (58 MiB more). Finishing each batch of
 # this many triangles before binning the next keeps one (peak 411 -> 353 MiB) but gives up the
@@ -104,6 +107,9 @@ class Renderer:
         self._resolve_vaos: dict[int, moderngl.VertexArray] = {}
         #: Draws made: a window's kept frame is still its target's image while this stays.
         self.draws = 0
+        #: Within-pixel offset of the frame being drawn (a pass of render.samples; the
+        #: viewer's refinement), or None: the pixel centres.
+        self.jitter: tuple[float, float] | None = None
         with self.ctx:  # current only while in use (see context._leave)
             self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
             # moderngl rebinds its "current" framebuffer after creating one: keep a live one
@@ -292,7 +298,7 @@ class Renderer:
         scene = term_scene(scene)
         with self.ctx:
             if (self.supported_samples(scene.render.msaa) > 1 or scene.render.shading == "flat"
-                or blended(scene, self._mesh_for(scene, mesh))):
+                or scene.render.samples > 1 or blended(scene, self._mesh_for(scene, mesh))):
                 return (self._render(scene, mesh), *self._aovs(scene, mesh))
             w, h = scene.render.width, scene.render.height
             key = (w, h, 1, "aov")
@@ -344,6 +350,37 @@ class Renderer:
 
     def _render(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
         scene = term_scene(scene)  # a term alone is its own scene (linear: a linear target)
+        if scene.render.samples > 1:
+            return self._render_samples(scene, mesh)
+        return self._render_once(scene, mesh)
+
+    def _render_samples(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
+        """``render.samples`` passes at ``model.sampling``'s offsets (each drawn as a frame
+        is, MSAA included), averaged in linear light: the reference's
+        ``render_reference_samples``. A transparent background's colours are averaged
+        weighted by their coverage."""
+        count = scene.render.samples
+        srgb = scene.render.color_space == "srgb"
+        decode = _DECODE if srgb else np.arange(256) / 255.0
+        total = np.zeros((scene.render.height, scene.render.width, 3))
+        alpha = np.zeros((scene.render.height, scene.render.width))
+        for offset in passes_offsets(count, self.supported_samples(scene.render.msaa)):
+            self.jitter = (float(offset[0]), float(offset[1]))
+            try:
+                image = self._render_once(scene, mesh)
+            finally:
+                self.jitter = None
+            a = image[..., 3] / 255.0
+            total += decode[image[..., :3]] * a[..., None]
+            alpha += a
+        rgb = total / np.where(alpha > 0, alpha, 1.0)[..., None]
+        encoded = linear_to_srgb(rgb) if srgb else np.clip(rgb, 0.0, 1.0)
+        out = np.empty(image.shape, dtype=np.uint8)
+        out[..., :3] = np.round(np.clip(encoded, 0.0, 1.0) * 255.0)
+        out[..., 3] = np.round(alpha / count * 255.0)
+        return out
+
+    def _render_once(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
         settings = scene.render
         target = self.target(settings.width, settings.height, settings.msaa,
                              settings.color_space == "srgb")
@@ -529,6 +566,8 @@ class Renderer:
         bounds = mesh.view_bounds
         camera = scene_camera(scene, bounds, mesh.view_points)
         clip_from_render = clip_from_world(camera, bounds, w, h) @ uploaded.world_from_render
+        if self.jitter is not None:  # a pass of render.samples (model.sampling)
+            clip_from_render = jitter_matrix(self.jitter, w, h) @ clip_from_render
         eye = (np.asarray(camera.position) - uploaded.centre) / uploaded.radius
         return clip_from_render, eye, camera
 

@@ -22,12 +22,12 @@ from phongview.model.aids import clip_plane
 from phongview.model.framing import scene_camera
 from phongview.model.lobes import blinn_exponent
 from phongview.model.reference import (
-    EDGE_TOLERANCE,
     _clip_corners,
     _light_dirs,
     _shade_surface,
     _stack,
     _unit,
+    covers,
     encode,
     surface_albedo,
 )
@@ -114,16 +114,18 @@ def _fragment(scene: Scene, mesh: Mesh, x: int, y: int
     width, height = scene.render.width, scene.render.height
     camera = scene_camera(scene, mesh.view_bounds, mesh.view_points)
     stacked = _stack(mesh)
-    clip = _clip_corners(stacked, clip_from_world(camera, mesh.view_bounds, width, height))
+    clip = _clip_corners(stacked, clip_from_world(camera, mesh.view_bounds, width, height),
+                         width, height)
     gy = height - 1 - y  # GL's rows from the bottom
     ndc = np.array([(x + 0.5) / width * 2.0 - 1.0, (gy + 0.5) / height * 2.0 - 1.0, 1.0])
     xyw = clip[..., [0, 1, 3]].transpose(0, 2, 1)
     det = np.linalg.det(xyw)
     usable = np.isfinite(det) & (np.abs(det) > 1e-300) & np.any(clip[..., 3] > 0, axis=1)
     tris = np.flatnonzero(usable)
-    beta = np.einsum("tij,j->ti", np.linalg.inv(xyw[tris]), ndc)
+    inverse = np.linalg.inv(xyw[tris])
+    beta = np.einsum("tij,j->ti", inverse, ndc)
     total = beta.sum(axis=1)
-    covered = (total > 0) & np.all(beta >= -EDGE_TOLERANCE * total[:, None], axis=1)
+    covered = covers(beta, total, inverse)
     tris, beta, total = tris[covered], beta[covered], total[covered]
     alpha = beta / total[:, None]
     plane = clip_plane(scene.aids, mesh.view_bounds)

@@ -34,6 +34,7 @@ from phongview.model.aids import clip_plane, edge_coverage, edge_distance
 from phongview.model.color import linear_to_srgb
 from phongview.model.framing import scene_camera
 from phongview.model.lobes import blinn_exponent
+from phongview.model.sampling import jitter_matrix, sample_offsets
 from phongview.model.texturing import sample_texture, texture_lod
 from phongview.model.transforms import clip_from_world, with_world_lights
 from phongview.model.variant import active_lights, alpha_mode
@@ -48,10 +49,23 @@ from phongview.scene.data import (
 )
 from phongview.scene.terms import term_scene
 
-#: A pixel centre on an edge is covered by both triangles beside it (inclusively) up to this
-#: fraction of the barycentric sum: exactly on the edge, rounding had left it to neither (a
-#: crack the GL's tie-breaking rule never has).
+#: A sample within this fraction of the barycentric sum of an edge is on it (rounding had
+#: left some exactly on a shared edge to neither triangle: a crack the GL never has), and
+#: the fill rule gives it to one of the two.
 EDGE_TOLERANCE = 1e-12
+
+
+def covers(beta: np.ndarray, total: np.ndarray, inverse: np.ndarray) -> np.ndarray:
+    """Whether the samples with homogeneous barycentrics ``beta`` (..., 3) (sum ``total``)
+    are covered, ``inverse`` (..., 3, 3) the triangles' (x, y, w) inverses (row i: beta_i's
+    coefficients). Inside, or on an edge that owns its samples: the GL's fill rule in window
+    space with y up (measured on llvmpipe), left and bottom edges: those whose barycentric
+    rises to the right, or, level, upwards."""
+    band = EDGE_TOLERANCE * total[..., None]
+    gx, gy = inverse[..., 0], inverse[..., 1]
+    level = np.abs(gx) <= 1e-9 * np.abs(gy)
+    owns = np.where(level, gy > 0, gx > 0)
+    return np.asarray((total > 0) & np.all((beta > band) | ((beta >= -band) & owns), axis=-1))
 #: Candidate pixels evaluated per numpy batch (memory ~ 200 bytes each).
 BATCH_PIXELS = 1 << 21
 
@@ -128,8 +142,7 @@ def _cover(chunk: np.ndarray, s: int, x0: np.ndarray, y0: np.ndarray, x1: np.nda
     beta = (m[:, None, None, :, 0] * ndc_x[..., None] + m[:, None, None, :, 1] * ndc_y[..., None]
             + m[:, None, None, :, 2])  # (C, s, s, 3)
     total = beta.sum(axis=-1)
-    covered = inside_box & (total > 0) & np.all(beta >= -EDGE_TOLERANCE * total[..., None],
-                                                axis=-1)
+    covered = inside_box & covers(beta, total, m[:, None, None])
     c, iy, ix = np.nonzero(covered)
     alpha = beta[c, iy, ix] / total[c, iy, ix, None]
     tri = chunk[c]
@@ -436,9 +449,41 @@ class _Frame:
         return colour, front
 
 
-def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
+def render_reference_samples(scene: Scene, mesh: Mesh, samples: int | None = None
+                             ) -> tuple[np.ndarray, np.ndarray]:
+    """The anti-aliased image as ``model.sampling`` defines it: ``samples`` (default
+    ``render.samples``) passes at the pattern's offsets, each clamped, averaged in linear
+    light. (rgba (H, W, 4) uint8, coverage (H, W) float64: the share of samples that hit
+    a surface)."""
+    count = scene.render.samples if samples is None else samples
+    total: np.ndarray | None = None
+    coverage = np.zeros((scene.render.height, scene.render.width))
+    premultiplied = scene.render.transparent
+    alpha = np.zeros_like(coverage)
+    for offset in sample_offsets(count):
+        image = render_reference(scene, mesh, jitter=(float(offset[0]), float(offset[1])))
+        a = image.rgba[..., 3] / 255.0 if premultiplied else np.ones_like(coverage)
+        linear = np.clip(image.linear, 0.0, 1.0) * a[..., None]
+        total = linear if total is None else total + linear
+        coverage += image.covered
+        alpha += a
+    assert total is not None
+    mean_alpha = alpha / count
+    rgb = total / count
+    if premultiplied:
+        rgb = rgb / np.where(mean_alpha > 0, mean_alpha, 1.0)[..., None]
+    out = encode(rgb, scene.render.color_space)
+    a8 = np.round(mean_alpha * 255.0).astype(np.uint8) if premultiplied else np.full(
+        coverage.shape, 255, np.uint8)
+    return np.concatenate([out, a8[..., None]], axis=2), coverage / count
+
+
+def render_reference(scene: Scene, mesh: Mesh,
+                     jitter: tuple[float, float] = (0.5, 0.5)) -> ReferenceImage:
     """Render ``scene`` with ``mesh`` in float64. Slow but exact; MSAA is not modelled.
-    ``render.show`` other than ``total`` renders that term alone (``scene.terms``).
+    ``render.show`` other than ``total`` renders that term alone (``scene.terms``). Each
+    pixel is sampled at ``jitter`` within it (its centre; ``render_reference_samples``
+    averages many).
 
     Transparency: a cut-out (mask) surface's fragments below its cutoff are not there; the
     nearest fragment of the other opaque surfaces is the opaque layer (or the background);
@@ -451,7 +496,9 @@ def render_reference(scene: Scene, mesh: Mesh) -> ReferenceImage:
     camera = scene_camera(scene, bounds, mesh.view_points)
     scene = with_world_lights(scene, camera)
     stacked = _stack(mesh)
-    clip = _clip_corners(stacked, clip_from_world(camera, bounds, width, height))  # (T, 3, 4)
+    clip_from = jitter_matrix(jitter, width, height) @ clip_from_world(camera, bounds, width,
+                                                                       height)
+    clip = _clip_corners(stacked, clip_from, width, height)  # (T, 3, 4)
     plane = clip_plane(scene.aids, bounds)
     eye = np.asarray(camera.position, dtype=np.float64)
     frame = _Frame(scene, mesh, stacked, clip, eye)
@@ -552,7 +599,8 @@ def render_reference_aovs(scene: Scene, mesh: Mesh) -> tuple[np.ndarray, np.ndar
     width, height = scene.render.width, scene.render.height
     camera = scene_camera(scene, mesh.view_bounds, mesh.view_points)
     stacked = _stack(mesh)
-    clip = _clip_corners(stacked, clip_from_world(camera, mesh.view_bounds, width, height))
+    clip = _clip_corners(stacked, clip_from_world(camera, mesh.view_bounds, width, height),
+                         width, height)
     plane = clip_plane(scene.aids, mesh.view_bounds)
     frags = _nearest(_kept(_rasterise(clip, width, height), stacked, plane))
     xyw = clip[frags.tri][..., [0, 1, 3]]
@@ -573,11 +621,30 @@ def render_reference_aovs(scene: Scene, mesh: Mesh) -> tuple[np.ndarray, np.ndar
             normal.reshape(height, width, 3)[::-1].copy())
 
 
-def _clip_corners(stacked: _Stacked, clip_from: np.ndarray) -> np.ndarray:
-    """(T, 3, 4) clip-space corners of every stacked triangle."""
+#: The rasteriser's sub-pixel precision: window positions are snapped to 1/256 of a pixel
+#: (8 bits, as llvmpipe and D3D-class GPUs rasterise), so a sample within that of an edge
+#: falls on the same side as in the GL. It matters only where samples are dense near edges
+#: (``render.samples``); the snapped corners move by at most 1/512 of a pixel.
+SUBPIXEL_STEPS = 256
+
+
+def _clip_corners(stacked: _Stacked, clip_from: np.ndarray, width: int = 0,
+                  height: int = 0) -> np.ndarray:
+    """(T, 3, 4) clip-space corners of every stacked triangle; with the image's size, their
+    window positions snapped to the sub-pixel grid (corners in front of the camera)."""
     corners = stacked.corners
     homogeneous = np.concatenate([corners, np.ones((*corners.shape[:2], 1))], 2)
-    return np.asarray(homogeneous @ clip_from.T)
+    clip = np.asarray(homogeneous @ clip_from.T)
+    if width and height:
+        w = clip[..., 3]
+        ahead = w > 0
+        for axis, size in ((0, width), (1, height)):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                window = (clip[..., axis] / w + 1.0) * (size / 2.0)
+                snapped = np.round(window * SUBPIXEL_STEPS) / SUBPIXEL_STEPS
+                clip[..., axis] = np.where(ahead, (snapped / (size / 2.0) - 1.0) * w,
+                                           clip[..., axis])
+    return clip
 
 
 #: OpenGL's standard 4x MSAA sample positions within a pixel (as Mesa uses them).

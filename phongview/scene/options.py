@@ -41,6 +41,9 @@ class SceneOptions:
     material: str | None = None  # a preset's name (``scene.presets``), over the file's
     point_size: float | None = None  # pixels (RenderSettings)
     line_width: float | None = None
+    samples: int | None = None  # jittered passes a pixel (model.sampling)
+    transparency: str | None = None  # exact | fast
+    max_layers: int | None = None
     # The aids (``scene.data.Aids``), over the file's [aids]:
     edges: str | None = None
     edge_width: float | None = None
@@ -103,7 +106,7 @@ class SceneOptions:
             render["color_space"] = self.color_space
         if self.show:
             render["show"] = self.show
-        for key in ("point_size", "line_width"):
+        for key in ("point_size", "line_width", "samples", "transparency", "max_layers"):
             if getattr(self, key) is not None:
                 render[key] = getattr(self, key)
         if self.background == "transparent":
