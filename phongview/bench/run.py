@@ -278,6 +278,16 @@ class Bench:
                     float(min(ms)), float(max(ms)),
                     note=f"{model}, {name}: {median / off:.2f}x all off"))
 
+    def antialiasing(self) -> None:
+        from phongview.bench.quality import antialiasing
+
+        antialiasing(self)
+
+    def transparency(self) -> None:
+        from phongview.bench.quality import transparency
+
+        transparency(self)
+
     def _on_off(self, note: str, size: tuple[int, int], mesh: Mesh,
                 on: Callable[[], Any], off: Callable[[], Any]) -> None:
         for name, draw in (("on", on), ("off", off)):
@@ -363,7 +373,9 @@ def curve_shapes(records: list[Record]) -> list[str]:
 
 LEGEND = """\
 ms: frame time (draw and read-back), median (min-max) of the frames measured
-err: 8-bit levels off the float64 ray-cast exact sphere: max, mean, 99.9th percentile
+err: 8-bit levels off the float64 ray-cast exact sphere: max, mean, 99.9th percentile (aa:
+  at the silhouette, against the reference's 256-sample image; transparency: against the
+  reference, at 200x150)
 x floor: frame time / the flat-colour floor (the same triangles in the same order, culled as
   the Phong frame is, one colour, same target and read-back); on the row it describes"""
 
@@ -386,7 +398,7 @@ def render_table(records: list[Record]) -> str:
     return "\n".join(lines)
 
 
-STEPS = ("goal", "accuracy", "scaling", "skips", "aids")
+STEPS = ("goal", "accuracy", "scaling", "skips", "aids", "antialiasing", "transparency")
 
 
 def run_bench(quick: bool = False, json_path: str | None = None,

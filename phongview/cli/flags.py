@@ -424,7 +424,8 @@ FLAGS: dict[str, Flag] = {
                                "help": "write one record per configuration to this file"}),
     "plot": Flag(("--plot",), {"help": "draw frame time against error to this PNG"}),
     "only": Flag(("--only",), {"action": "append",
-                               "choices": ("goal", "accuracy", "scaling", "skips", "aids"),
+                               "choices": ("goal", "accuracy", "scaling", "skips", "aids",
+                                           "antialiasing", "transparency"),
                                "help": "run only this part (repeatable); the goal alone takes "
                                        "~20 s"}),
     "batch": Flag(("--batch",), {"action": "store_true", "help": "instead: dataset throughput "

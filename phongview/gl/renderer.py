@@ -110,6 +110,8 @@ class Renderer:
         #: Within-pixel offset of the frame being drawn (a pass of render.samples; the
         #: viewer's refinement), or None: the pixel centres.
         self.jitter: tuple[float, float] | None = None
+        #: The layers the last transparent frame's depth peeling drew (bench, tests).
+        self.layers_peeled = 0
         with self.ctx:  # current only while in use (see context._leave)
             self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
             # moderngl rebinds its "current" framebuffer after creating one: keep a live one

@@ -173,12 +173,14 @@ def _peel(r: Renderer, scene: Scene, mesh: Mesh, uploaded: GpuMesh, peel: PeelTa
                          depths=(peel.opaque_depth, peeled))
         drawn = peel.query.samples
         if drawn == 0:
+            r.layers_peeled = layer
             return
         if layer == limit:  # a layer past the limit: only counted
             scale = scale_for(r.supported_samples(scene.render.msaa))
             log.warning("%d pixels show more than %d transparent layers: the layers behind "
                         "the %dth are left out (render.max_layers)",
                         math.ceil(drawn / (scale * scale)), limit, limit)
+            r.layers_peeled = limit
             return
         peel.accum.use()
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)

@@ -25,6 +25,7 @@ from phongview.model.reference import (
     _clip_corners,
     _light_dirs,
     _shade_surface,
+    _snapped,
     _stack,
     _unit,
     covers,
@@ -114,8 +115,7 @@ def _fragment(scene: Scene, mesh: Mesh, x: int, y: int
     width, height = scene.render.width, scene.render.height
     camera = scene_camera(scene, mesh.view_bounds, mesh.view_points)
     stacked = _stack(mesh)
-    clip = _clip_corners(stacked, clip_from_world(camera, mesh.view_bounds, width, height),
-                         width, height)
+    clip = _clip_corners(stacked, clip_from_world(camera, mesh.view_bounds, width, height))
     gy = height - 1 - y  # GL's rows from the bottom
     ndc = np.array([(x + 0.5) / width * 2.0 - 1.0, (gy + 0.5) / height * 2.0 - 1.0, 1.0])
     xyw = clip[..., [0, 1, 3]].transpose(0, 2, 1)
@@ -125,7 +125,10 @@ def _fragment(scene: Scene, mesh: Mesh, x: int, y: int
     inverse = np.linalg.inv(xyw[tris])
     beta = np.einsum("tij,j->ti", inverse, ndc)
     total = beta.sum(axis=1)
-    covered = covers(beta, total, inverse)
+    # Coverage on the snapped corners, as the reference rasterises (``_rasterise``).
+    edges = np.linalg.inv(_snapped(clip[tris], width, height)[..., [0, 1, 3]].transpose(0, 2, 1))
+    edge_beta = np.einsum("tij,j->ti", edges, ndc)
+    covered = covers(edge_beta, edge_beta.sum(axis=1), edges)
     tris, beta, total = tris[covered], beta[covered], total[covered]
     alpha = beta / total[:, None]
     plane = clip_plane(scene.aids, mesh.view_bounds)

@@ -102,13 +102,24 @@ def _bbox_sizes(clip: np.ndarray, width: int, height: int) -> tuple[np.ndarray, 
     return x0.astype(np.int64), y0.astype(np.int64), x1.astype(np.int64), y1.astype(np.int64)
 
 
-def _rasterise(clip: np.ndarray, width: int, height: int) -> _Fragments:
-    """Every (pixel, triangle) pair whose pixel centre the triangle covers, with depth."""
+def _inverses(clip: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(each triangle's (x, y, w) inverse (T, 3, 3), whether it has one (T,))."""
     xyw = clip[..., [0, 1, 3]].transpose(0, 2, 1)  # (T, 3 rows x/y/w, 3 vertices)
     det = np.linalg.det(xyw)
     usable = np.isfinite(det) & (np.abs(det) > 1e-300)
     inverse = np.zeros_like(xyw)
     inverse[usable] = np.linalg.inv(xyw[usable])
+    return inverse, usable
+
+
+def _rasterise(clip: np.ndarray, width: int, height: int) -> _Fragments:
+    """Every (pixel, triangle) pair whose pixel centre the triangle covers, with depth.
+    Coverage is decided on the corners snapped to the sub-pixel grid (``SUBPIXEL_STEPS``),
+    as the GL's rasteriser does; the barycentrics and depth come from the corners as they
+    are, as the GL interpolates."""
+    inverse, usable = _inverses(clip)
+    snapped_inverse, snapped_usable = _inverses(_snapped(clip, width, height))
+    usable &= snapped_usable
     x0, y0, x1, y1 = _bbox_sizes(clip, width, height)
     bw, bh = x1 - x0 + 1, y1 - y0 + 1
     usable &= (bw > 0) & (bh > 0) & np.any(clip[..., 3] > 0, axis=1)  # not wholly behind
@@ -121,7 +132,8 @@ def _rasterise(clip: np.ndarray, width: int, height: int) -> _Fragments:
         step = max(1, BATCH_PIXELS // (s * s))
         for start in range(0, len(tris), step):
             chunk = tris[start:start + step]
-            parts.append(_cover(chunk, s, x0, y0, x1, y1, inverse, clip, width, height))
+            parts.append(_cover(chunk, s, x0, y0, x1, y1, (inverse, snapped_inverse), clip,
+                                width, height))
     if not parts:
         empty = np.zeros(0, dtype=np.int64)
         return _Fragments(empty, np.zeros(0), empty, np.zeros((0, 3)))
@@ -129,8 +141,8 @@ def _rasterise(clip: np.ndarray, width: int, height: int) -> _Fragments:
 
 
 def _cover(chunk: np.ndarray, s: int, x0: np.ndarray, y0: np.ndarray, x1: np.ndarray,
-           y1: np.ndarray, inverse: np.ndarray, clip: np.ndarray, width: int,
-           height: int) -> tuple[np.ndarray, ...]:
+           y1: np.ndarray, inverses: tuple[np.ndarray, np.ndarray], clip: np.ndarray,
+           width: int, height: int) -> tuple[np.ndarray, ...]:
     grid = np.arange(s)
     gx = x0[chunk, None, None] + grid[None, None, :]
     gy = y0[chunk, None, None] + grid[None, :, None]
@@ -138,11 +150,15 @@ def _cover(chunk: np.ndarray, s: int, x0: np.ndarray, y0: np.ndarray, x1: np.nda
     gx, gy = np.broadcast_arrays(gx, gy)
     ndc_x = (gx + 0.5) / width * 2.0 - 1.0
     ndc_y = (gy + 0.5) / height * 2.0 - 1.0
-    m = inverse[chunk]  # (C, 3, 3)
-    beta = (m[:, None, None, :, 0] * ndc_x[..., None] + m[:, None, None, :, 1] * ndc_y[..., None]
-            + m[:, None, None, :, 2])  # (C, s, s, 3)
+    def barycentrics(m: np.ndarray) -> np.ndarray:  # m (C, 3, 3) -> (C, s, s, 3)
+        return np.asarray(m[:, None, None, :, 0] * ndc_x[..., None]
+                          + m[:, None, None, :, 1] * ndc_y[..., None] + m[:, None, None, :, 2])
+
+    m = inverses[1][chunk]  # (C, 3, 3), of the snapped corners: coverage
+    edge = barycentrics(m)
+    covered = inside_box & covers(edge, edge.sum(axis=-1), m[:, None, None])
+    beta = barycentrics(inverses[0][chunk])  # of the corners as they are: interpolation
     total = beta.sum(axis=-1)
-    covered = inside_box & covers(beta, total, m[:, None, None])
     c, iy, ix = np.nonzero(covered)
     alpha = beta[c, iy, ix] / total[c, iy, ix, None]
     tri = chunk[c]
@@ -498,7 +514,7 @@ def render_reference(scene: Scene, mesh: Mesh,
     stacked = _stack(mesh)
     clip_from = jitter_matrix(jitter, width, height) @ clip_from_world(camera, bounds, width,
                                                                        height)
-    clip = _clip_corners(stacked, clip_from, width, height)  # (T, 3, 4)
+    clip = _clip_corners(stacked, clip_from)  # (T, 3, 4)
     plane = clip_plane(scene.aids, bounds)
     eye = np.asarray(camera.position, dtype=np.float64)
     frame = _Frame(scene, mesh, stacked, clip, eye)
@@ -599,8 +615,7 @@ def render_reference_aovs(scene: Scene, mesh: Mesh) -> tuple[np.ndarray, np.ndar
     width, height = scene.render.width, scene.render.height
     camera = scene_camera(scene, mesh.view_bounds, mesh.view_points)
     stacked = _stack(mesh)
-    clip = _clip_corners(stacked, clip_from_world(camera, mesh.view_bounds, width, height),
-                         width, height)
+    clip = _clip_corners(stacked, clip_from_world(camera, mesh.view_bounds, width, height))
     plane = clip_plane(scene.aids, mesh.view_bounds)
     frags = _nearest(_kept(_rasterise(clip, width, height), stacked, plane))
     xyw = clip[frags.tri][..., [0, 1, 3]]
@@ -621,30 +636,32 @@ def render_reference_aovs(scene: Scene, mesh: Mesh) -> tuple[np.ndarray, np.ndar
             normal.reshape(height, width, 3)[::-1].copy())
 
 
-#: The rasteriser's sub-pixel precision: window positions are snapped to 1/256 of a pixel
-#: (8 bits, as llvmpipe and D3D-class GPUs rasterise), so a sample within that of an edge
-#: falls on the same side as in the GL. It matters only where samples are dense near edges
-#: (``render.samples``); the snapped corners move by at most 1/512 of a pixel.
+#: The rasteriser's sub-pixel precision: coverage is decided on window positions snapped to
+#: 1/256 of a pixel (8 bits, as llvmpipe and D3D-class GPUs rasterise), so a sample within
+#: that of an edge falls on the same side as in the GL. It matters only where samples are
+#: dense near edges (``render.samples``); the snapped corners move by at most 1/512 pixel.
 SUBPIXEL_STEPS = 256
 
 
-def _clip_corners(stacked: _Stacked, clip_from: np.ndarray, width: int = 0,
-                  height: int = 0) -> np.ndarray:
-    """(T, 3, 4) clip-space corners of every stacked triangle; with the image's size, their
-    window positions snapped to the sub-pixel grid (corners in front of the camera)."""
+def _clip_corners(stacked: _Stacked, clip_from: np.ndarray) -> np.ndarray:
+    """(T, 3, 4) clip-space corners of every stacked triangle."""
     corners = stacked.corners
     homogeneous = np.concatenate([corners, np.ones((*corners.shape[:2], 1))], 2)
-    clip = np.asarray(homogeneous @ clip_from.T)
-    if width and height:
-        w = clip[..., 3]
-        ahead = w > 0
-        for axis, size in ((0, width), (1, height)):
-            with np.errstate(divide="ignore", invalid="ignore"):
-                window = (clip[..., axis] / w + 1.0) * (size / 2.0)
-                snapped = np.round(window * SUBPIXEL_STEPS) / SUBPIXEL_STEPS
-                clip[..., axis] = np.where(ahead, (snapped / (size / 2.0) - 1.0) * w,
-                                           clip[..., axis])
-    return clip
+    return np.asarray(homogeneous @ clip_from.T)
+
+
+def _snapped(clip: np.ndarray, width: int, height: int) -> np.ndarray:
+    """``clip`` (..., 4) with the window positions of corners in front of the camera snapped
+    to the sub-pixel grid (``SUBPIXEL_STEPS``)."""
+    out = np.array(clip, dtype=np.float64)
+    w = out[..., 3]
+    ahead = w > 0
+    for axis, size in ((0, width), (1, height)):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            window = (out[..., axis] / w + 1.0) * (size / 2.0)
+            snapped = np.round(window * SUBPIXEL_STEPS) / SUBPIXEL_STEPS
+            out[..., axis] = np.where(ahead, (snapped / (size / 2.0) - 1.0) * w, out[..., axis])
+    return out
 
 
 #: OpenGL's standard 4x MSAA sample positions within a pixel (as Mesa uses them).
