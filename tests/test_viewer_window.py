@@ -182,7 +182,11 @@ def test_orbit_save_and_parity(needs_gl, display, scene_file, tmp_path):
     finally:
         err = stop(viewer)
     assert "Traceback" not in err
-    headless = cli_image(tmp_path, "--scene", str(out))
+    # The settled view is the still frame refined (view3d.REFINE_SAMPLES passes): the CLI's
+    # image with that many samples.
+    from phongview.ui.view3d import REFINE_SAMPLES
+
+    headless = cli_image(tmp_path, "--scene", str(out), "--samples", str(REFINE_SAMPLES))
     assert headless.shape == window_pixels.shape
     background = np.all(headless[..., :3] == headless[0, 0, :3], axis=-1)
     mask = interior(~background)
@@ -669,7 +673,8 @@ def test_a_panel_only_frame_draws_no_scene_and_the_frame_log_says_so(
     scene = phongview.Scene.from_mesh(MODELS / "featuretype.STL")
     viewer = _viewer_of(display, monkeypatch, scene, size=(800, 600), frame_log=log)
     try:
-        for _ in range(4):
+        viewer.draw()
+        while viewer.view.settles_in() is not None:  # the still frame's refinement
             viewer.draw()
         draws = viewer.renderer.draws
         viewer.draw()  # nothing changed: the panel only
@@ -677,7 +682,10 @@ def test_a_panel_only_frame_draws_no_scene_and_the_frame_log_says_so(
     finally:
         viewer.close()
     records = [json.loads(line) for line in log.read_text().splitlines()]
-    assert len(records) == 5 and records[0]["view"] and not records[-1]["view"]
+    from phongview.ui.view3d import REFINE_SAMPLES
+
+    assert len(records) == REFINE_SAMPLES + 2 and records[0]["view"]
+    assert not records[-1]["view"] and records[-2]["refined"] == REFINE_SAMPLES
     first = records[0]
     for key in ("t", "ms", "width", "height", "faces", "msaa", "full", "level", "mesh_ms",
                 "resolve_ms", "panel_ms", "swap_ms"):
@@ -855,11 +863,8 @@ def test_the_aids_keys_ctrl_drag_pick_and_measure(needs_gl, display, monkeypatch
         viewer._on_key(viewer.window, glfw.KEY_E, 0, glfw.PRESS, 0)
         assert viewer.scene.aids.edges == "feature"
         from phongview.gl.uniforms import read_back
-        from phongview.ui.view3d import SETTLE_S
 
-        viewer.draw()
-        time.sleep(SETTLE_S)
-        viewer.draw()
+        viewer.draw()  # the full frame (before its refinement)
         with viewer.renderer.ctx:
             shown = read_back(viewer.view.kept.targets[0])
         with phongview.Renderer() as renderer:
@@ -899,3 +904,35 @@ def _sphere_arrays():
 
     t = trimesh.creation.icosphere(3)
     return (np.asarray(t.vertices), np.asarray(t.faces))
+
+
+def test_a_still_frame_is_refined_to_the_samples_image_and_a_move_stops_it(
+        needs_gl, display, monkeypatch):
+    """After the full frame, a jittered pass a frame, averaged: after N of them the view is
+    ``render --samples N``'s image, and the status says how far it is; moving stops it. The
+    panel's opacity slider makes the model transparent."""
+    from phongview.gl.uniforms import read_back
+    from phongview.ui.view3d import SETTLE_S
+
+    scene = phongview.Scene.from_mesh(_sphere_arrays(), samples=4)
+    viewer = _viewer_of(display, monkeypatch, scene, size=(700, 500))
+    try:
+        viewer.draw()  # the full frame
+        assert viewer.view.settles_in() == 0.0  # more to do at once
+        for k in range(1, 5):
+            viewer.draw()
+            assert f"refining {k}/4" in viewer.state.level
+        assert viewer.view.settles_in() is None  # done: idle
+        with viewer.renderer.ctx:
+            shown = read_back(viewer.view.kept.targets[0])
+        with phongview.Renderer() as renderer:
+            expected = renderer.render(viewer.frame_scene(), viewer.mesh)
+        assert np.abs(shown.astype(int) - expected.astype(int)).max() <= 1
+        _orbit_in_process(viewer, dx=40, steps=2)
+        assert viewer.view.refining is None
+        viewer.scene = viewer.scene.with_settings(material={"opacity": 0.4})
+        time.sleep(SETTLE_S)
+        viewer.draw()
+        assert viewer.renderer.ctx.error == "GL_NO_ERROR"
+    finally:
+        viewer.close()

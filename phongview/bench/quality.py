@@ -1,4 +1,5 @@
-"""``phongview bench``'s image-quality parts: anti-aliasing (each MSAA level and each
+"""``phongview bench``'s image-quality parts (``bench`` is the run's ``Bench``: its
+renderer, records and round counts): anti-aliasing (each MSAA level and each
 ``render.samples`` count against the reference's 256-sample image, at the silhouette, in
 8-bit levels and in NVIDIA's FLIP) and transparency (its cost against the same scene opaque,
 the layers it peeled, and the fast mode's error against the reference)."""
@@ -8,17 +9,15 @@ from __future__ import annotations
 import dataclasses
 import functools
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from phongview.bench.timing import Record, interleaved
 from phongview.geometry import shapes
 from phongview.geometry.mesh import Mesh
 from phongview.model.reference import render_reference, render_reference_samples
 from phongview.scene.data import Camera, Material, RenderSettings, Scene
-
-if TYPE_CHECKING:
-    from phongview.bench.run import Bench
 
 #: The anti-aliasing table's configurations: (MSAA, samples).
 AA_CONFIGS = ((0, 1), (2, 1), (4, 1), (8, 1), (0, 4), (0, 16), (0, 64), (4, 16), (4, 64))
@@ -43,13 +42,11 @@ def _aa_cases(quick: bool) -> dict[str, tuple[Mesh, Camera]]:
             "comb of 1-pixel bars": (shapes.comb(), Camera(position=(0.0, 0.0, 3.0)))}
 
 
-def antialiasing(bench: Bench) -> None:
+def antialiasing(bench: Any) -> None:
     """Each MSAA level and sample count against the 256-sample reference: the error at the
     silhouette pixels (where the reference's coverage is strictly between 0 and 1), max,
     mean and 99.9th percentile in levels, the mean FLIP over the whole image, and the frame
     time (interleaved rounds)."""
-    from phongview.bench.run import Record, interleaved
-
     size = (64, 48) if bench.quick else (128, 96)  # (the comb's bars are a pixel at 96)
     for name, (mesh, camera) in _aa_cases(bench.quick).items():
         base = Scene(camera=camera, render=RenderSettings(
@@ -99,12 +96,10 @@ def _glass_scene(size: tuple[int, int], quick: bool) -> tuple[Scene, Mesh, Mesh]
     return scene, Mesh((front, back)), Mesh((opaque_front, back))
 
 
-def transparency(bench: Bench) -> None:
+def transparency(bench: Any) -> None:
     """The glass scene: opaque, depth peeling and the fast mode timed in interleaved rounds
     at 1080p (MSAA off), the layers peeled, and each mode's error against the reference at
     a size the reference draws quickly."""
-    from phongview.bench.run import Record, interleaved
-
     size = (320, 180) if bench.quick else (1920, 1080)
     scene, mesh, opaque = _glass_scene(size, bench.quick)
     cases = {"opaque (the same scene, opacity 1)": (scene, opaque),

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from phongview.bench.renderer import BenchRenderer
+from phongview.bench.timing import Record, interleaved
 from phongview.geometry import shapes
 from phongview.geometry.mesh import Mesh, Surface
 from phongview.gl.renderer import SOFTWARE_BATCH, Renderer
@@ -44,26 +45,6 @@ CAMERA = Camera(position=(0.0, 0.0, 3.0), fov_y=45.0)
 GOAL_ROUNDS = 9  # interleaved frames of each program in the goal step
 
 
-@dataclasses.dataclass
-class Record:
-    case: str
-    mode: str
-    msaa: int
-    faces: int
-    width: int
-    height: int
-    lights: int
-    frame_ms_median: float
-    frame_ms_min: float
-    frame_ms_max: float
-    # None where they do not apply: JSON null (NaN is not JSON; JSON.parse and jq refuse it).
-    error_max_lsb: float | None = None
-    error_mean_lsb: float | None = None
-    error_p999_lsb: float | None = None
-    note: str = ""
-    ratio_to_floor: float | None = None  # frame time / the culled flat-colour floor
-
-
 def bench_scene(width: int, height: int, msaa: int = 0, mode: str = "phong",
                 lights: tuple[Light, ...] = (KEY_LIGHT,), material: Material = MATERIAL) -> Scene:
     return Scene(material=material, ambient=AmbientLight((0.2, 0.2, 0.2)), lights=tuple(lights),
@@ -82,21 +63,6 @@ def time_frames(draw: Callable[[], Any], frames: int) -> tuple[float, float, flo
         draw()
         times.append((time.perf_counter() - start) * 1000.0)
     return float(np.median(times)), float(min(times)), float(max(times))
-
-
-def interleaved(draws: list[Callable[[], Any]], rounds: int) -> list[list[float]]:
-    """Milliseconds of each of ``draws`` over ``rounds`` rounds of one call each, after two
-    warm-up rounds: a ratio between them is not skewed by the machine's drift."""
-    for _ in range(2):
-        for draw in draws:
-            draw()
-    times: list[list[float]] = [[] for _ in draws]
-    for _ in range(rounds):
-        for draw, out in zip(draws, times, strict=True):
-            start = time.perf_counter()
-            draw()
-            out.append((time.perf_counter() - start) * 1000.0)
-    return times
 
 
 def _trimesh_icosphere(subdivisions: int) -> Mesh:

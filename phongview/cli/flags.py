@@ -201,6 +201,20 @@ def color(text: str) -> tuple[float, float, float]:
         raise argparse.ArgumentTypeError(f"expected R,G,B such as 0,0,0, got {text!r}") from None
 
 
+def fraction(what: str) -> Callable[[str], float]:
+    """An argparse type: a number from 0 to 1."""
+    def parse(text: str) -> float:
+        try:
+            value = number(text)
+        except ValueError:
+            value = math.nan
+        if not 0.0 <= value <= 1.0:
+            raise argparse.ArgumentTypeError(f"expected an {what} from 0 to 1, got {text!r}")
+        return value
+
+    return parse
+
+
 def positive_pixels(what: str, most: float) -> Callable[[str], float]:
     """An argparse type: a number of pixels above 0 and at most ``most``."""
     def parse(text: str) -> float:
@@ -331,6 +345,10 @@ FLAGS: dict[str, Flag] = {
                                                                    EDGE_WIDTH_MAX),
                                            "metavar": "PX",
                                            "help": "a line set's lines, in pixels (1)"}),
+    "opacity": Flag(("--opacity",), {
+        "type": fraction("opacity"), "metavar": "A",
+        "help": "the material's opacity over the file's, 0..1: below 1 the model is "
+                "composited over what is behind it"}),
     "samples": Flag(("--samples",), {
         "type": whole("samples", SAMPLES_MAX), "metavar": "N",
         "help": "anti-aliasing: N jittered passes a pixel (a scrambled Sobol pattern), "
@@ -444,7 +462,7 @@ FLAGS: dict[str, Flag] = {
 SCENE_FLAGS = ("mesh", "scene", "size", "msaa", "color_space", "background", "normals",
                "crease_angle", "view", "up", "show", "material", "edges", "edge_width",
                "edge_color", "grid", "axes", "clip", "point_size", "line_width", "samples",
-               "transparency", "max_layers")
+               "transparency", "max_layers", "opacity")
 #: What a command may set of a flag for itself.
 OWN_KEYWORDS = frozenset({"help", "default", "required", "metavar"})
 

@@ -41,9 +41,9 @@ from phongview.gl.uniforms import (
     write_uniforms,
 )
 from phongview.io.loading import LoadedMeshes
-from phongview.model.color import linear_to_srgb, srgb_to_linear
+from phongview.model.color import linear_to_srgb
 from phongview.model.framing import scene_camera
-from phongview.model.sampling import jitter_matrix, passes_offsets
+from phongview.model.sampling import SampleMean, jitter_matrix, passes_offsets
 from phongview.model.transforms import (
     clip_from_world,
     near_far,
@@ -61,8 +61,7 @@ if TYPE_CHECKING:
 log = logging.getLogger("phongview")
 
 MESH_CACHE_SIZE = 4
-#: 8-bit sRGB to linear, for averaging render.samples' passes in linear light.
-_DECODE = srgb_to_linear(np.arange(256) / 255.0)
+
 # llvmpipe bins triangles into scenes and double-buffers them, binning one while rasterising
 # the other: a 1.31M-face 4x MSAA frame held two at once (58 MiB more). Finishing each batch of
 # this many triangles before binning the next keeps one (peak 411 -> 353 MiB) but gives up the
@@ -362,25 +361,14 @@ class Renderer:
         ``render_reference_samples``. A transparent background's colours are averaged
         weighted by their coverage."""
         count = scene.render.samples
-        srgb = scene.render.color_space == "srgb"
-        decode = _DECODE if srgb else np.arange(256) / 255.0
-        total = np.zeros((scene.render.height, scene.render.width, 3))
-        alpha = np.zeros((scene.render.height, scene.render.width))
+        mean = SampleMean(scene.render.color_space == "srgb")
         for offset in passes_offsets(count, self.supported_samples(scene.render.msaa)):
             self.jitter = (float(offset[0]), float(offset[1]))
             try:
-                image = self._render_once(scene, mesh)
+                mean.add(self._render_once(scene, mesh))
             finally:
                 self.jitter = None
-            a = image[..., 3] / 255.0
-            total += decode[image[..., :3]] * a[..., None]
-            alpha += a
-        rgb = total / np.where(alpha > 0, alpha, 1.0)[..., None]
-        encoded = linear_to_srgb(rgb) if srgb else np.clip(rgb, 0.0, 1.0)
-        out = np.empty(image.shape, dtype=np.uint8)
-        out[..., :3] = np.round(np.clip(encoded, 0.0, 1.0) * 255.0)
-        out[..., 3] = np.round(alpha / count * 255.0)
-        return out
+        return mean.image()
 
     def _render_once(self, scene: Scene, mesh: Mesh | None) -> np.ndarray:
         settings = scene.render

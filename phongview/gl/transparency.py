@@ -30,7 +30,6 @@ if TYPE_CHECKING:
     import moderngl
 
     from phongview.gl.gpu import GpuMesh, Target
-    from phongview.gl.renderer import Renderer
 
 log = logging.getLogger("phongview")
 
@@ -104,7 +103,7 @@ def create_peel_targets(ctx: moderngl.Context, size: tuple[int, int]) -> PeelTar
                        reveal_color, zero, ctx.query(samples=True), owned)
 
 
-def draw_transparent(r: Renderer, scene: Scene, mesh: Mesh, uploaded: GpuMesh,
+def draw_transparent(r: Any, scene: Scene, mesh: Mesh, uploaded: GpuMesh,
                      target: Target, output_srgb: bool) -> None:
     """``scene`` into ``target.output``: the opaque layer, the blended layers over it."""
     import moderngl
@@ -137,7 +136,7 @@ def draw_transparent(r: Renderer, scene: Scene, mesh: Mesh, uploaded: GpuMesh,
                              "u_reveal": peel.reveal_color})
 
 
-def _fullscreen(r: Renderer, program: moderngl.Program,
+def _fullscreen(r: Any, program: moderngl.Program,
                 textures: dict[str, moderngl.Texture]) -> None:
     """One full-screen triangle of ``program`` with ``textures`` bound to its samplers."""
     import moderngl
@@ -151,7 +150,7 @@ def _fullscreen(r: Renderer, program: moderngl.Program,
     r.fullscreen_vao(program).render(moderngl.TRIANGLES, vertices=3)
 
 
-def _peel(r: Renderer, scene: Scene, mesh: Mesh, uploaded: GpuMesh, peel: PeelTargets) -> None:
+def _peel(r: Any, scene: Scene, mesh: Mesh, uploaded: GpuMesh, peel: PeelTargets) -> None:
     import moderngl
 
     ctx = r.ctx
@@ -191,7 +190,7 @@ def _peel(r: Renderer, scene: Scene, mesh: Mesh, uploaded: GpuMesh, peel: PeelTa
         peeled = depth
 
 
-def _weighted(r: Renderer, scene: Scene, mesh: Mesh, uploaded: GpuMesh,
+def _weighted(r: Any, scene: Scene, mesh: Mesh, uploaded: GpuMesh,
               peel: PeelTargets) -> None:
     """The weighted sum (blended ONE, ONE) and the revealage (ZERO, ONE_MINUS_SRC_COLOR),
     each a pass over the blended surfaces, tested against the opaque layer's depth."""

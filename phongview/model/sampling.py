@@ -56,3 +56,41 @@ def passes_offsets(count: int, msaa: int) -> np.ndarray:
         return offsets
     shrink = math.ceil(math.sqrt(msaa))
     return np.asarray(0.5 + (offsets - 0.5) / shrink)
+
+
+class SampleMean:
+    """The running mean of 8-bit passes in linear light: each pass decoded (``srgb``, or
+    linear already), weighted by its coverage (a transparent background's alpha), and the
+    mean encoded again. ``render.samples`` and the viewer's refinement average this way."""
+
+    def __init__(self, srgb: bool) -> None:
+        from phongview.model.color import srgb_to_linear
+
+        self.srgb = srgb
+        self.decode = srgb_to_linear(np.arange(256) / 255.0) if srgb else np.arange(256) / 255.0
+        self.total: np.ndarray | None = None
+        self.alpha: np.ndarray | None = None
+        self.count = 0
+
+    def add(self, image: np.ndarray) -> None:
+        """One pass: (H, W, 4) uint8."""
+        a = image[..., 3] / 255.0
+        linear = self.decode[image[..., :3]] * a[..., None]
+        if self.total is None or self.alpha is None:
+            self.total, self.alpha = linear, a
+        else:
+            self.total += linear
+            self.alpha += a
+        self.count += 1
+
+    def image(self) -> np.ndarray:
+        """The mean so far, (H, W, 4) uint8 (straight colour, the mean coverage in alpha)."""
+        from phongview.model.color import linear_to_srgb
+
+        assert self.total is not None and self.alpha is not None and self.count
+        rgb = self.total / np.where(self.alpha > 0, self.alpha, 1.0)[..., None]
+        encoded = linear_to_srgb(np.clip(rgb, 0.0, 1.0)) if self.srgb else np.clip(rgb, 0, 1)
+        out = np.empty((*rgb.shape[:2], 4), dtype=np.uint8)
+        out[..., :3] = np.round(encoded * 255.0)
+        out[..., 3] = np.round(self.alpha / self.count * 255.0)
+        return out

@@ -44,6 +44,7 @@ class SceneOptions:
     samples: int | None = None  # jittered passes a pixel (model.sampling)
     transparency: str | None = None  # exact | fast
     max_layers: int | None = None
+    opacity: float | None = None  # the material's, over the file's (and a preset's)
     # The aids (``scene.data.Aids``), over the file's [aids]:
     edges: str | None = None
     edge_width: float | None = None
@@ -85,6 +86,9 @@ class SceneOptions:
         if self.material:
             scene = dataclasses.replace(scene, material=material_preset(self.material,
                                                                         "--material"))
+        if self.opacity is not None:
+            scene = dataclasses.replace(scene, material=dataclasses.replace(
+                scene.material, opacity=self.opacity))
         if aids := {k: getattr(self, k) for k in AIDS_KEYS
                     if getattr(self, k, None) is not None}:
             scene = dataclasses.replace(scene, aids=dataclasses.replace(scene.aids, **aids))

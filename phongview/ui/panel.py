@@ -120,6 +120,11 @@ def _material(scene: Scene, state: PanelState) -> Scene:
     _remember(state, "shininess")
     if changed:
         changes["shininess"] = max(f32(alpha), 0.0)
+    opacity = shown.opacity if shown.opacity is not None else 1.0
+    changed, opacity = imgui.slider_float("opacity", opacity, 0.0, 1.0, "%.2f")
+    _remember(state, "opacity")
+    if changed:  # below 1: composited over what is behind (gl.transparency)
+        changes["opacity"] = min(max(f32(opacity), 0.0), 1.0)
     if changes:
         scene = dataclasses.replace(scene, material=dataclasses.replace(scene.material, **changes))
     if scene.material != Material() and imgui.small_button("reset to the file's material"):

@@ -26,6 +26,7 @@ from phongview.geometry.mesh import Mesh
 from phongview.geometry.simplify import SimplifiedCopy
 from phongview.gl.renderer import Renderer
 from phongview.model.levels import FACE_BUDGET, FULL, Level, LevelChooser
+from phongview.model.sampling import SampleMean, passes_offsets
 from phongview.scene.data import Scene
 from phongview.scene.terms import term_scene
 
@@ -36,6 +37,9 @@ __all__ = ["ERROR_SCALE", "ERROR_SIDE", "SETTLE_S", "View3D"]
 #: The camera counts as still once it has not moved for this long (s): a wheel's steps and
 #: a drag's pauses between events are motion, a held button over a still pointer is not.
 SETTLE_S = 0.15
+#: A still frame is refined by this many jittered passes, one a frame (render.samples where
+#: the scene sets it): the full frame, then ever closer to the anti-aliased image.
+REFINE_SAMPLES = 16
 
 
 @dataclass(frozen=True)
@@ -65,6 +69,8 @@ class View3D:
     def __init__(self, renderer: Renderer, frame_log: Path | None = None,
                  face_budget: int = FACE_BUDGET) -> None:
         self.renderer = renderer
+        #: the still frame's refinement: jittered passes averaged, one a frame
+        self.refining: SampleMean | None = None
         self.face_budget = face_budget
         self.chooser = LevelChooser()
         self.kept: Kept | None = None
@@ -80,17 +86,32 @@ class View3D:
 
     # -- motion -----------------------------------------------------------------------------
     def moved(self) -> None:
-        """The camera moved by input (a drag, the wheel)."""
+        """The camera moved by input (a drag, the wheel): a refinement stops."""
         self.moved_at = time.monotonic()
+        self.refining = None
 
     def moving(self, now: float) -> bool:
         return now - self.moved_at < SETTLE_S
 
     def settles_in(self) -> float | None:
-        """Seconds until the full frame is due, where a cheaper one is shown; else None."""
-        if self.kept is None or self.kept.shown.level.full:
+        """Seconds until the next frame is due without input: the full frame where a cheaper
+        one is shown, or at once while the still frame is being refined; else None."""
+        if self.kept is None:
             return None
+        if self.kept.shown.level.full:
+            return 0.0 if self._refines(self.kept.shown.scene, self.kept.split) else None
         return max(0.0, self.moved_at + SETTLE_S - time.monotonic())
+
+    @staticmethod
+    def passes(scene: Scene) -> int:
+        """How many jittered passes refine a still frame: ``render.samples``, or
+        ``REFINE_SAMPLES`` where the scene asks for one."""
+        return scene.render.samples if scene.render.samples > 1 else REFINE_SAMPLES
+
+    def _refines(self, scene: Scene, split: str | None) -> bool:
+        """Whether the still frame takes another refining pass."""
+        done = self.refining.count if self.refining is not None else 0
+        return split is None and done < self.passes(scene)
 
     # -- drawing ----------------------------------------------------------------------------
     def level(self, now: float) -> Level:
@@ -113,7 +134,10 @@ class View3D:
             kept.draws == self.renderer.draws)
         drawn: dict[str, Any] = {"view": not fresh}
         timing: dict[str, float] = {}
-        if not fresh:
+        if fresh and level.full and self._refines(scene, split):
+            drawn.update(self._refine(scene, mesh, level), view=True)
+        elif not fresh:
+            self.refining = None
             target, facts = self._draw_scene(scene, mesh, level, timing)
             targets: tuple[Any, ...] = (target,)
             if split == ERROR_SIDE and level.full:  # while moving: no error image
@@ -124,9 +148,36 @@ class View3D:
                 targets += (self._draw_scene(other, mesh, level, {}, slot=1)[0],)
             drawn.update(facts)
             self.kept = Kept(wanted, targets, self.renderer.draws, split)
-        drawn.update(timing, full=level.full, level=level.describe(self._faces(level, mesh)),
+        described = level.describe(self._faces(level, mesh))
+        if self.refining is not None and level.full:
+            described += f", refining {self.refining.count}/{self.passes(scene)}"
+        drawn.update(timing, full=level.full, level=described,
                      view_ms=(time.perf_counter() - start) * 1000)
         return drawn
+
+    def _refine(self, scene: Scene, mesh: Mesh, level: Level) -> dict[str, Any]:
+        """One more jittered pass of the still frame, averaged into the kept frame's image
+        (``model.sampling``: after N passes it is ``phongview render --samples N``'s)."""
+        from phongview.gl.uniforms import read_back
+
+        assert self.kept is not None
+        count = self.passes(scene)
+        msaa = self.renderer.supported_samples(scene.render.msaa)
+        if self.refining is None:
+            self.refining = SampleMean(term_scene(scene).render.color_space == "srgb")
+        offset = passes_offsets(count, msaa)[self.refining.count]
+        self.renderer.jitter = (float(offset[0]), float(offset[1]))
+        try:
+            scratch, _ = self._draw_scene(scene, mesh, level, {}, slot=2)
+            self.renderer.finish()
+            self.refining.add(read_back(scratch))
+        finally:
+            self.renderer.jitter = None
+        target = self.kept.targets[0]
+        assert target.image is not None
+        target.image.write(np.ascontiguousarray(self.refining.image()[::-1]).tobytes())
+        self.kept = dataclasses.replace(self.kept, draws=self.renderer.draws)
+        return {"refined": self.refining.count}
 
     def present(self, viewport: tuple[int, int, int, int], divider: float = 0.5) -> None:
         """Draw the kept frame into ``viewport`` of the bound framebuffer (GL pixels: x, y,
