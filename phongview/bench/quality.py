@@ -19,7 +19,8 @@ from phongview.geometry.mesh import Mesh
 from phongview.model.reference import render_reference, render_reference_samples
 from phongview.scene.data import Camera, Material, RenderSettings, Scene
 
-#: The anti-aliasing table's configurations: (MSAA, samples).
+#: The anti-aliasing table's configurations: (MSAA, samples). (llvmpipe makes 4 samples of
+#: 2, and has no more than 4: its 2x and 8x rows are 4x's.)
 AA_CONFIGS = ((0, 1), (2, 1), (4, 1), (8, 1), (0, 4), (0, 16), (0, 64), (4, 16), (4, 64))
 REFERENCE_SAMPLES = 256
 
@@ -69,9 +70,9 @@ def antialiasing(bench: Any) -> None:
             within = float((np.abs(image[..., :3].astype(int) - ref[..., :3].astype(int))
                             .max(-1) <= 2).mean() * 100)
             flip = flip_mean(ref, image)
-            note = (f"AA, {name}: msaa {msaa}, samples {samples}; silhouette against the "
-                    f"{REFERENCE_SAMPLES}-sample reference; {within:.2f}% of pixels within 2"
-                    + (f"; FLIP mean {flip:.4f}" if flip is not None else ""))
+            note = (f"{name}: msaa {bench.r.supported_samples(msaa)}, samples {samples}; "
+                    f"{within:.2f}% within 2" + (f"; FLIP {flip:.4f}" if flip is not None
+                                                   else "; FLIP: pip install flip-evaluator"))
             bench.records.append(Record(
                 "aa", "phong", msaa, mesh.triangle_count, *size, len(scene.lights),
                 float(np.median(ms)), float(min(ms)), float(max(ms)),

@@ -340,8 +340,8 @@ def curve_shapes(records: list[Record]) -> list[str]:
 LEGEND = """\
 ms: frame time (draw and read-back), median (min-max) of the frames measured
 err: 8-bit levels off the float64 ray-cast exact sphere: max, mean, 99.9th percentile (aa:
-  at the silhouette, against the reference's 256-sample image; transparency: against the
-  reference, at 200x150)
+  at the silhouette, against the reference's 256-sample image, "within 2" over all pixels,
+  FLIP the mean over the image; transparency: against the reference, at 200x150)
 x floor: frame time / the flat-colour floor (the same triangles in the same order, culled as
   the Phong frame is, one colour, same target and read-back); on the row it describes"""
 
