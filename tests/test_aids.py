@@ -424,3 +424,16 @@ def test_the_aids_flags(needs_gl, tmp_path):
                            "--grid", "--axes", "--clip", "x", "--size", "160x120", "-o",
                            str(out)], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and out.is_file(), proc.stderr
+
+
+def test_a_probe_names_the_nearest_vertex_as_a_pick_does(needs_gl):
+    from phongview.model.pick import pick_at
+    from phongview.model.probe import probe_reference
+
+    s = scene("srgb", size=(160, 120))
+    depth, _ = needs_gl.render_aovs(s, SPHERE)
+    found = pick_at(s, SPHERE, 80, 60, float(depth[60, 80]))
+    probed = probe_reference(s, SPHERE, 80, 60)
+    assert found is not None and probed.vertex == found.vertex
+    assert probed.triangle == found.triangle
+    assert "nearest vertex" in probed.lines()[1]

@@ -244,3 +244,20 @@ def test_bad_transparency_settings_get_one_line(settings, said):
     with pytest.raises(phongview.SceneError, match=said) as info:
         phongview.Scene().with_settings(**settings)
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize(("flags", "said"), [
+    (["--opacity", "1.5"], "opacity from 0 to 1"),
+    (["--samples", "0"], "number of samples"),
+    (["--samples", "2000"], "1 to 1,024"),
+    (["--max-layers", "0"], "number of layers"),
+])
+def test_bad_flags_get_one_line(flags, said, tmp_path):
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "phongview", "render", *flags, "-o",
+                           str(tmp_path / "x.png")], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and said in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "x.png").exists()

@@ -14,7 +14,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from phongview.geometry.mesh import Mesh
+from phongview.geometry.mesh import Mesh, Surface
 from phongview.model.aids import clip_plane
 from phongview.model.framing import scene_camera
 from phongview.model.transforms import clip_from_world
@@ -126,16 +126,22 @@ def pick_at(scene: Scene, mesh: Mesh, x: int, y: int, depth: float) -> Pick | No
     return None
 
 
+def nearest_corner(surface: Surface, local: int, point: np.ndarray) -> tuple[int, float]:
+    """(index in the surface, distance) of triangle ``local``'s corner nearest ``point``:
+    what a pick and a probe both report."""
+    corners = surface.indices[local]
+    gaps = np.linalg.norm(surface.positions[corners] - np.asarray(point), axis=1)
+    nearest = int(np.argmin(gaps))
+    return int(corners[nearest]), float(gaps[nearest])
+
+
 def _pick(mesh: Mesh, pixel: tuple[int, int], triangle: int, point: np.ndarray,
           starts: np.ndarray, on_cap: bool) -> Pick:
     surface = int(np.searchsorted(starts, triangle, side="right") - 1)  # the one that has it
     s = mesh.surfaces[surface]
-    corners = s.indices[triangle - starts[surface]]
-    gaps = np.linalg.norm(s.positions[corners] - point, axis=1)
-    nearest = int(np.argmin(gaps))
-    vertex = s.positions[corners[nearest]]
-    return Pick(pixel, _v(point), triangle, surface, int(corners[nearest]), _v(vertex),
-                float(gaps[nearest]), on_cap)
+    vertex, gap = nearest_corner(s, int(triangle - starts[surface]), point)
+    return Pick(pixel, _v(point), triangle, surface, vertex, _v(s.positions[vertex]), gap,
+                on_cap)
 
 
 def _v(a: np.ndarray) -> Vec:

@@ -21,6 +21,7 @@ from phongview.geometry.mesh import Mesh
 from phongview.model.aids import clip_plane
 from phongview.model.framing import scene_camera
 from phongview.model.lobes import blinn_exponent
+from phongview.model.pick import nearest_corner
 from phongview.model.reference import (
     _clip_corners,
     _light_dirs,
@@ -76,6 +77,8 @@ class Probe:
     shininess: float  # the exponent the lobe used
     #: the GL image's pixel there, read back (``phongview.probe``; None from the reference)
     gl: tuple[int, int, int] | None = None
+    vertex: int = -1  # the triangle's corner nearest the point, its index in its surface
+    vertex_distance: float = 0.0
 
     def lines(self) -> list[str]:
         """The probe as a person reads it: a line a quantity, each light's indented."""
@@ -84,7 +87,8 @@ class Probe:
 
         out = [f"pixel {self.pixel[0]},{self.pixel[1]}: point {v(self.point)}",
                f"triangle {self.triangle} (surface {self.surface}), barycentric "
-               f"{v(self.barycentric)}",
+               f"{v(self.barycentric)}, nearest vertex {self.vertex} "
+               f"({self.vertex_distance:.6g} away)",
                f"N {v(self.N)}  V {v(self.V)}  exponent {self.shininess:.6g}",
                f"ambient k_a i_a {v(self.ambient)}"]
         for light in self.lights:
@@ -181,9 +185,11 @@ def probe_reference(scene: Scene, mesh: Mesh, x: int, y: int) -> Probe:
     ambient = np.asarray(material.ambient) * np.asarray(scene.ambient.color) * albedo
     clamped = np.clip(total, 0.0, 1.0)
     encoded = encode(clamped[None, None], scene.render.color_space)[0, 0]
+    vertex, gap = nearest_corner(surface, local, P)  # as a pick reports it
     return Probe((x, y), _v(P), tri, index, _v(alpha), _v(N), _v(V), lights, _v(ambient),
                  _v(total), _v(clamped), (int(encoded[0]), int(encoded[1]), int(encoded[2])),
-                 _exponent(scene, material.shininess or 0.0))
+                 _exponent(scene, material.shininess or 0.0), vertex=vertex,
+                 vertex_distance=gap)
 
 
 def _v(a: np.ndarray) -> Vec:
