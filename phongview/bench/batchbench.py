@@ -327,6 +327,8 @@ def run_batch_bench(renders: int = 2000, runs: int = 3,
     if pyrender_python:
         lines.append(f"  in process / pyrender's loop: "
                      f"{_ratio(rates[IN_PROCESS], rates[PYRENDER])}")
+        lines.append(f"  batch (2 workers, whole command, every file) / pyrender's loop: "
+                     f"{_ratio(rates[TWO], rates[PYRENDER])}")
     early, late = _rss_drift(renders)
     lines.append(f"  one Renderer, {renders} renders of changing meshes: RSS {early:.0f} MiB "
                  f"after {renders // 10}, {late:.0f} MiB after {renders} ({late - early:+.0f})")
