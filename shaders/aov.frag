@@ -20,7 +20,7 @@
 #ifndef POINT_NORMALS
 #define POINT_NORMALS 0
 #endif
-#if POINTS && !POINT_NORMALS
+#if POINTS
 uniform mat3 u_world_from_view;
 #endif
 #if POINTS && POINT_NORMALS
@@ -37,20 +37,21 @@ uniform vec4 u_clip_plane;  // as phong.frag's: the side cut away is no surface
 out vec4 f_aov;
 
 void main() {
+#if CLIP_PLANE
+    if (dot(u_clip_plane, vec4(v_position, 1.0)) < 0.0) discard;  // (points included)
+#endif
 #if POINTS
     vec2 q = vec2(2.0 * gl_PointCoord.x - 1.0, 1.0 - 2.0 * gl_PointCoord.y);
     if (dot(q, q) > 1.0) discard;
+    vec3 n = normalize(u_world_from_view * vec3(q, sqrt(max(1.0 - dot(q, q), 0.0))));
 #if POINT_NORMALS
-    vec3 n = normalize(v_normal);
-    f_aov = vec4(dot(n, u_eye - v_position) < 0.0 ? -n : n, v_depth);
-#else
-    f_aov = vec4(normalize(u_world_from_view * vec3(q, sqrt(max(1.0 - dot(q, q), 0.0)))),
-                 v_depth);
+    if (dot(v_normal, v_normal) > 1e-12) {  // as phong.frag: the sphere's where none given
+        n = normalize(v_normal);
+        if (dot(n, u_eye - v_position) < 0.0) n = -n;
+    }
 #endif
+    f_aov = vec4(n, v_depth);
     return;
-#endif
-#if CLIP_PLANE
-    if (dot(u_clip_plane, vec4(v_position, 1.0)) < 0.0) discard;
 #endif
 #if FLAT
     vec3 N = normalize(cross(dFdx(v_position), dFdy(v_position)));

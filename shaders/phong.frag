@@ -133,7 +133,7 @@ uniform sampler2D u_opaque_depth;  // the opaque layer's depth: nothing behind i
 uniform sampler2D u_peeled_depth;
 layout(location = 1) out vec4 f_peeled;
 #endif
-#if POINTS && !POINT_NORMALS
+#if POINTS
 uniform mat3 u_world_from_view;  // the camera's right, up and back, in render space
 #endif
 #if CLIP_PLANE
@@ -159,13 +159,16 @@ vec2 point_disc() {
 #endif
 
 vec3 surface_normal() {
-#if POINTS && !POINT_NORMALS
+#if POINTS
     vec2 q = point_disc();
-    return normalize(u_world_from_view * vec3(q, sqrt(max(1.0 - dot(q, q), 0.0))));
-#elif POINTS
-    point_disc();
-    vec3 n = normalize(v_normal);
-    return dot(n, u_eye - v_position) < 0.0 ? -n : n;  // lit on the side that is seen
+    vec3 sphere = normalize(u_world_from_view * vec3(q, sqrt(max(1.0 - dot(q, q), 0.0))));
+#if POINT_NORMALS
+    if (dot(v_normal, v_normal) > 1e-12) {  // a point the file gave no normal: the sphere's
+        vec3 n = normalize(v_normal);
+        return dot(n, u_eye - v_position) < 0.0 ? -n : n;  // lit on the side that is seen
+    }
+#endif
+    return sphere;
 #endif
 #if SHADING_FLAT
     // Faces the viewer; flipped on back faces so that it is the winding's normal.
@@ -287,15 +290,15 @@ void main() {
 #if TRANSPARENCY_PASS == 1
     if (gl_FragCoord.z <= texelFetch(u_peeled_depth, texel, 0).r) discard;
 #endif
-#if CLIP_PLANE
+#if CLIP_PLANE && !ALPHA_BLEND
     // The cut-away side was clipped in phong.vert (gl_ClipDistance): a back face here is
-    // the cut's inside.
+    // the cut's inside. (A blended surface's back faces are layers as they are.)
     vec3 color = gl_FrontFacing ? shaded() : cap_shaded();
 #else
     vec3 color = shaded();
 #endif
 #if EDGES
-#if CLIP_PLANE
+#if CLIP_PLANE && !ALPHA_BLEND
     if (gl_FrontFacing)
 #endif
     color = mix(color, u_edge_color, clamp(0.5 * u_edge_width + 0.5 - edge_distance(), 0.0, 1.0));

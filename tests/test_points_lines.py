@@ -151,3 +151,57 @@ def test_batch_renders_a_point_cloud_with_its_depth(needs_gl, tmp_path):
     assert proc.returncode == 0, proc.stderr
     depth = np.load(next(out.rglob("*depth*.npy")))
     assert np.isfinite(depth).mean() > 0.2
+
+
+def test_a_section_cuts_points_lines_and_their_depth(needs_gl, tmp_path):
+    import trimesh
+
+    cloud = trimesh.PointCloud(trimesh.creation.icosphere(3).vertices)
+    whole = phongview.as_scene(phongview.InMemoryMesh(cloud), width=120, height=90, msaa=0,
+                               view="front")
+    cut = whole.with_settings(clip="x")  # the +X half cut away
+    mesh = needs_gl.meshes.get(whole.mesh)
+    depth_whole, _ = needs_gl.render_aovs(whole, mesh)
+    depth_cut, _ = needs_gl.render_aovs(cut, mesh)
+    assert np.isfinite(depth_whole[:, 70:]).sum() > 200
+    assert np.isfinite(depth_cut[:, 75:]).sum() == 0  # the right half: gone in the mask too
+    obj = tmp_path / "bar.obj"
+    obj.write_text("v -1 0 0\nv 1 0 0\nl 1 2\n")
+    lines = phongview.as_scene(obj, width=120, height=90, msaa=0, view="front",
+                               background=(0, 0, 0), line_width=3)
+    drawn = np.asarray(phongview.render(lines))[..., :3].max(axis=-1) > 0
+    clipped = np.asarray(phongview.render(lines.with_settings(clip="x")))[..., :3].max(-1) > 0
+    assert drawn[:, 80:].any() and not clipped[:, 70:].any() and clipped[:, :50].any()
+
+
+def test_a_pick_on_a_point_in_front_of_a_triangle_is_no_triangle_behind(needs_gl):
+    import trimesh
+
+    from phongview.model.pick import pick_at
+
+    quad = trimesh.Trimesh([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], [[0, 1, 2],
+                                                                               [0, 2, 3]])
+    points = trimesh.PointCloud([[0.0, 0.0, 0.5], [0.5, 0.5, 0.5]])
+    scene = phongview.as_scene(trimesh.Scene([quad, points]), width=120, height=90, msaa=0,
+                               view="front", point_size=20)
+    mesh = needs_gl.meshes.get(scene.mesh)
+    depth, _ = needs_gl.render_aovs(scene, mesh)
+    y, x = np.unravel_index(np.argmin(np.where(np.isfinite(depth), depth, np.inf)),
+                            depth.shape)
+    assert pick_at(scene, mesh, int(x), int(y), float(depth[y, x])) is None  # a point there
+    assert pick_at(scene, mesh, 5, 5, float(depth[5, 5])) is not None or not np.isfinite(
+        depth[5, 5])
+
+
+def test_the_widget_saves_a_point_cloud_as_one(needs_gl, tmp_path):
+    import trimesh
+
+    from phongview.io.loading import load_mesh
+
+    view = phongview.show(trimesh.PointCloud(trimesh.creation.icosphere(2).vertices))
+    try:
+        view.save(tmp_path / "cloud.toml")
+    finally:
+        view.close()
+    saved = phongview.load_scene(tmp_path / "cloud.toml")
+    assert load_mesh(saved.mesh).described() == "162 points (a point cloud)"

@@ -261,3 +261,18 @@ def test_bad_flags_get_one_line(flags, said, tmp_path):
     assert proc.returncode == 2 and said in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "x.png").exists()
+
+
+def test_widths_in_pixels_hold_on_the_supersampled_path(gl):
+    """With MSAA, transparency draws at twice the size: an edge is still its width in
+    pixels of the image."""
+    cube = shapes.icosphere(1, material=phongview.Material(opacity=1.0))
+    glass = shapes.icosphere(1, material=phongview.Material(opacity=0.999))
+    scene = dataclasses.replace(_scene(msaa=4), aids=phongview.Aids(
+        edges="all", edge_width=3.0, edge_color=(1.0, 0.0, 0.0)))
+    opaque, blended_ = gl.render(scene, cube), gl.render(scene, glass)
+
+    def red(image):
+        return ((image[..., 0].astype(int) - image[..., 1]) > 120).sum()
+
+    assert red(opaque) > 200 and 0.7 < red(blended_) / red(opaque) < 1.4

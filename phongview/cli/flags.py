@@ -336,7 +336,7 @@ FLAGS: dict[str, Flag] = {
         "type": clip_plane, "metavar": "PLANE",
         "help": "a section: keep the side N.P + D >= 0 of the plane NX,NY,NZ,D; or x, y or z: "
                 "cut away the model's + half across that axis (-x, -y, -z: the - half); the "
-                "inside shows flat in the cap colour"}),
+                "cut is capped in the cap colour"}),
     "point_size": Flag(("--point-size",), {
         "type": positive_pixels("point size", POINT_SIZE_MAX), "metavar": "PX",
         "help": "a point cloud's points this many pixels across (default: spheres sized by "

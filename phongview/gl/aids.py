@@ -56,7 +56,8 @@ def corner_texture(ctx: moderngl.Context, surface: Surface, gpu_surface: GpuSurf
 POINT_MIN_PIXELS = 3.0
 
 
-def point_uniforms(scene: Scene, surface: Surface, camera: Any, height: int) -> dict[str, Any]:
+def point_uniforms(scene: Scene, surface: Surface, camera: Any, height: int,
+                   pixel_scale: int = 1) -> dict[str, Any]:
     """u_point_size (a fixed diameter in pixels, the sphere's at w = 1) and the camera's
     basis for the spheres' normals."""
     import math
@@ -64,10 +65,11 @@ def point_uniforms(scene: Scene, surface: Surface, camera: Any, height: int) -> 
     from phongview.model.transforms import view_from_world
 
     if scene.render.point_size > 0:
-        size = (float(scene.render.point_size), 0.0, float(scene.render.point_size))
+        fixed = float(scene.render.point_size) * pixel_scale
+        size = (fixed, 0.0, fixed)
     else:
         size = (0.0, surface.point_radius * height / math.tan(math.radians(camera.fov_y) / 2.0),
-                POINT_MIN_PIXELS)
+                POINT_MIN_PIXELS * pixel_scale)
     rotation = np.ascontiguousarray(view_from_world(camera)[:3, :3], dtype=np.float32)
     return {"u_point_size": size, "u_world_from_view": rotation.tobytes()}  # (GLSL: R^T)
 
@@ -95,9 +97,9 @@ def line_quads(ctx: moderngl.Context, surface: Surface, gpu_surface: GpuSurface,
     return buffer
 
 
-def edge_uniforms(scene: Scene, size: tuple[int, int]) -> dict[str, Any]:
+def edge_uniforms(scene: Scene, size: tuple[int, int], pixel_scale: int = 1) -> dict[str, Any]:
     return {"u_target_size": (float(size[0]), float(size[1])),
-            "u_edge_width": scene.aids.edge_width,
+            "u_edge_width": scene.aids.edge_width * pixel_scale,
             "u_edge_color": tuple(float(c) for c in np.clip(scene.aids.edge_color, 0, 1))}
 
 

@@ -111,6 +111,10 @@ class Renderer:
         self.jitter: tuple[float, float] | None = None
         #: The layers the last transparent frame's depth peeling drew (bench, tests).
         self.layers_peeled = 0
+        self._query: moderngl.Query | None = None
+        #: Pixels of the target a pixel of the image is (the transparent path supersamples
+        #: for MSAA): widths given in pixels are scaled by it.
+        self.pixel_scale = 1
         with self.ctx:  # current only while in use (see context._leave)
             self._light_buffer = self.ctx.buffer(reserve=LIGHT_BYTES)
             # moderngl rebinds its "current" framebuffer after creating one: keep a live one
@@ -298,8 +302,12 @@ class Renderer:
             scene = as_scene(scene, **settings)
         scene = term_scene(scene)
         with self.ctx:
+            drawn = self._mesh_for(scene, mesh)
+            # One draw only where every draw writes both targets: the Phong program's
+            # triangles and points (the grid, the axes and line sets write colour alone).
             if (self.supported_samples(scene.render.msaa) > 1 or scene.render.shading == "flat"
-                or scene.render.samples > 1 or blended(scene, self._mesh_for(scene, mesh))):
+                    or scene.render.samples > 1 or blended(scene, drawn) or scene.aids.grid
+                    or scene.aids.axes or any(s.kind == "lines" for s in drawn.surfaces)):
                 return (self._render(scene, mesh), *self._aovs(scene, mesh))
             w, h = scene.render.width, scene.render.height
             key = (w, h, 1, "aov")
@@ -578,6 +586,13 @@ class Renderer:
             self._targets[key] = create_peel_targets(self.ctx, size)  # type: ignore[assignment]
         return self._targets[key]  # type: ignore[return-value]
 
+    def samples_query(self) -> moderngl.Query:
+        """The renderer's one samples-passed query (moderngl's queries cannot be released:
+        one made a size or a frame would leak)."""
+        if self._query is None:
+            self._query = self.ctx.query(samples=True)
+        return self._query
+
     def composite_program(self, defines: dict[str, int]) -> moderngl.Program:
         return self._program_for("composite", defines)
 
@@ -633,8 +648,7 @@ class Renderer:
         ctx = self.ctx
         material = scene.material.over(surface.material)
         if surface.kind == "lines":
-            ctx.disable_direct(GL_CLIP_DISTANCE0)  # its program writes no clip distance
-            self._draw_line_set(scene, surface, gpu_surface, uploaded, material,
+            self._draw_line_set(scene, mesh, surface, gpu_surface, uploaded, material,
                                 clip_from_render, output_srgb)
             return
         variant, lights = self._variant(scene, surface, material, output_srgb, clamp)
@@ -660,24 +674,35 @@ class Renderer:
         if variant.edges:
             corner_texture(ctx, surface, gpu_surface, uploaded, edge_mode(scene)).use(1)
             uniform(program, "u_corners").value = 1
-            write_uniforms(program, edge_uniforms(scene, (ctx.viewport[2], ctx.viewport[3])))
+            write_uniforms(program, edge_uniforms(scene, (ctx.viewport[2], ctx.viewport[3]),
+                                                  self.pixel_scale))
         if variant.clip_plane:
             write_uniforms(program, clip_uniforms(scene, mesh, uploaded))
             ctx.enable_direct(GL_CLIP_DISTANCE0)
         if variant.points:
-            write_uniforms(program, point_uniforms(scene, surface, camera, ctx.viewport[3]))
+            write_uniforms(program, point_uniforms(scene, surface, camera, ctx.viewport[3],
+                                                   self.pixel_scale))
             ctx.enable(moderngl.PROGRAM_POINT_SIZE)
             gpu_surface.vao(ctx, program).render(moderngl.POINTS)
             return
         self._draw_triangles(gpu_surface.vao(ctx, program), gpu_surface.triangles, program)
 
-    def _draw_line_set(self, scene: Scene, surface: Surface, gpu_surface: gpu.GpuSurface,
-                       uploaded: gpu.GpuMesh, material: Material, clip_from_render: np.ndarray,
-                       output_srgb: bool) -> None:
-        """A line set: its segments as quads ``render.line_width`` pixels wide, unlit."""
+    def _draw_line_set(self, scene: Scene, mesh: Mesh, surface: Surface,
+                       gpu_surface: gpu.GpuSurface, uploaded: gpu.GpuMesh, material: Material,
+                       clip_from_render: np.ndarray, output_srgb: bool) -> None:
+        """A line set: its segments as quads ``render.line_width`` pixels wide, unlit, cut
+        by a section as the surfaces are."""
         import moderngl
 
-        program = self._program_for("lines", {"OUTPUT_SRGB": int(output_srgb)})
+        clipped = scene.aids.clip is not None
+        program = self._program_for("lines", {"OUTPUT_SRGB": int(output_srgb),
+                                              "CLIP_PLANE": int(clipped)})
+        if clipped:
+            write_uniforms(program, {"u_clip_plane": clip_uniforms(scene, mesh, uploaded)[
+                "u_clip_plane"]})
+            self.ctx.enable_direct(GL_CLIP_DISTANCE0)
+        else:
+            self.ctx.disable_direct(GL_CLIP_DISTANCE0)
         buffer = line_quads(self.ctx, surface, gpu_surface, uploaded)
         key = ("lines", program.glo)
         if key not in gpu_surface.aids:
@@ -686,7 +711,8 @@ class Renderer:
         write_uniforms(program, {
             "u_clip_from_world": clip_from_render.T.astype(np.float32).tobytes(),
             "u_target_size": (float(self.ctx.viewport[2]), float(self.ctx.viewport[3])),
-            "u_line_width": scene.render.line_width, "u_diffuse": material.diffuse})
+            "u_line_width": scene.render.line_width * self.pixel_scale,
+            "u_diffuse": material.diffuse})
         self.ctx.disable(moderngl.CULL_FACE)
         gpu_surface.aids[key].render(moderngl.TRIANGLES)
 

@@ -61,7 +61,6 @@ class PeelTargets:
     reveal: moderngl.Framebuffer
     reveal_color: moderngl.Texture
     zero_depth: moderngl.Texture
-    query: moderngl.Query  # samples drawn: a layer with none is past the last
     owned: list[Any] = field(default_factory=list)
 
     def release(self) -> None:
@@ -100,7 +99,7 @@ def create_peel_targets(ctx: moderngl.Context, size: tuple[int, int]) -> PeelTar
     zero_fbo.clear(0.0, 0.0, 0.0, 0.0)  # the "last layer peeled" before the first: nothing
     return PeelTargets(fbo(opaque_color, depth_attachment=opaque_depth), opaque_color,
                        opaque_depth, layers, fbo(accum_color), accum_color, fbo(reveal_color),
-                       reveal_color, zero, ctx.query(samples=True), owned)
+                       reveal_color, zero, owned)
 
 
 def draw_transparent(r: Any, scene: Scene, mesh: Mesh, uploaded: GpuMesh,
@@ -113,6 +112,26 @@ def draw_transparent(r: Any, scene: Scene, mesh: Mesh, uploaded: GpuMesh,
     width, height = target.size
     size = (width * scale, height * scale)
     peel = r.peel_targets(size)
+    r.pixel_scale = scale  # widths in pixels of the image, drawn at SCALE x its size
+    try:
+        _layers(r, scene, mesh, uploaded, peel, size)
+    finally:
+        r.pixel_scale = 1
+    step = 2 if scene.render.transparency == "fast" else 1
+    program = r.composite_program({"STEP": step, "SCALE": scale,
+                                   "OUTPUT_SRGB": int(output_srgb),
+                                   "STRAIGHT_ALPHA": int(scene.render.transparent)})
+    target.output.use()
+    ctx.viewport = (0, 0, width, height)
+    ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+    _fullscreen(r, program, {"u_layer": peel.accum_color, "u_opaque": peel.opaque_color,
+                             "u_reveal": peel.reveal_color})
+
+
+def _layers(r: Any, scene: Scene, mesh: Mesh, uploaded: GpuMesh, peel: PeelTargets,
+            size: tuple[int, int]) -> None:
+    """The opaque layer, then the blended ones (peeled, or weighted)."""
+    ctx = r.ctx
     peel.opaque.use()
     ctx.viewport = (0, 0, *size)
     r_, g_, b_ = (min(max(float(c), 0.0), 1.0) for c in scene.render.background)
@@ -122,18 +141,8 @@ def draw_transparent(r: Any, scene: Scene, mesh: Mesh, uploaded: GpuMesh,
     r.draw_layer(scene, mesh, uploaded, "opaque")
     if scene.render.transparency == "fast":
         _weighted(r, scene, mesh, uploaded, peel)
-        step = 2
     else:
         _peel(r, scene, mesh, uploaded, peel)
-        step = 1
-    program = r.composite_program({"STEP": step, "SCALE": scale,
-                                   "OUTPUT_SRGB": int(output_srgb),
-                                   "STRAIGHT_ALPHA": int(scene.render.transparent)})
-    target.output.use()
-    ctx.viewport = (0, 0, width, height)
-    ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
-    _fullscreen(r, program, {"u_layer": peel.accum_color, "u_opaque": peel.opaque_color,
-                             "u_reveal": peel.reveal_color})
 
 
 def _fullscreen(r: Any, program: moderngl.Program,
@@ -167,10 +176,11 @@ def _peel(r: Any, scene: Scene, mesh: Mesh, uploaded: GpuMesh, peel: PeelTargets
         # depth is the far plane's (not 0, which would peel that pixel from the front again).
         written.clear(1.0, 1.0, 1.0, 1.0)
         fbo.use()
-        with peel.query:
+        query = r.samples_query()
+        with query:
             r.draw_layer(scene, mesh, uploaded, "blend", pass_number=1,
                          depths=(peel.opaque_depth, peeled))
-        drawn = peel.query.samples
+        drawn = query.samples
         if drawn == 0:
             r.layers_peeled = layer
             return

@@ -113,6 +113,8 @@ def pick_at(scene: Scene, mesh: Mesh, x: int, y: int, depth: float) -> Pick | No
         if plane is not None:
             points = eye + np.where(np.isfinite(t), t, 0.0)[:, None] * direction
             t = np.where(points @ plane[:3] + plane[3] >= 0, t, np.inf)
+        near_depth = np.abs(t - t_depth) <= tol  # (the pixel may show a point or a line,
+        t = np.where(near_depth, t, np.inf)      # with a triangle hidden behind it)
         if np.isfinite(t).any():
             k = int(np.argmin(np.where(np.isfinite(t), np.abs(t - t_depth), np.inf)))
             c = corners[candidates[k]]

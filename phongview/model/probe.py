@@ -164,7 +164,8 @@ def probe_reference(scene: Scene, mesh: Mesh, x: int, y: int) -> Probe:
     scene = with_world_lights(scene, camera)
     tri, alpha, front, clip, eye, (index, local) = _fragment(scene, mesh, x, y)
     if not front and scene.aids.clip is not None:
-        raise NoSurface(f"pixel {x},{y} shows the section's cap (flat, not lit)")
+        raise NoSurface(f"pixel {x},{y} shows the section's cap (the plane, matte in the cap "
+                        "colour)")
     surface = mesh.surfaces[index]
     material = scene.material.over(surface.material)
     lod = None

@@ -114,7 +114,9 @@ def variant_for(scene: Scene, surface: Surface, material: Material, lights: tupl
         directional_lights=directional,
         point_lights=point,
         ambient=_nonzero(material.ambient or (0, 0, 0)) and _nonzero(scene.ambient.color),
-        diffuse=_nonzero(kd) and any(_nonzero(li.diffuse) for li in lights),
+        # (a section's cap is lit with the diffuse sums whatever the surface's k_d)
+        diffuse=(_nonzero(kd) or scene.aids.clip is not None)
+        and any(_nonzero(li.diffuse) for li in lights),
         specular=_nonzero(ks) and any(_nonzero(li.specular) for li in lights),
         texture=surface.texture is not None and surface.uvs is not None,
         vertex_colors=surface.colors is not None,

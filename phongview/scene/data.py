@@ -469,7 +469,8 @@ class Aids:
     compiled in): the triangles' edges, a ground grid, an axis triad, and a section plane.
 
     ``edge_width`` is in pixels; colours are linear RGB. ``clip`` keeps the side of the plane
-    where N.P + D >= 0 and shows the cut's inside (back faces) flat in ``cap_color``."""
+    where N.P + D >= 0 and caps the cut: the plane, matte in ``cap_color`` and lit, where the
+    inside (back faces) shows."""
 
     edges: str = "off"
     edge_width: float = 1.0

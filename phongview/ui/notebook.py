@@ -465,9 +465,15 @@ class NotebookView:
 def _ply_bytes(mesh: Any) -> bytes:
     """A binary PLY of every surface of ``mesh`` together: float64 positions and normals,
     uchar sRGB colours where the surface has them."""
+    from phongview.errors import PhongviewError
     from phongview.model.color import linear_to_srgb
 
+    kinds_held = {s.kind for s in mesh.surfaces}
+    if "lines" in kinds_held or len(kinds_held) > 1:
+        raise PhongviewError("the widget saves an in-memory mesh as PLY: triangles or a "
+                             "point cloud, not line sets or a mix")
     surfaces = mesh.surfaces
+    points = kinds_held == {"points"}
     coloured = all(s.colors is not None for s in surfaces)
     fields = [("x", "<f8"), ("y", "<f8"), ("z", "<f8"), ("nx", "<f8"), ("ny", "<f8"),
               ("nz", "<f8")] + ([("red", "u1"), ("green", "u1"), ("blue", "u1")] if coloured
@@ -483,9 +489,10 @@ def _ply_bytes(mesh: Any) -> bytes:
             rgb = np.round(linear_to_srgb(s.colors) * 255).astype(np.uint8)
             for k, name in enumerate(("red", "green", "blue")):
                 vertices[name][start:end] = rgb[:, k]
-        faces.append(np.asarray(s.indices, dtype=np.int64) + offset)
+        if not points:  # a cloud is its vertices alone (no faces: read back as a cloud)
+            faces.append(np.asarray(s.indices, dtype=np.int64) + offset)
         offset, start = end, end
-    triangles = np.concatenate(faces)
+    triangles = np.concatenate(faces) if faces else np.zeros((0, 3), dtype=np.int64)
     records = np.zeros(len(triangles), dtype=[("n", "u1"), ("v", "<i4", 3)])
     records["n"], records["v"] = 3, triangles
     kinds = {"<f8": "double", "u1": "uchar"}
