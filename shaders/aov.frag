@@ -17,6 +17,27 @@
 #ifndef POINTS
 #define POINTS 0
 #endif
+// ALPHA_MASK: a cut-out's texels below the cutoff are no surface, as phong.frag cuts them.
+#ifndef ALPHA_MASK
+#define ALPHA_MASK 0
+#endif
+#ifndef TEXTURE_ALPHA
+#define TEXTURE_ALPHA 0
+#endif
+#ifndef VERTEX_ALPHA
+#define VERTEX_ALPHA 0
+#endif
+#if ALPHA_MASK
+uniform float u_opacity;
+uniform float u_alpha_cutoff;
+#endif
+#if ALPHA_MASK && TEXTURE_ALPHA
+uniform sampler2D u_diffuse_map;
+in vec2 v_uv;
+#endif
+#if ALPHA_MASK && VERTEX_ALPHA
+in float v_alpha;
+#endif
 #ifndef POINT_NORMALS
 #define POINT_NORMALS 0
 #endif
@@ -37,6 +58,16 @@ uniform vec4 u_clip_plane;  // as phong.frag's: the side cut away is no surface
 out vec4 f_aov;
 
 void main() {
+#if ALPHA_MASK
+    float a = u_opacity;
+#if TEXTURE_ALPHA
+    a *= texture(u_diffuse_map, v_uv).a;
+#endif
+#if VERTEX_ALPHA
+    a *= v_alpha;
+#endif
+    if (a < u_alpha_cutoff) discard;
+#endif
 #if CLIP_PLANE
     if (dot(u_clip_plane, vec4(v_position, 1.0)) < 0.0) discard;  // (points included)
 #endif

@@ -11,7 +11,24 @@
 #ifndef POINTS
 #define POINTS 0
 #endif
+#ifndef ALPHA_MASK
+#define ALPHA_MASK 0
+#endif
+#ifndef TEXTURE_ALPHA
+#define TEXTURE_ALPHA 0
+#endif
+#ifndef VERTEX_ALPHA
+#define VERTEX_ALPHA 0
+#endif
 uniform mat4 u_clip_from_world;
+#if ALPHA_MASK && TEXTURE_ALPHA
+in vec2 a_uv;
+out vec2 v_uv;
+#endif
+#if ALPHA_MASK && VERTEX_ALPHA
+in float a_alpha;
+out float v_alpha;
+#endif
 #if POINTS
 uniform vec3 u_point_size;  // as phong.vert's
 #endif
@@ -26,6 +43,12 @@ out vec3 v_position;
 
 void main() {
     gl_Position = u_clip_from_world * vec4(a_position, 1.0);
+#if ALPHA_MASK && TEXTURE_ALPHA
+    v_uv = a_uv;
+#endif
+#if ALPHA_MASK && VERTEX_ALPHA
+    v_alpha = a_alpha;
+#endif
 #if POINTS
     gl_PointSize = max(u_point_size.x + u_point_size.y / gl_Position.w, u_point_size.z);
 #endif

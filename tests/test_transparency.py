@@ -276,3 +276,17 @@ def test_widths_in_pixels_hold_on_the_supersampled_path(gl):
         return ((image[..., 0].astype(int) - image[..., 1]) > 120).sum()
 
     assert red(opaque) > 200 and 0.7 < red(blended_) / red(opaque) < 1.4
+
+
+def test_a_cut_out_is_no_surface_in_the_depth_either(gl):
+    from phongview.model.reference import render_reference_aovs
+
+    quad = dataclasses.replace(_quad(0.0, 0.0, (0.9, 0.6, 0.1), None, alpha_cutoff=0.5),
+                               alphas=np.array([0.0, 1.0, 1.0, 0.0]))
+    scene = _scene()
+    ref_depth, _ = render_reference_aovs(scene, Mesh((quad,)))
+    for settings in ({}, {"msaa": 4}):  # one draw with the colour; the AOVs' own pass
+        s = scene.with_settings(**settings) if settings else scene
+        _, depth, _ = gl.render_with_aovs(s, Mesh((quad,)))
+        assert np.isinf(depth[45, 40]) and np.isfinite(depth[45, 85])
+    assert np.isinf(ref_depth[45, 40]) and np.isfinite(ref_depth[45, 85])

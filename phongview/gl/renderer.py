@@ -339,11 +339,24 @@ class Renderer:
             if surface.kind == "lines":
                 continue  # a line set has no surface normal: not in the AOVs
             points = surface.kind == "points"
+            material = scene.material.over(surface.material)
+            mask = alpha_mode(surface, material) == "mask"
             program = self._program_for("aov", {
                 "TWO_SIDED": int(scene.render.two_sided),
                 "FLAT": int(scene.render.shading == "flat" and not points),
                 "CLIP_PLANE": int(clipped), "POINTS": int(points),
-                "POINT_NORMALS": int(points and surface.point_normals)})
+                "POINT_NORMALS": int(points and surface.point_normals),
+                "ALPHA_MASK": int(mask),
+                "TEXTURE_ALPHA": int(mask and surface.texture_alpha
+                                     and gpu_surface.texture is not None),
+                "VERTEX_ALPHA": int(mask and surface.alphas is not None)})
+            if mask:
+                values_mask = {"u_opacity": material.opacity if material.opacity is not None
+                               else 1.0, "u_alpha_cutoff": material.alpha_cutoff or 0.0,
+                               "u_diffuse_map": 0}
+                write_uniforms(program, values_mask)
+                if gpu_surface.texture is not None:
+                    gpu_surface.texture.use(0)
             values: dict[str, Any] = {
                 "u_clip_from_world": clip_from_render.T.astype("f4").tobytes(),
                 "u_view_from_world": view.T.astype("f4").tobytes(), "u_eye": tuple(eye)}

@@ -519,14 +519,9 @@ def render_reference(scene: Scene, mesh: Mesh,
     eye = np.asarray(camera.position, dtype=np.float64)
     frame = _Frame(scene, mesh, stacked, clip, eye)
     every = _kept(_rasterise(clip, width, height), stacked, plane)
+    every = _without_cut_outs(frame, every)
     modes = np.array([*frame.modes, "opaque"])  # (the last: no surface, for empty arrays)
-    mode_of = modes[stacked.surface[every.tri]]
-    if (mode_of == "mask").any():  # a cut-out's fragments below its cutoff are no surface
-        cutoff = np.array([scene.material.over(s.material).alpha_cutoff or 0.0
-                           for s in mesh.surfaces])[stacked.surface[every.tri]]
-        every = _select(every, (mode_of != "mask") | (frame.alphas(every) >= cutoff))
-        mode_of = modes[stacked.surface[every.tri]]
-    blended = mode_of == "blend"
+    blended = modes[stacked.surface[every.tri]] == "blend"
     frags = _nearest(_select(every, ~blended))
     linear = np.empty((width * height, 3))
     linear[:] = np.asarray(scene.render.background)
@@ -568,6 +563,16 @@ def _once(frags: _Fragments, stacked: _Stacked) -> _Fragments:
     again = np.r_[False, (p[1:] == p[:-1]) & (s[1:] == s[:-1])
                   & (np.abs(d[1:] - d[:-1]) <= 1e-9)]  # the same point, up to rounding
     return _select(frags, np.sort(order[~again]))
+
+
+def _without_cut_outs(frame: _Frame, frags: _Fragments) -> _Fragments:
+    """``frags`` but a cut-out's (mask) fragments below its cutoff: no surface there."""
+    modes = np.array([*frame.modes, "opaque"])[frame.stacked.surface[frags.tri]]
+    if not (modes == "mask").any():
+        return frags
+    cutoff = np.array([frame.scene.material.over(s.material).alpha_cutoff or 0.0
+                       for s in frame.mesh.surfaces])[frame.stacked.surface[frags.tri]]
+    return _select(frags, (modes != "mask") | (frame.alphas(frags) >= cutoff))
 
 
 def _composite(frame: _Frame, layers: _Fragments, opaque: _Fragments, linear: np.ndarray,
@@ -617,7 +622,9 @@ def render_reference_aovs(scene: Scene, mesh: Mesh) -> tuple[np.ndarray, np.ndar
     stacked = _stack(mesh)
     clip = _clip_corners(stacked, clip_from_world(camera, mesh.view_bounds, width, height))
     plane = clip_plane(scene.aids, mesh.view_bounds)
-    frags = _nearest(_kept(_rasterise(clip, width, height), stacked, plane))
+    frame = _Frame(scene, mesh, stacked, clip, np.asarray(camera.position, dtype=np.float64))
+    every = _kept(_rasterise(clip, width, height), stacked, plane)
+    frags = _nearest(_without_cut_outs(frame, every))
     xyw = clip[frags.tri][..., [0, 1, 3]]
     front = np.linalg.det(xyw.transpose(0, 2, 1)) > 0
     P = np.einsum("ki,kij->kj", frags.alpha, stacked.corners[frags.tri])
