@@ -205,3 +205,18 @@ def test_the_widget_saves_a_point_cloud_as_one(needs_gl, tmp_path):
         view.close()
     saved = phongview.load_scene(tmp_path / "cloud.toml")
     assert load_mesh(saved.mesh).described() == "162 points (a point cloud)"
+
+
+def test_a_turntable_of_a_point_cloud_and_of_lines(needs_gl, tmp_path):
+    import trimesh
+
+    cloud = trimesh.PointCloud(trimesh.creation.icosphere(2).vertices)
+    frames = phongview.turntable(cloud, frames=3, width=80, height=60, msaa=0)
+    assert frames is not None and len(frames) == 3
+    for frame in frames:
+        assert (frame[..., :3] != frame[0, 0, :3]).any(axis=-1).sum() > 300
+    obj = tmp_path / "square.obj"
+    obj.write_text("v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nl 1 2 3 4 1\n")
+    out = tmp_path / "turn.gif"
+    assert phongview.turntable(obj, frames=3, width=80, height=60, output=out) is None
+    assert out.stat().st_size > 0
