@@ -290,3 +290,22 @@ def test_a_cut_out_is_no_surface_in_the_depth_either(gl):
         _, depth, _ = gl.render_with_aovs(s, Mesh((quad,)))
         assert np.isinf(depth[45, 40]) and np.isfinite(depth[45, 85])
     assert np.isinf(ref_depth[45, 40]) and np.isfinite(ref_depth[45, 85])
+
+
+def test_a_gltfs_vertex_alpha_counts_only_where_a_material_blends(tmp_path):
+    import trimesh
+
+    from phongview.io.loading import load_mesh
+    from phongview.io.materials import gltf_blends
+
+    box = trimesh.creation.box()
+    box.visual = trimesh.visual.ColorVisuals(box, vertex_colors=np.tile(
+        [255, 0, 0, 100], (8, 1)).astype(np.uint8))
+    path = tmp_path / "coloured.glb"
+    box.export(path)
+    assert load_mesh(phongview.MeshSource(path)).surfaces[0].alphas is None  # OPAQUE
+    assert not gltf_blends({"materials": [{"alphaMode": "OPAQUE"}, {}]})
+    assert gltf_blends({"materials": [{}, {"alphaMode": "BLEND"}]})
+    ply = tmp_path / "coloured.ply"
+    box.export(ply)  # a PLY has no alpha mode: its vertex alpha counts
+    assert load_mesh(phongview.MeshSource(ply)).surfaces[0].alphas is not None

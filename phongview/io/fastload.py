@@ -112,8 +112,10 @@ def _ply(path: Path) -> FastRead:
     if {"red", "green", "blue"} <= set(names):
         if vertex_dtype["red"] != np.uint8:
             raise _NotFast
+        alpha = vertex["alpha"] if "alpha" in names and vertex_dtype["alpha"] == np.uint8 \
+            else None  # the vertex colours' alpha: an opacity (io.materials)
         look = materials.vertex_color_look(np.stack([vertex[k] for k in ("red", "green", "blue")],
-                                                    axis=1))
+                                                    axis=1), alpha)
     return FastRead([RawGeometry(xyz, face["i"].astype(np.int64), normals, look)])
 
 

@@ -7,6 +7,7 @@ coordinates in float64 (node transforms, inverse-transpose normals, mirrored win
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import re
 import warnings
@@ -160,8 +161,12 @@ def load_mesh(source: MeshSource) -> Mesh:
     mtl = materials.read_mtl_overrides(path, notes)
     try:
         doc = materials.gltf_json(path)  # parsed once: wrap modes and missing images
-        return mesh_from_trimesh(loaded, source, path, mtl, materials.wrap_modes(doc, mtl),
+        mesh = mesh_from_trimesh(loaded, source, path, mtl, materials.wrap_modes(doc, mtl),
                                  materials.missing_gltf_textures(path, doc), notes)
+        if doc and not materials.gltf_blends(doc):  # all OPAQUE: vertex alpha is no opacity
+            mesh = dataclasses.replace(mesh, surfaces=tuple(
+                dataclasses.replace(s, alphas=None) for s in mesh.surfaces))
+        return mesh
     except ValueError as exc:  # trimesh walking a malformed scene graph (a node cycle)
         if not _raised_in_a_library(exc):
             raise  # ours (SceneError among them): as it is

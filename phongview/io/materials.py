@@ -420,6 +420,16 @@ def _gltf_alpha(material: Any) -> dict[str, Any]:
     return {"opacity": alpha}
 
 
+def gltf_blends(doc: dict[str, Any]) -> bool:
+    """Whether any material of a glTF document (``gltf_json``) blends or masks: where none
+    does, every primitive is OPAQUE and its vertex colours' alpha is ignored, as the spec
+    says (trimesh keeps no material on a vertex-coloured primitive to tell it by)."""
+    materials = doc.get("materials", [])
+    return isinstance(materials, list) and any(
+        isinstance(m, dict) and str(m.get("alphaMode", "OPAQUE")).upper() in ("BLEND", "MASK")
+        for m in materials)
+
+
 def _uses_alpha(material: Any) -> bool:
     """Whether a glTF material's alphaMode makes the texture's alpha count."""
     return str(getattr(material, "alphaMode", None) or "OPAQUE").upper() in ("BLEND", "MASK")
