@@ -122,6 +122,9 @@ def measure(name: str, obj: Any) -> dict[str, Any]:
             moving = [json.loads(line) for line in log.read_text().splitlines()[mark:]]
             time.sleep(SETTLE_S)
             viewer.draw()  # the full frame
+            while viewer.view.settles_in() is not None:  # its refinement, a pass a frame
+                viewer.draw()
+            refined = len(log.read_text().splitlines()) - mark - len(moving) - 1
             for _ in range(20):  # panel-only frames
                 viewer.draw()
             glfw.poll_events()
@@ -130,7 +133,8 @@ def measure(name: str, obj: Any) -> dict[str, Any]:
             viewer.close()
     views = [r for r in moving if r["view"]]
     still = after[len(moving)]
-    panel = after[len(moving) + 1:]
+    refining = after[len(moving) + 1:len(moving) + 1 + refined]
+    panel = after[len(moving) + 1 + refined:]
     span = views[-1]["t"] - views[0]["t"] if len(views) > 1 else 0.0
     return {
         "model": name, "window": f"{WINDOW[0]}x{WINDOW[1]}",
@@ -142,6 +146,7 @@ def measure(name: str, obj: Any) -> dict[str, Any]:
         "still_ms": still["ms"], "still_full": still["full"],
         "still_mesh_ms": still.get("mesh_ms"), "still_resolve_ms": still.get("resolve_ms"),
         "panel_only_ms": _median(panel, "ms"),
+        "refine_passes": len(refining), "refine_pass_ms": _median(refining, "ms"),
     }
 
 
@@ -158,8 +163,10 @@ def run_viewer_bench(json_path: str | None = None) -> str:
 
 def _table(rows: list[dict[str, Any]]) -> str:
     head = (f"{'model':<22}{'orbit fps':>10}{'frame':>8}{'mesh':>7}{'resolve':>8}"
-            f"{'panel':>7}{'swap':>6}{'still':>8}{'panel-only':>11}  levels while orbiting")
-    lines = [f"viewer, window {WINDOW[0]}x{WINDOW[1]}, panel shown; times in ms (medians)",
+            f"{'panel':>7}{'swap':>6}{'still':>8}{'refine':>7}{'panel-only':>11}  levels while "
+            "orbiting")
+    lines = [f"viewer, window {WINDOW[0]}x{WINDOW[1]}, panel shown; times in ms (medians); "
+             "refine: a pass of the still frame's refinement",
              head]
     for r in rows:
         def ms(key: str, r: dict[str, Any] = r) -> str:
@@ -168,5 +175,6 @@ def _table(rows: list[dict[str, Any]]) -> str:
         lines.append(f"{r['model']:<22}{r['orbit_fps']:>10.1f}{ms('orbit_frame_ms'):>8}"
                      f"{ms('orbit_mesh_ms'):>7}{ms('orbit_resolve_ms'):>8}"
                      f"{ms('orbit_panel_ms'):>7}{ms('orbit_swap_ms'):>6}{r['still_ms']:>8.1f}"
-                     f"{ms('panel_only_ms'):>11}  {'; '.join(r['orbit_levels'])}")
+                     f"{ms('refine_pass_ms'):>7}{ms('panel_only_ms'):>11}  "
+                     f"{'; '.join(r['orbit_levels'])}")
     return "\n".join(lines)
