@@ -10,6 +10,7 @@ import numpy as np
 
 from phongview.geometry.edges import feature_edges
 from phongview.geometry.mesh import Mesh, Surface
+from phongview.gl.gpu import render_positions
 from phongview.model.aids import GRID_COLOR, GRID_REACH, clip_plane, grid_plane
 from phongview.scene.data import DEFAULT_CREASE_ANGLE, Scene
 
@@ -44,7 +45,7 @@ def corner_texture(ctx: moderngl.Context, surface: Surface, gpu_surface: GpuSurf
     rows = max(1, -(-count // CORNER_ROW))
     texels = np.zeros((rows * CORNER_ROW, 4), dtype=np.float32)
     corners = surface.positions[indices.ravel()]
-    texels[:count, :3] = (corners - uploaded.centre) / uploaded.radius
+    texels[:count, :3] = render_positions(corners, uploaded.centre, uploaded.radius)
     texels[:count, 3] = drawn.ravel()
     texture = ctx.texture((CORNER_ROW, rows), 4, texels.tobytes(), dtype="f4")
     texture.filter = (0x2600, 0x2600)  # GL_NEAREST: fetched, never filtered
@@ -81,7 +82,7 @@ def line_quads(ctx: moderngl.Context, surface: Surface, gpu_surface: GpuSurface,
     if "quads" in gpu_surface.aids:
         return cast("moderngl.Buffer", gpu_surface.aids["quads"])
     segments = np.frombuffer(gpu_surface.index_buffer.read(), dtype=np.uint32).reshape(-1, 2)
-    render = ((surface.positions - uploaded.centre) / uploaded.radius).astype(np.float32)
+    render = render_positions(surface.positions, uploaded.centre, uploaded.radius)
     colors = (np.ones_like(render) if surface.colors is None
               else np.asarray(surface.colors, dtype=np.float32))
     corners = np.array([[0, -1], [1, -1], [1, 1], [0, -1], [1, 1], [0, 1]], dtype=np.float32)

@@ -166,7 +166,7 @@ class GpuMesh:
             texture.release()
 
 
-def _render_positions(positions: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+def render_positions(positions: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
     """(world - centre) / radius in float64, stored as float32, a column at a time (no full
     float64 temporaries on big meshes)."""
     out = np.empty(positions.shape, dtype=np.float32)
@@ -178,7 +178,7 @@ def _render_positions(positions: np.ndarray, centre: np.ndarray, radius: float) 
 def _surface(ctx: moderngl.Context, surface: Surface, centre: np.ndarray, radius: float,
              reorder: bool, texture: moderngl.Texture | None) -> GpuSurface:
     arrays = {
-        "a_position": _render_positions(surface.positions, centre, radius),
+        "a_position": render_positions(surface.positions, centre, radius),
         "a_normal": surface.normals,
         "a_uv": surface.uvs,
         "a_color": surface.colors,
