@@ -21,6 +21,14 @@ MATERIAL = phongview.Material(ambient=(0.1, 0.1, 0.1), diffuse=(0.6, 0.5, 0.4),
                               specular=(0.5, 0.5, 0.5), shininess=20.0)
 
 
+def sphere_arrays() -> tuple[np.ndarray, np.ndarray]:
+    """trimesh's icosphere(3) as (vertices, faces) arrays: an in-memory mesh."""
+    import trimesh
+
+    t = trimesh.creation.icosphere(3)
+    return np.asarray(t.vertices), np.asarray(t.faces)
+
+
 def interior(covered: np.ndarray, margin: int = 1) -> np.ndarray:
     """Pixels whose (2*margin+1)^2 neighbourhood is all covered: away from the silhouette."""
     out = covered.copy()

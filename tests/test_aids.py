@@ -7,7 +7,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from helpers import BOUND_LSB, MATERIAL, interior, max_error, save_failure, scene
+from helpers import BOUND_LSB, MATERIAL, interior, max_error, save_failure, scene, sphere_arrays
 
 import phongview
 from phongview.geometry import shapes
@@ -386,14 +386,7 @@ def test_pick_from_python_and_its_measure(needs_gl):
         phongview.pick(SPHERE_FILE_FREE, 500, 0, width=160, height=120)
 
 
-def _sphere_arrays():
-    import trimesh
-
-    t = trimesh.creation.icosphere(3)
-    return (np.asarray(t.vertices), np.asarray(t.faces))
-
-
-SPHERE_FILE_FREE = _sphere_arrays()
+SPHERE_FILE_FREE = sphere_arrays()
 
 
 def test_the_aids_flags(needs_gl, tmp_path):

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import BOUND_LSB, interior
+from helpers import BOUND_LSB, interior, sphere_arrays
 from PIL import Image, ImageGrab, ImageSequence
 
 import phongview
@@ -852,7 +852,7 @@ def test_the_aids_keys_ctrl_drag_pick_and_measure(needs_gl, display, monkeypatch
     from phongview.model.aids import clip_plane
     from phongview.model.pick import distance
 
-    scene = phongview.Scene.from_mesh(_sphere_arrays())
+    scene = phongview.Scene.from_mesh(sphere_arrays())
     viewer = _viewer_of(display, monkeypatch, scene, size=(900, 600))
     try:
         viewer.draw()
@@ -899,13 +899,6 @@ def test_the_aids_keys_ctrl_drag_pick_and_measure(needs_gl, display, monkeypatch
         viewer.close()
 
 
-def _sphere_arrays():
-    import trimesh
-
-    t = trimesh.creation.icosphere(3)
-    return (np.asarray(t.vertices), np.asarray(t.faces))
-
-
 def test_a_still_frame_is_refined_to_the_samples_image_and_a_move_stops_it(
         needs_gl, display, monkeypatch):
     """After the full frame, a jittered pass a frame, averaged: after N of them the view is
@@ -914,7 +907,7 @@ def test_a_still_frame_is_refined_to_the_samples_image_and_a_move_stops_it(
     from phongview.gl.uniforms import read_back
     from phongview.ui.view3d import SETTLE_S
 
-    scene = phongview.Scene.from_mesh(_sphere_arrays(), samples=4)
+    scene = phongview.Scene.from_mesh(sphere_arrays(), samples=4)
     viewer = _viewer_of(display, monkeypatch, scene, size=(700, 500))
     try:
         viewer.draw()  # the full frame
