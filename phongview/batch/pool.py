@@ -14,6 +14,7 @@ import contextlib
 import multiprocessing as mp
 import os
 import signal
+import sys
 from collections.abc import Callable, Generator, Hashable, Sequence
 from multiprocessing.connection import Connection, wait
 from typing import Any, Protocol
@@ -43,10 +44,40 @@ def threads_per_worker(workers: int) -> int:
     return max(1, (os.cpu_count() or 1) // workers)
 
 
-def _worker(job: WorkerJob, conn: Connection, threads: int) -> None:
+def worker_threads(threads: int) -> dict[str, str]:
+    """The environment a worker starts with, where the user's has not set these: ``threads``
+    llvmpipe threads, and one BLAS thread; each library reads its variable when it loads, so
+    they are set before the worker's interpreter starts.
+
+    A worker of one thread rasterises on its own thread (``LP_NUM_THREADS=0``): handing each
+    frame to one llvmpipe thread and waiting for it cost a two-worker batch 7% of its rate
+    (medians of 7 interleaved runs). The BLAS calls here are small (4x4 matrices, Nx3
+    products), so OpenBLAS's pools (numpy's and scipy's, a thread a core) only spun: 3.6% of
+    a two-worker batch's CPU time."""
+    wanted = {"LP_NUM_THREADS": str(threads if threads > 1 else 0),
+              "OPENBLAS_NUM_THREADS": "1"}
+    return {name: os.environ.get(name, value) for name, value in wanted.items()}
+
+
+@contextlib.contextmanager
+def _environment(values: dict[str, str]) -> Generator[None, None, None]:
+    """``os.environ`` with ``values`` while a worker is started (a spawned process takes the
+    parent's environment), as it was after."""
+    before = {name: os.environ.get(name) for name in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for name, value in before.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+
+
+def _worker(job: WorkerJob, conn: Connection) -> None:
     """A worker process: one renderer, then (attempt, item) tasks until told to stop (None)
     or until the parent has gone (the pipe's end)."""
-    os.environ.setdefault("LP_NUM_THREADS", str(threads))  # before the context is made
     from phongview.batch.job import run_safely
 
     renderer = job.create_renderer()
@@ -64,6 +95,18 @@ def _worker(job: WorkerJob, conn: Connection, threads: int) -> None:
             conn.send(("finished", attempt, {**record, "worker": os.getpid()}))
     finally:
         renderer.release()
+    _end_at_once()
+
+
+def _end_at_once() -> None:
+    """End a worker that has stopped well, without Python's teardown: its outputs are
+    written and closed and its results sent, and the teardown of the modules it imported
+    (trimesh, scipy) and of the GL driver took about 0.2 s, which the parent's join waited
+    for. (A worker that fails ends as Python does, with its traceback.)"""
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            stream.flush()
+    os._exit(0)
 
 
 def _start_deaf_to_ctrl_c(process: Any) -> None:
@@ -93,9 +136,9 @@ class ProcessWorkers:
 
     def start(self) -> Hashable:
         ours, theirs = self._context.Pipe(duplex=True)
-        process = self._context.Process(target=_worker, args=(self.job, theirs, self.threads),
-                                        daemon=True)
-        _start_deaf_to_ctrl_c(process)
+        process = self._context.Process(target=_worker, args=(self.job, theirs), daemon=True)
+        with _environment(worker_threads(self.threads)):
+            _start_deaf_to_ctrl_c(process)
         theirs.close()  # the child's end lives in the child: its death closes the pipe
         assert process.pid is not None  # started
         self._live[process.pid] = (process, ours)

@@ -148,14 +148,20 @@ def _stop_cleanly_on_signals(on: bool = True) -> contextlib.AbstractContextManag
 
 
 #: The commands after which ``run`` ends the process at once: their outputs are written
-#: (atomically) and closed and their threads joined, and they hold nothing outside the
-#: process for a teardown to release (batch may have started Ray; the viewer has a window).
-ENDS_AT_ONCE = frozenset({"render"})
+#: (atomically) and closed and their threads and worker processes joined, and they hold
+#: nothing outside the process for a teardown to release (the viewer has a window; a batch
+#: on Ray has Ray's own shutdown to run: ``_ends_at_once``).
+ENDS_AT_ONCE = frozenset({"render", "batch"})
+
+
+def _ends_at_once(args: argparse.Namespace) -> bool:
+    return args.command in ENDS_AT_ONCE and not getattr(args, "ray", None)
 
 
 def run() -> NoReturn:
     """The ``phongview`` command (the console script, ``python -m phongview``): ``main``,
-    then the exit. After ``render`` the process ends at once, its standard streams flushed:
+    then the exit. After ``render`` (and a local ``batch``) the process ends at once, its
+    standard streams flushed:
     Python's teardown of some 330 modules and the GL driver's destructors took 30-55 ms here,
     more than a tenth of a one-shot render of the default scene. Not under a profiler or a
     tracer (cProfile, coverage), which write their results in that teardown. A caller of
@@ -163,7 +169,7 @@ def run() -> NoReturn:
     args = _parse(None)
     code = 2 if args is None else _dispatch(args)
     observed = sys.getprofile() is not None or sys.gettrace() is not None
-    if args is not None and args.command in ENDS_AT_ONCE and not observed:
+    if args is not None and _ends_at_once(args) and not observed:
         logging.shutdown()
         for stream in (sys.stdout, sys.stderr):
             if stream is not None:  # None: closed when Python started (>&-)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import io
 import os
 import struct
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +21,11 @@ from phongview.scene.file import scene_to_toml
 #: 71 ms): level 1 takes 50 ms for 317 KiB, Pillow's default 6 takes 97 ms for 220 KiB,
 #: 9 takes 449 ms. Level 1 keeps compression shorter than rendering.
 PNG_COMPRESS_LEVEL = 1
+#: zlib's strategy for PNGs: run-length matches only. On renders (flat background, smooth
+#: shading, each row filtered against the one above) it is 15-20% smaller than the default
+#: strategy at level 1 and 5-8% faster (best of 10: the cow at 1080p 213 against 266 KiB,
+#: a 256x256 batch view 19 against 23 KiB).
+PNG_COMPRESS_TYPE = zlib.Z_RLE
 
 
 #: Output formats by extension: (Pillow format, whether it keeps alpha).
@@ -61,7 +67,8 @@ def encode_image(path: Path, rgba: np.ndarray, color_space: str = "srgb",
                             else "RGB")
     options: dict[str, Any] = {}
     if fmt == "PNG":
-        options = {"compress_level": PNG_COMPRESS_LEVEL, "pnginfo": _png_colour(color_space)}
+        options = {"compress_level": PNG_COMPRESS_LEVEL, "compress_type": PNG_COMPRESS_TYPE,
+                   "pnginfo": _png_colour(color_space)}
     elif fmt == "JPEG":
         options["quality"] = LOSSY_QUALITY
     elif fmt == "WEBP":

@@ -9,6 +9,7 @@ exists is a scene that can be rendered.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import numbers
 import os
@@ -64,6 +65,10 @@ def _shown(value: Any) -> str:
 
 def as_vec3(key: str, value: Any, *, non_negative: bool = False) -> Vec3:
     """Validate ``value`` as three finite numbers (non-negative for colours)."""
+    if type(value) is tuple and len(value) == 3 and all(  # what this returned before: a
+            type(v) is float and math.isfinite(v) and (v >= 0.0 or not non_negative)
+            for v in value):  # scene's dataclasses re-validate it on every replace()
+        return value  # type: ignore[return-value]
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or np.ndim(
             value) == 0 or len(value) != 3:  # a 0-d array has __len__ and no length
         raise SceneError(f"{key}: expected a list of 3 numbers, got {_shown(value)}")
@@ -194,8 +199,15 @@ class Material:
 
     def over(self, base: Material) -> Material:
         """This material's given values, falling back to ``base`` for the rest."""
-        return Material(*(getattr(base, n) if getattr(self, n) is None else getattr(self, n)
-                          for n in MATERIAL_KEYS))
+        return _material_over(self, base)
+
+
+@functools.lru_cache(maxsize=256)
+def _material_over(top: Material, base: Material) -> Material:
+    """``Material.over``, kept: a frame asks it several times a surface (its variant, its
+    alpha mode, its uniforms), and a batch for every view. Materials are immutable."""
+    return Material(*(getattr(base, n) if getattr(top, n) is None else getattr(top, n)
+                      for n in MATERIAL_KEYS))
 
 
 def material_preset(name: str, key: str = "material", **overrides: Any) -> Material:
