@@ -68,7 +68,7 @@ def as_vec3(key: str, value: Any, *, non_negative: bool = False) -> Vec3:
     if type(value) is tuple and len(value) == 3 and all(  # what this returned before: a
             type(v) is float and math.isfinite(v) and (v >= 0.0 or not non_negative)
             for v in value):  # scene's dataclasses re-validate it on every replace()
-        return value  # type: ignore[return-value]
+        return value
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or np.ndim(
             value) == 0 or len(value) != 3:  # a 0-d array has __len__ and no length
         raise SceneError(f"{key}: expected a list of 3 numbers, got {_shown(value)}")
