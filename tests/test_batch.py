@@ -26,12 +26,13 @@ SIZE = "96x72"
 
 
 def batch(*args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
-    """``phongview batch ARGS`` in a session of its own. Past ``timeout`` the whole session
-    is killed and the test fails: ``subprocess.run`` kills only the child and then waits
-    with no limit for its pipes, which a process left behind would hold open for ever (a
-    suite run hung so once, in this file)."""
-    command = [sys.executable, "-m", "phongview", "batch", *args, "--size", SIZE, "--msaa",
-               "0", "--workers", "2"]
+    """``phongview batch ARGS`` in a session of its own, small, without MSAA and on two
+    workers unless ARGS say otherwise (they come last: the last of a flag wins). Past
+    ``timeout`` the whole session is killed and the test fails: ``subprocess.run`` kills
+    only the child and then waits with no limit for its pipes, which a process left behind
+    would hold open for ever (a suite run hung so once, in this file)."""
+    command = [sys.executable, "-m", "phongview", "batch", "--size", SIZE, "--msaa", "0",
+               "--workers", "2", *args]
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     try:
@@ -413,6 +414,41 @@ def test_batch_writes_the_aovs(needs_gl, tmp_path):
     assert np.abs(png[covered] / 127.5 - 1.0 - normal[covered]).max() <= 1 / 127.5 + 1e-6
     assert batch(str(MODELS / "featuretype.STL"), "-o", str(out), "--aov", "albedo"
                  ).returncode == 2
+
+
+def test_one_worker_writing_behind_writes_the_bytes_two_workers_do(needs_gl, tmp_path):
+    """One worker on two cores writes each view's files on a second thread while the next
+    view renders, and llvmpipe rasterises on two threads; each of two workers writes in
+    turn and rasterises on its own thread (``pool.worker_threads``). The files are the
+    same, byte for byte, MSAA and transparency included."""
+    models = [str(MODELS / "sphere.obj"), str(MODELS / "fuze.obj"),
+              str(MODELS / "test_pos_color_ascii.ply")]
+    glass = tmp_path / "glass.toml"  # the transparent path too: depth peeling
+    glass.write_text("[material]\nopacity = 0.6\n")
+    for workers in ("1", "2"):
+        proc = batch(*models, "-o", str(tmp_path / workers), "--views", "4", "--aov",
+                     "depth,normal,mask", "--msaa", "4", "--scene", str(glass), "--workers",
+                     workers)
+        assert proc.returncode == 0, proc.stderr
+    one = tmp_path / "1"
+    files = sorted(p.relative_to(one) for p in one.rglob("*") if p.is_file()
+                   and p.name not in ("index.jsonl", ".phongview-settings"))
+    assert len(files) == 3 * (4 * 4 + 2)  # each view's 4 files, transforms and cameras
+    for name in files:
+        assert (one / name).read_bytes() == (tmp_path / "2" / name).read_bytes(), name
+
+
+def test_a_worker_starts_with_its_share_of_the_threads(monkeypatch):
+    """llvmpipe's threads are the worker's share of the cores, none of its own (0: on the
+    worker's thread) where that share is one; one BLAS thread; the user's settings win."""
+    from phongview.batch.pool import worker_threads
+
+    for name in ("LP_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        monkeypatch.delenv(name, raising=False)
+    assert worker_threads(1) == {"LP_NUM_THREADS": "0", "OPENBLAS_NUM_THREADS": "1"}
+    assert worker_threads(2)["LP_NUM_THREADS"] == "2"
+    monkeypatch.setenv("LP_NUM_THREADS", "3")
+    assert worker_threads(1) == {"LP_NUM_THREADS": "3", "OPENBLAS_NUM_THREADS": "1"}
 
 
 def test_batch_transparent_background(needs_gl, tmp_path):

@@ -26,10 +26,13 @@ import numpy as np
 from phongview.batch.inputs import INDEX_NAME, Item
 from phongview.errors import PhongviewError, first_line
 from phongview.io.atomic import TEMPORARY_SUFFIX, write_atomic
+from phongview.io.behind import overlapped
 from phongview.scene.data import Scene
 from phongview.scene.file import parse_scene, scene_to_toml
 from phongview.scene.terms import encoding_of
 
+#: Views rendered ahead of their files' writing at most (``Job.write_behind``).
+WRITE_AHEAD = 2
 DONE_MARKER = "cameras.json"  # written last: its presence means every output exists
 SETTINGS_FILE = ".phongview-settings"  # item_settings of the run that made the outputs
 #: The views an item's run is writing, listed before its first file and removed with the done
@@ -47,6 +50,11 @@ class Job:
     overwrite: bool = False
     aovs: tuple[str, ...] = ()  # of AOVS
     device: int | None = None   # the EGL device (gl.devices: the order of precedence)
+    #: Write each view's files on a second thread while the next view renders: for a worker
+    #: with a core to spare (one worker on two cores: 1.16x the items a second; two workers
+    #: keep both cores busy without it, 0.99x with it). Medians of 5 interleaved runs of the
+    #: bench's set.
+    write_behind: bool = False
 
     @functools.cached_property
     def settings(self) -> str:
@@ -127,14 +135,27 @@ def render_item(renderer: Any, job: Job, item: Item) -> dict[str, Any]:
     folder.mkdir(parents=True, exist_ok=True)
     clear_earlier_outputs(folder, [name for name, _ in job.views])
     records, files = [], []
-    for (name, _), camera in zip(job.views, cameras, strict=True):
-        image, depth, normal = render_view(renderer, scene, mesh, camera, bool(job.aovs))
+    View = tuple[str, np.ndarray, np.ndarray | None, np.ndarray | None]
+
+    def render(view: tuple[str, Any]) -> View:
+        name, camera = view
+        records.append({"view": name, **camera_record(camera, mesh.view_bounds, w, h)})
+        files.append(f"{name}.png")
+        return name, *render_view(renderer, scene, mesh, camera, bool(job.aovs))
+
+    def write(view: View) -> None:
+        name, image, depth, normal = view
         if depth is not None and normal is not None:
             write_aovs(folder, name, job.aovs, depth, normal)
         write_image(folder / f"{name}.png", image, encoding_of(scene),
                     scene.render.transparent)
-        records.append({"view": name, **camera_record(camera, mesh.view_bounds, w, h)})
-        files.append(f"{name}.png")
+
+    named = list(zip([name for name, _ in job.views], cameras, strict=True))
+    if job.write_behind:
+        overlapped(named, render, write, WRITE_AHEAD, name="phongview-writer")
+    else:
+        for view in named:
+            write(render(view))
     write_atomic(folder / "transforms.json",
                  json.dumps(nerf_transforms(records, files), indent=1).encode())
     write_atomic(folder / SETTINGS_FILE, json.dumps(

@@ -191,7 +191,9 @@ def _workers(options: BatchOptions, job: Job, count: int) -> Workers:
         return RayWorkers(job, options.ray, count, options.gpus_per_actor)
     from phongview.batch.pool import ProcessWorkers, threads_per_worker
 
-    return ProcessWorkers(job, threads_per_worker(count), options.max_items_per_worker)
+    threads = threads_per_worker(count)
+    return ProcessWorkers(dataclasses.replace(job, write_behind=threads > 1), threads,
+                          options.max_items_per_worker)
 
 
 def _say_summary(records: list[dict[str, Any] | None], todo: list[int], total: int,

@@ -5,9 +5,7 @@ with a loop of its own (the viewer)."""
 from __future__ import annotations
 
 import os
-import queue
 import sys
-import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -16,6 +14,7 @@ import numpy as np
 
 from phongview.geometry.mesh import Mesh
 from phongview.gl.renderer import Renderer
+from phongview.io.behind import overlapped
 from phongview.io.video import ClipWriter, check_buffered, check_frames, open_clip
 from phongview.model.framing import nearest_axis
 from phongview.model.motion import turntable_cameras
@@ -76,33 +75,18 @@ def render_frames(renderer: Renderer, scene: Scene, mesh: Mesh, cameras: Sequenc
     """Render each camera's frame on ``renderer`` and hand it to ``sink`` on a second
     thread, so encoding overlaps the next frame's GL work. An error on either side stops
     both and is raised here."""
-    frames: queue.Queue[np.ndarray | None] = queue.Queue(maxsize=QUEUE_FRAMES)
-    failure: list[BaseException] = []
-
-    def encode() -> None:
-        _below_the_renderer()
-        while (frame := frames.get()) is not None:
-            if not failure:
-                try:
-                    sink(frame)
-                except BaseException as exc:  # reported by the rendering thread
-                    failure.append(exc)
-
-    worker = threading.Thread(target=encode, name="phongview-encoder", daemon=True)
-    worker.start()
     bar = _progress(len(cameras))
+
+    def frame(camera: Camera) -> np.ndarray:
+        image = renderer.render(scene.with_settings(camera=camera), mesh)
+        bar.update(1)
+        return image
+
     try:
-        for camera in cameras:
-            if failure:
-                break
-            frames.put(renderer.render(scene.with_settings(camera=camera), mesh))
-            bar.update(1)
+        overlapped(cameras, frame, sink, QUEUE_FRAMES, start=_below_the_renderer,
+                   name="phongview-encoder")
     finally:
-        frames.put(None)
-        worker.join()
         bar.close()
-    if failure:
-        raise failure[0]
 
 
 def write_clip(renderer: Renderer, scene: Scene, mesh: Mesh, cameras: Sequence[Camera],
