@@ -11,6 +11,7 @@ that its start-up is not counted against the item's timeout.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import multiprocessing as mp
 import os
 import signal
@@ -75,10 +76,34 @@ def _environment(values: dict[str, str]) -> Generator[None, None, None]:
                 os.environ[name] = value
 
 
+#: glibc's mallopt parameters, and the sizes a worker sets them to (``_keep_freed_memory``).
+M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
+KEPT_BLOCK, KEPT_FREE = 64 << 20, 128 << 20
+
+
+def _keep_freed_memory() -> None:
+    """Keep freed blocks of up to ``KEPT_BLOCK`` bytes in the worker's heap, and up to
+    ``KEPT_FREE`` bytes free at its top, instead of giving them back to the kernel. A worker
+    allocates the same large buffers for every view (read-backs, AOV arrays, llvmpipe's
+    bins): glibc mapped and unmapped each one, and the kernel zero-filled every page again,
+    228,000 page faults in the bench's two-worker batch (135,000 after; 1.05-1.15x its
+    rate, medians of 5 and 7 interleaved runs). Memory stays bounded by the worker's
+    replacement after ``items_per_worker`` items. glibc only: elsewhere nothing changes."""
+    try:
+        libc = ctypes.CDLL(None)
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):  # pragma: no cover - not glibc
+        return
+    mallopt(M_MMAP_THRESHOLD, KEPT_BLOCK)
+    mallopt(M_TRIM_THRESHOLD, KEPT_FREE)
+
+
 def _worker(job: WorkerJob, conn: Connection) -> None:
     """A worker process: one renderer, then (attempt, item) tasks until told to stop (None)
     or until the parent has gone (the pipe's end)."""
     from phongview.batch.job import run_safely
+
+    _keep_freed_memory()
 
     renderer = job.create_renderer()
     try:
