@@ -378,14 +378,24 @@ def test_a_failed_render_ends_at_once_with_its_one_line(tmp_path):
         f"phongview: error: mesh file not found: {tmp_path / 'missing.obj'}"]
 
 
-@pytest.mark.parametrize("args,code", [(["--version"], 0), ([], 2),
-                                       (["batch", "nothing-here.obj", "-o", "out"], 2)])
+@pytest.mark.parametrize("args,code", [
+    (["--version"], 0), ([], 2),
+    (["batch", "nothing-here.obj", "-o", "out", "--ray", "local"], 2)])
 def test_other_commands_end_through_the_teardown(tmp_path, args, code):
-    """Only render ends at once: batch may have started Ray, the viewer holds a window,
-    and argparse's own exits are Python's."""
+    """Only render and a local batch end at once: a batch on Ray has Ray's shutdown to
+    run, the viewer holds a window, and argparse's own exits are Python's."""
     proc = _command(args, tmp_path)
     assert proc.returncode == code, proc.stderr
     assert proc.stdout.startswith("before") and proc.stdout.rstrip().endswith("teardown ran")
+
+
+def test_a_local_batch_ends_at_once_with_its_one_line(tmp_path):
+    """A batch on local workers ends as render does (its workers joined, its index
+    written): the streams flushed, no teardown."""
+    proc = _command(["batch", "nothing-here.obj", "-o", "out"], tmp_path)
+    assert proc.returncode == 2
+    assert proc.stdout == "before"
+    assert "nothing-here.obj" in proc.stderr.strip().splitlines()[-1]
 
 
 def test_both_entries_go_through_run(needs_gl, tmp_path):

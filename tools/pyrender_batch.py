@@ -4,7 +4,8 @@
 
 Loads each file with trimesh, renders 8 views (the same Fibonacci directions as
 ``phongview batch --views 8``, framed on the bounding sphere) at 256x256 with colour and
-depth, and prints one JSON line: images rendered, seconds, and the files it rendered. Files
+depth, and prints one JSON line: images rendered, seconds, CPU seconds (every thread's,
+llvmpipe's included) and the files it rendered. Files
 pyrender cannot take are skipped (the bench times phongview on the files both take).
 pyrender has no normal output, so its loop does less work than the batch's; and it renders
 with its 4x MSAA, phongview's loop without.
@@ -41,7 +42,7 @@ def look_at(eye, target, up=(0.0, 1.0, 0.0)):
 
 
 renderer = pyrender.OffscreenRenderer(SIZE, SIZE)
-images, rendered, start = 0, [], time.perf_counter()
+images, rendered, start, cpu = 0, [], time.perf_counter(), time.process_time()
 for path in sys.argv[1:]:
     try:
         loaded = trimesh.load(path, force="scene")
@@ -66,5 +67,6 @@ for path in sys.argv[1:]:
         images += 1
     else:
         rendered.append(path)
-seconds = time.perf_counter() - start
-print(json.dumps({"images": images, "seconds": seconds, "files": rendered}))
+seconds, cpu_seconds = time.perf_counter() - start, time.process_time() - cpu
+print(json.dumps({"images": images, "seconds": seconds, "cpu_seconds": cpu_seconds,
+                  "files": rendered}))
