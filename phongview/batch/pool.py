@@ -76,12 +76,12 @@ def _environment(values: dict[str, str]) -> Generator[None, None, None]:
                 os.environ[name] = value
 
 
-#: glibc's mallopt parameters, and the sizes a worker sets them to (``_keep_freed_memory``).
+#: glibc's mallopt parameters, and the sizes a worker sets them to (``keep_freed_memory``).
 M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
 KEPT_BLOCK, KEPT_FREE = 64 << 20, 128 << 20
 
 
-def _keep_freed_memory() -> None:
+def keep_freed_memory() -> None:
     """Keep freed blocks of up to ``KEPT_BLOCK`` bytes in the worker's heap, and up to
     ``KEPT_FREE`` bytes free at its top, instead of giving them back to the kernel. A worker
     allocates the same large buffers for every view (read-backs, AOV arrays, llvmpipe's
@@ -103,7 +103,7 @@ def _worker(job: WorkerJob, conn: Connection) -> None:
     or until the parent has gone (the pipe's end)."""
     from phongview.batch.job import run_safely
 
-    _keep_freed_memory()
+    keep_freed_memory()
 
     renderer = job.create_renderer()
     try:

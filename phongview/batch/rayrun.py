@@ -21,8 +21,10 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import os
 import signal
 import threading
+import time
 from collections.abc import Hashable, Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -68,14 +70,22 @@ def _actor_class(ray: Any, gpus_per_actor: float) -> Any:
         def __init__(self, job: Any) -> None:
             import os
 
+            from phongview.batch.pool import keep_freed_memory, worker_threads
+
             gpus = ray.get_gpu_ids()
             if gpus:  # the GPU Ray assigned: its EGL device (gl.devices maps CUDA ordinals)
                 os.environ["CUDA_VISIBLE_DEVICES"] = ",".join(str(g) for g in gpus)
+            # An actor has one CPU: llvmpipe on its own thread, as a pool worker of one
+            # (its BLAS threads were set when Ray's worker imported numpy: left as they are).
+            os.environ["LP_NUM_THREADS"] = worker_threads(1)["LP_NUM_THREADS"]
+            keep_freed_memory()
             self.job, self.renderer = job, job.create_renderer()
             self.pid = os.getpid()
 
-        def ready(self) -> None:
-            """Returns once the renderer is made (the call is queued before any item)."""
+        def ready(self) -> tuple[int, str]:
+            """Returns once the renderer is made (the call is queued before any item): its
+            process and node."""
+            return self.pid, ray.get_runtime_context().get_node_id()
 
         def render(self, attempt: int, item: Any) -> tuple[int, dict[str, Any]]:
             from phongview.batch.job import run_safely
@@ -86,10 +96,32 @@ def _actor_class(ray: Any, gpus_per_actor: float) -> Any:
     return Renderer
 
 
+def _wait_until_gone(pid: int, limit_s: float) -> None:
+    """Wait up to ``limit_s`` seconds for the process ``pid`` of this machine to have ended
+    (gone, or a zombie its parent has not reaped yet)."""
+    deadline = time.monotonic() + max(0.0, limit_s)
+    while time.monotonic() < deadline:
+        try:
+            with open(f"/proc/{pid}/stat") as stat:
+                if stat.read().rsplit(")", 1)[-1].split()[0] == "Z":
+                    return
+        except FileNotFoundError:
+            return
+        except OSError:  # no /proc (not Linux): the signal test, which a zombie passes
+            try:
+                os.kill(pid, 0)
+            except ProcessLookupError:
+                return
+            except PermissionError:
+                pass
+        time.sleep(0.01)
+
+
 @dataclass
 class _Actor:
     handle: Any
     ready: Any  # the ref of its ready() call, None once it has returned
+    process: tuple[int, str] | None = None  # (pid, node) that ready() returned
     attempt: int | None = None
     task: Any = None  # the ref of its render() call
 
@@ -111,6 +143,7 @@ class RayWorkers:
             with _signal_handlers_kept():
                 ray.init(**options)
         self.job = job
+        self._node = ray.get_runtime_context().get_node_id()
         self._class = _actor_class(ray, gpus_per_actor)
         self._actors: dict[str, _Actor] = {}
         self._names = (f"ray:{n}" for n in itertools.count(1))
@@ -151,7 +184,7 @@ class RayWorkers:
             del self._actors[name]
             return [Died(name, type(exc).__name__)]
         if ref is actor.ready:
-            actor.ready = None
+            actor.ready, actor.process = None, value
             return [] if actor.attempt is None else [Started(name, actor.attempt)]
         attempt, record = value
         actor.attempt = actor.task = None
@@ -166,7 +199,13 @@ class RayWorkers:
         # can its files be cleaned up without it writing after the clean-up.
         waiting = [ref for ref in (actor.ready, actor.task) if ref is not None] or [
             actor.handle.ready.remote()]
+        start = time.monotonic()
         self._ray.wait(waiting, num_returns=len(waiting), timeout=KILL_WAIT_S)
+        # Ray may fail the calls as soon as it has marked the actor dead, while its process
+        # still runs for a moment: on this node, wait for the process itself (the SIGTERM
+        # test once found a temporary file that an actor made after the clean-up).
+        if actor.process is not None and actor.process[1] == self._node:
+            _wait_until_gone(actor.process[0], KILL_WAIT_S - (time.monotonic() - start))
 
     def retire(self, worker: Hashable) -> None:
         self.kill(worker)
