@@ -2,12 +2,13 @@
 
     python tools/batch_budget.py --pyrender-python OTHER_VENV/bin/python [--rounds N]
 
-From a checkout, on the set ``phongview bench --batch`` uses (8 views at 256x256 with depth,
-normal and mask, at the batch's own 4x MSAA). In N interleaved rounds (medians printed):
+From a checkout, on the files of the set ``phongview bench --batch`` uses that pyrender's
+loop renders too (8 views at 256x256 with depth, normal and mask, at the batch's own 4x MSAA).
+In N interleaved rounds (medians printed):
 
-- the batch's whole command with ``--workers 2``: wall and CPU seconds (every process and
-  thread), images, when its first item ended, and how busy both cores were (``/proc/stat``)
-  over the run and from the first item's end to the last's;
+- the batch's whole command with ``--workers 2`` on those files: wall and CPU seconds
+  (every process and thread), images, when its first item ended, and how busy both cores
+  were (``/proc/stat``) over the run and from the first item's end to the last's;
 - pyrender's loop (``tools/pyrender_batch.py``: in memory, timed from a made renderer): wall
   and CPU seconds per image;
 - phongview's GL work alone for the batch's views (the colour at 4x MSAA and its resolve,
@@ -88,6 +89,14 @@ def _busy(samples: list[tuple[float, int, int]], start: float, end: float) -> fl
     return 1.0 - idle / total if total else float("nan")
 
 
+def _manifest(files: list[str], folder: Path) -> str:
+    """A manifest of ``files``, each its own id (the set holds two Duck.glb, for one)."""
+    manifest = folder / "items.jsonl"
+    manifest.write_text("".join(json.dumps({"path": path, "id": f"{k:02d}-{Path(path).name}"})
+                                + "\n" for k, path in enumerate(files)))
+    return str(manifest)
+
+
 def _batch_round(inputs: list[str], out: Path) -> dict[str, float]:
     """One whole two-worker batch command, with its CPU time and the cores' business."""
     samples: list[tuple[float, int, int]] = []
@@ -153,8 +162,9 @@ def main() -> None:
     files = batchbench.files_both_render(args.pyrender_python, batchbench._mesh_files(inputs))
     batch, pyrender, gl, imports = [], [], [], []
     with tempfile.TemporaryDirectory() as folder:
+        manifest = _manifest(files, Path(folder))
         for _ in range(args.rounds):
-            batch.append(_batch_round(inputs, Path(folder) / "out"))
+            batch.append(_batch_round([manifest], Path(folder) / "out"))
             pyrender.append(_pyrender_round(args.pyrender_python, files))
             gl.append(_gl_round(files))
             imports.append(_imports_round())
@@ -169,17 +179,18 @@ def main() -> None:
     loop_ms = statistics.median(1000 * r["cpu"] / r["images"] for r in gl)
     rate = statistics.median(r["images"] / r["wall"] for r in batch)
     theirs = statistics.median(r["images"] / r["wall"] for r in pyrender)
-    print(f"batch budget: {' '.join(inputs)}; 8 views at 256x256 with depth, normal, mask, "
-          f"4x MSAA; medians of {args.rounds} interleaved rounds")
+    print(f"batch budget: the {len(files)} files of {' '.join(inputs)} that pyrender's loop "
+          f"renders too; 8 views at 256x256 with depth, normal, mask, 4x MSAA; medians of "
+          f"{args.rounds} interleaved rounds")
     print(f"  batch, 2 workers, whole command: {med(batch, 'images'):.0f} images in "
           f"{med(batch, 'wall'):.2f} s ({rate:.1f} images/s), CPU {med(batch, 'cpu'):.2f} s: "
           f"{b_ms:.1f} ms an image; its first item ended after {med(batch, 'first'):.2f} s; "
           f"both cores {med(batch, 'busy'):.0%} busy ({med(batch, 'steady busy'):.0%} from the "
           f"first item's end to the last's)")
-    print(f"  pyrender's loop, {len(files)} files: {med(pyrender, 'images'):.0f} images, "
+    print(f"  pyrender's loop: {med(pyrender, 'images'):.0f} images, "
           f"{theirs:.1f} images/s: {p_wall:.1f} ms an image, CPU {p_cpu:.1f} ms an image")
     print(f"  batch / pyrender's loop: {rate / theirs:.2f}x")
-    print(f"  phongview on the same {len(files)} files, in memory, on one thread: "
+    print(f"  phongview's loop, in memory, on one thread: "
           f"{loop_ms:.1f} ms of CPU an image, {gl_ms:.1f} of them the GL's (4x MSAA colour, "
           f"resolve, AOV pass, clears, read-backs, layers)")
     print(f"  a worker's imports (phongview, moderngl, Pillow's PNG, trimesh and scipy): "
