@@ -438,6 +438,28 @@ def test_one_worker_writing_behind_writes_the_bytes_two_workers_do(needs_gl, tmp
         assert (one / name).read_bytes() == (tmp_path / "2" / name).read_bytes(), name
 
 
+def test_writing_behind_writes_the_bytes_writing_in_turn_does(gl, tmp_path):
+    """``Job.write_behind`` on one renderer, whatever the machine's cores: each view's
+    files written on a second thread give the same files as written in turn."""
+    import dataclasses
+
+    from phongview.batch.job import render_item
+    from phongview.batch.run import BatchOptions, plan
+    from phongview.scene.options import SceneOptions
+
+    for behind in (False, True):
+        options = BatchOptions(inputs=(str(MODELS / "fuze.obj"),), output=str(tmp_path / str(
+            behind)), scene=SceneOptions(size=(64, 48)), views="3", aov="depth,normal,mask")
+        job, items = plan(options)
+        record = render_item(gl, dataclasses.replace(job, write_behind=behind), items[0])
+        assert record["status"] == "ok" and record["views"] == 3
+    off, on = tmp_path / "False" / "fuze.obj", tmp_path / "True" / "fuze.obj"
+    names = sorted(p.name for p in off.iterdir() if p.name != ".phongview-settings")
+    assert len(names) == 3 * 4 + 2
+    for name in names:
+        assert (off / name).read_bytes() == (on / name).read_bytes(), name
+
+
 def test_a_worker_starts_with_its_share_of_the_threads(monkeypatch):
     """llvmpipe's threads are the worker's share of the cores, none of its own (0: on the
     worker's thread) where that share is one; one BLAS thread; the user's settings win."""

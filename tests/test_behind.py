@@ -51,3 +51,14 @@ def test_a_failed_make_is_raised_after_every_take_has_ended():
     with pytest.raises(ValueError, match="bad view"):
         overlapped(range(5), make, take, ahead=4)
     assert ended == [0, 1]  # both written before the error reached the caller
+
+
+def test_a_failed_start_is_raised_and_nothing_is_taken():
+    taken: list[int] = []
+
+    def start() -> None:
+        raise RuntimeError("no priority")
+
+    with pytest.raises(RuntimeError, match="no priority"):
+        overlapped(range(100), lambda x: x, taken.append, ahead=1, start=start)
+    assert taken == []

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -387,6 +388,23 @@ def test_other_commands_end_through_the_teardown(tmp_path, args, code):
     proc = _command(args, tmp_path)
     assert proc.returncode == code, proc.stderr
     assert proc.stdout.startswith("before") and proc.stdout.rstrip().endswith("teardown ran")
+
+
+def test_a_local_batch_ends_at_once_with_its_outputs_whole(needs_gl, tmp_path):
+    """A batch on local workers ends as render does, once its workers have ended and its
+    index is written: what it said and wrote is all there."""
+    out = tmp_path / "out"
+    proc = _command(["batch", str(MODELS / "sphere.obj"), "-o", str(out), "--views",
+                     "front,side", "--size", "32x24", "--msaa", "0", "--workers", "2"],
+                    tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == "before"
+    assert "1 item rendered, 0 failed" in proc.stderr.strip().splitlines()[-1]
+    record = json.loads((out / "index.jsonl").read_text())
+    assert record["status"] == "ok" and record["views"] == 2
+    assert {p.name for p in (out / "sphere.obj").iterdir()} >= {
+        "front.png", "side.png", "cameras.json", "transforms.json"}
+    assert not list(out.rglob("*.tmp"))
 
 
 def test_a_local_batch_ends_at_once_with_its_one_line(tmp_path):

@@ -44,15 +44,16 @@ from phongview.gl.renderer import Renderer
 from phongview.model.motion import view_cameras
 from phongview.model.views import fibonacci_views
 import dataclasses
-gl = [0.0]
-def timed(f):
+gl, aov = [0.0], [0.0]
+def timed(f, spent=gl):
     def g(*a, **k):
         start = time.process_time()
         try:
             return f(*a, **k)
         finally:
-            gl[0] += time.process_time() - start
+            spent[0] += time.process_time() - start
     return g
+Renderer._aovs = timed(Renderer._aovs, aov)  # the AOV pass, its Python and GL work
 Renderer._wait = timed(Renderer._wait)
 moderngl.VertexArray.render = timed(moderngl.VertexArray.render)
 for name in ("read", "read_into", "clear"):
@@ -66,13 +67,13 @@ with Renderer() as renderer:
     first, mesh = scenes[0]  # untimed: the programs compiled
     for camera in view_cameras(first, mesh, directions):
         renderer.render_with_aovs(first, mesh, camera=camera)
-    gl[0], images, start = 0.0, 0, time.process_time()
+    gl[0], aov[0], images, start = 0.0, 0.0, 0, time.process_time()
     for scene, mesh in scenes:
         for camera in view_cameras(scene, mesh, directions):
             renderer.render_with_aovs(scene, mesh, camera=camera)
             images += 1
     spent = time.process_time() - start
-print(json.dumps({"images": images, "cpu": spent, "gl": gl[0]}))
+print(json.dumps({"images": images, "cpu": spent, "gl": gl[0], "aov": aov[0]}))
 """
 
 _IMPORTS = ("import time; start = time.process_time(); import phongview.batch.job, "
@@ -177,6 +178,7 @@ def main() -> None:
     p_cpu = statistics.median(1000 * r["cpu"] / r["images"] for r in pyrender)
     gl_ms = statistics.median(1000 * r["gl"] / r["images"] for r in gl)
     loop_ms = statistics.median(1000 * r["cpu"] / r["images"] for r in gl)
+    aov_ms = statistics.median(1000 * r["aov"] / r["images"] for r in gl)
     rate = statistics.median(r["images"] / r["wall"] for r in batch)
     theirs = statistics.median(r["images"] / r["wall"] for r in pyrender)
     print(f"batch budget: the {len(files)} files of {' '.join(inputs)} that pyrender's loop "
@@ -192,7 +194,8 @@ def main() -> None:
     print(f"  batch / pyrender's loop: {rate / theirs:.2f}x")
     print(f"  phongview's loop, in memory, on one thread: "
           f"{loop_ms:.1f} ms of CPU an image, {gl_ms:.1f} of them the GL's (4x MSAA colour, "
-          f"resolve, AOV pass, clears, read-backs, layers)")
+          f"resolve, AOV pass, clears, read-backs, layers); the AOV pass, its Python included, "
+          f"{aov_ms:.1f}")
     print(f"  a worker's imports (phongview, moderngl, Pillow's PNG, trimesh and scipy): "
           f"{statistics.median(imports):.2f} s of CPU")
     allowed = p_wall  # twice pyrender's rate on two busy cores: 2 x (wall / 2) an image

@@ -31,8 +31,9 @@ from phongview.scene.data import Scene
 from phongview.scene.file import parse_scene, scene_to_toml
 from phongview.scene.terms import encoding_of
 
-#: Views rendered ahead of their files' writing at most (``Job.write_behind``).
-WRITE_AHEAD = 2
+#: Views rendered ahead of their files' writing at most (``Job.write_behind``): three views'
+#: arrays held at most (``io.behind.overlapped``), as much as needed to keep both busy.
+WRITE_AHEAD = 1
 DONE_MARKER = "cameras.json"  # written last: its presence means every output exists
 SETTINGS_FILE = ".phongview-settings"  # item_settings of the run that made the outputs
 #: The views an item's run is writing, listed before its first file and removed with the done
@@ -52,8 +53,8 @@ class Job:
     device: int | None = None   # the EGL device (gl.devices: the order of precedence)
     #: Write each view's files on a second thread while the next view renders: for a worker
     #: with a core to spare (one worker on two cores: 1.16x the items a second; two workers
-    #: keep both cores busy without it, 0.99x with it). Medians of 5 interleaved runs of the
-    #: bench's set.
+    #: keep both cores busy without it, 0.99x with it). Medians of 7 and 5 interleaved runs
+    #: of the bench's set.
     write_behind: bool = False
 
     @functools.cached_property

@@ -76,9 +76,10 @@ def _environment(values: dict[str, str]) -> Generator[None, None, None]:
                 os.environ[name] = value
 
 
-#: glibc's mallopt parameters, and the sizes a worker sets them to (``keep_freed_memory``).
+#: glibc's mallopt parameters, and the sizes a worker sets them to (``keep_freed_memory``):
+#: 32 MiB is the largest mmap threshold glibc before 2.35 accepts on 64-bit systems.
 M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
-KEPT_BLOCK, KEPT_FREE = 64 << 20, 128 << 20
+KEPT_BLOCK, KEPT_FREE = 32 << 20, 128 << 20
 
 
 def keep_freed_memory() -> None:
@@ -86,16 +87,18 @@ def keep_freed_memory() -> None:
     ``KEPT_FREE`` bytes free at its top, instead of giving them back to the kernel. A worker
     allocates the same large buffers for every view (read-backs, AOV arrays, llvmpipe's
     bins): glibc mapped and unmapped each one, and the kernel zero-filled every page again,
-    228,000 page faults in the bench's two-worker batch (135,000 after; 1.05-1.15x its
-    rate, medians of 5 and 7 interleaved runs). Memory stays bounded by the worker's
-    replacement after ``items_per_worker`` items. glibc only: elsewhere nothing changes."""
+    228,000 page faults in the bench's two-worker batch (134,000 after; 1.05-1.15x its
+    rate, medians of 5 and 7 interleaved runs). Freed blocks serve the next view's, so
+    what is kept is at most the worker's own peak, and at most ``KEPT_FREE`` of it idle at
+    the heap's top. glibc only; where the first setting is refused the second is not made
+    (it alone would pin the mmap threshold at its 128 KiB start)."""
     try:
-        libc = ctypes.CDLL(None)
-        mallopt = libc.mallopt
-    except (OSError, AttributeError):  # pragma: no cover - not glibc
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError, TypeError):  # pragma: no cover - not glibc
         return
-    mallopt(M_MMAP_THRESHOLD, KEPT_BLOCK)
-    mallopt(M_TRIM_THRESHOLD, KEPT_FREE)
+    mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
+    if mallopt(M_MMAP_THRESHOLD, KEPT_BLOCK) == 1:
+        mallopt(M_TRIM_THRESHOLD, KEPT_FREE)
 
 
 def _worker(job: WorkerJob, conn: Connection) -> None:

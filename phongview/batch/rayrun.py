@@ -143,7 +143,10 @@ class RayWorkers:
             with _signal_handlers_kept():
                 ray.init(**options)
         self.job = job
-        self._node = ray.get_runtime_context().get_node_id()
+        # This machine's node, whose actors' processes can be watched here: none through
+        # Ray's client (ray://), where this process runs on no node of the cluster.
+        self._node = None if str(address).startswith("ray://") else \
+            ray.get_runtime_context().get_node_id()
         self._class = _actor_class(ray, gpus_per_actor)
         self._actors: dict[str, _Actor] = {}
         self._names = (f"ray:{n}" for n in itertools.count(1))
@@ -204,8 +207,19 @@ class RayWorkers:
         # Ray may fail the calls as soon as it has marked the actor dead, while its process
         # still runs for a moment: on this node, wait for the process itself (the SIGTERM
         # test once found a temporary file that an actor made after the clean-up).
-        if actor.process is not None and actor.process[1] == self._node:
-            _wait_until_gone(actor.process[0], KILL_WAIT_S - (time.monotonic() - start))
+        process = actor.process or self._process_said(actor)
+        if process is not None and process[1] == self._node:
+            _wait_until_gone(process[0], KILL_WAIT_S - (time.monotonic() - start))
+
+    def _process_said(self, actor: _Actor) -> tuple[int, str] | None:
+        """What the actor's ready() returned, where it did but was not read yet (an item
+        handed at its start may be running); None where it never did (nothing ran)."""
+        if actor.ready is None:
+            return None
+        try:
+            return tuple(self._ray.get(actor.ready, timeout=0))
+        except Exception:  # it failed with the actor, or is not done: no item began
+            return None
 
     def retire(self, worker: Hashable) -> None:
         self.kill(worker)

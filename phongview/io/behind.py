@@ -20,8 +20,10 @@ def overlapped(inputs: Iterable[Input], make: Callable[[Input], Made],
                start: Callable[[], None] | None = None, name: str = "phongview-behind"
                ) -> None:
     """``make(x)`` for each of ``inputs`` on this thread, and ``take`` of each result on a
-    second thread, in the inputs' order, with at most ``ahead`` results waiting (the memory
-    a slow ``take`` can hold). ``start`` runs first on the second thread (its priority).
+    second thread, in the inputs' order, with at most ``ahead`` results waiting: with the
+    one being taken and the one just made, ``ahead + 2`` results are held at most (the
+    memory a slow ``take`` can hold). ``start`` runs first on the second thread (its
+    priority); if it fails, nothing is taken and its error is raised here.
 
     An error on either side stops both: no input is made after ``take`` has failed, and
     the first error is raised here. When this returns or raises, every ``take`` has ended:
@@ -31,7 +33,10 @@ def overlapped(inputs: Iterable[Input], make: Callable[[Input], Made],
 
     def taking() -> None:
         if start is not None:
-            start()
+            try:
+                start()
+            except BaseException as exc:  # raised by the making thread; the queue drained
+                failure.append(exc)
         while (result := waiting.get()) is not _END:
             if not failure:
                 try:

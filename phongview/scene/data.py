@@ -205,7 +205,8 @@ class Material:
 @functools.lru_cache(maxsize=256)
 def _material_over(top: Material, base: Material) -> Material:
     """``Material.over``, kept: a frame asks it several times a surface (its variant, its
-    alpha mode, its uniforms), and a batch for every view. Materials are immutable."""
+    alpha mode, its uniforms), and a batch for every view. Materials are immutable, and
+    equal ones (their fields are floats once validated) share one result."""
     return Material(*(getattr(base, n) if getattr(top, n) is None else getattr(top, n)
                       for n in MATERIAL_KEYS))
 
