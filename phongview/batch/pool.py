@@ -88,10 +88,11 @@ def keep_freed_memory() -> None:
     allocates the same large buffers for every view (read-backs, AOV arrays, llvmpipe's
     bins): glibc mapped and unmapped each one, and the kernel zero-filled every page again,
     183,000-198,000 page faults in the bench's two-worker batch, 130,000-135,000 after
-    (three runs each), and 1.05x its rate (medians of 7 interleaved runs). Freed blocks serve the next view's, so
-    what is kept is at most the worker's own peak, and at most ``KEPT_FREE`` of it idle at
-    the heap's top. glibc only; where the first setting is refused the second is not made
-    (it alone would pin the mmap threshold at its 128 KiB start)."""
+    (three runs each), and 1.05x its rate (medians of 7 interleaved runs). Freed blocks
+    serve the next view's, so what is kept is at most the worker's own peak, and at most
+    ``KEPT_FREE`` of it idle at the heap's top. glibc only; where the first setting is
+    refused the second is not made (it alone would pin the mmap threshold at its 128 KiB
+    start)."""
     try:
         mallopt = ctypes.CDLL(None).mallopt
     except (OSError, AttributeError, TypeError):  # pragma: no cover - not glibc
