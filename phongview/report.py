@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import os
 import signal
 import sys
 import threading
 from collections.abc import Callable, Iterable, Iterator
-from typing import Any
+from typing import Any, NoReturn
 
 #: A success line (the path written) is shown by default and hidden by --quiet: between
 #: INFO (--verbose only) and WARNING.
@@ -24,6 +25,19 @@ def say(line: str) -> None:
         return
     with contextlib.suppress(OSError):
         print(line, file=sys.stderr)
+
+
+def end_now(code: int) -> NoReturn:
+    """End the process at once with ``code``, without Python's teardown (the modules'
+    and the GL driver's destructors): the log shut down and the standard streams flushed
+    first, so nothing said is lost. For a process whose outputs are written and closed
+    and whose threads and children have ended."""
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        if stream is not None:  # None: closed when Python started (>&-)
+            with contextlib.suppress(OSError, ValueError):  # a reader gone: nothing lost
+                stream.flush()
+    os._exit(code)
 
 
 class Stopped(KeyboardInterrupt):

@@ -15,12 +15,12 @@ import ctypes
 import multiprocessing as mp
 import os
 import signal
-import sys
 from collections.abc import Callable, Generator, Hashable, Sequence
 from multiprocessing.connection import Connection, wait
 from typing import Any, Protocol
 
 from phongview.batch.supervisor import Died, Event, Finished, Started, supervise
+from phongview.report import end_now
 
 #: Items a worker renders before it is replaced, where the caller does not say.
 TASKS_PER_WORKER = 200
@@ -124,18 +124,10 @@ def _worker(job: WorkerJob, conn: Connection) -> None:
             conn.send(("finished", attempt, {**record, "worker": os.getpid()}))
     finally:
         renderer.release()
-    _end_at_once()
-
-
-def _end_at_once() -> None:
-    """End a worker that has stopped well, without Python's teardown: its outputs are
-    written and closed and its results sent, and the teardown of the modules it imported
-    (trimesh, scipy) and of the GL driver took about 0.2 s, which the parent's join waited
-    for. (A worker that fails ends as Python does, with its traceback.)"""
-    for stream in (sys.stdout, sys.stderr):
-        with contextlib.suppress(OSError, ValueError, AttributeError):
-            stream.flush()
-    os._exit(0)
+    # Its outputs are written and its results sent: ended without Python's teardown of
+    # the modules it imported (trimesh, scipy) and of the GL driver, about 0.2 s that the
+    # parent's join waited for. (A worker that fails ends as Python does, with its traceback.)
+    end_now(0)
 
 
 def _start_deaf_to_ctrl_c(process: Any) -> None:

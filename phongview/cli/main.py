@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import logging
 import os
 import re
 import signal
@@ -29,6 +28,7 @@ from phongview.cli.messages import (
     signals_handled,
 )
 from phongview.errors import PhongviewError, UsageError
+from phongview.report import end_now
 
 DESCRIPTION = "Phong-lit triangle meshes: render them headless, or look at them in a window."
 
@@ -170,12 +170,7 @@ def run() -> NoReturn:
     code = 2 if args is None else _dispatch(args)
     observed = sys.getprofile() is not None or sys.gettrace() is not None
     if args is not None and _ends_at_once(args) and not observed:
-        logging.shutdown()
-        for stream in (sys.stdout, sys.stderr):
-            if stream is not None:  # None: closed when Python started (>&-)
-                with contextlib.suppress(OSError, ValueError):  # a reader gone: nothing lost
-                    stream.flush()
-        os._exit(code)
+        end_now(code)
     sys.exit(code)
 
 
