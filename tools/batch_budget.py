@@ -133,10 +133,7 @@ def _batch_round(inputs: list[str], out: Path) -> dict[str, float]:
 
 
 def _pyrender_round(python: str, files: list[str]) -> dict[str, float]:
-    done = subprocess.run([python, str(Path(__file__).with_name("pyrender_batch.py")), *files],
-                          capture_output=True, text=True, timeout=3600, check=True,
-                          env={"PYOPENGL_PLATFORM": "egl", **os.environ})
-    record = json.loads(done.stdout.strip().splitlines()[-1])
+    record = batchbench.pyrender_record(python, files, 3600)
     return {"wall": record["seconds"], "cpu": record["cpu_seconds"],
             "images": record["images"]}
 

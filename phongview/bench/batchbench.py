@@ -209,6 +209,13 @@ def _pyrender_script() -> Path | None:
 def _run_pyrender(python: str, files: list[str], timeout: float) -> tuple[int, float, list[str]]:
     """(images, seconds, the files rendered) that ``tools/pyrender_batch.py`` prints under
     ``python``; one line naming what went wrong otherwise."""
+    record = pyrender_record(python, files, timeout)
+    return record["images"], record["seconds"], record["files"]
+
+
+def pyrender_record(python: str, files: list[str], timeout: float) -> dict[str, Any]:
+    """The JSON record that ``tools/pyrender_batch.py`` prints under ``python`` (images,
+    seconds, CPU seconds, the files rendered); one line naming what went wrong otherwise."""
     script = _pyrender_script()
     assert script is not None
     try:
@@ -221,8 +228,10 @@ def _run_pyrender(python: str, files: list[str], timeout: float) -> tuple[int, f
         raise PhongviewError(f"pyrender's loop under {python} ran past {timeout:g} s") from None
     try:
         record = json.loads(done.stdout.strip().splitlines()[-1])
-        return int(record["images"]), float(record["seconds"]), list(map(str, record["files"]))
-    except (IndexError, ValueError, KeyError, TypeError):
+        return {"images": int(record["images"]), "seconds": float(record["seconds"]),
+                "cpu_seconds": float(record.get("cpu_seconds", "nan")),
+                "files": list(map(str, record["files"]))}
+    except (IndexError, ValueError, KeyError, TypeError, AttributeError):
         raise PhongviewError(f"pyrender's loop failed under {python}: "
                              f"{_last_line(done.stderr)}") from None
 
